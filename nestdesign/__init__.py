@@ -1,0 +1,92 @@
+"""nestdesign: design and tune nested precision-pointing control loops.
+
+Public names are imported lazily so that ``import nestdesign`` stays fast and a sub-package's
+heavy dependencies (casadi, cvxpy, matplotlib) load only when used.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from ._version import __version__
+from .errors import (
+    AnalysisError,
+    DataQualityWarning,
+    DiscretizationWarning,
+    ExportError,
+    FitError,
+    FitQualityWarning,
+    MarginWarning,
+    MeasurementFormatError,
+    NestDesignError,
+    NestDesignWarning,
+    SimulationError,
+    SpecError,
+    TuningError,
+)
+from .response import FrequencyResponse
+
+_LAZY = {
+    # readers
+    "read_response": "nestdesign.io",
+    "read_response_matrix": "nestdesign.io",
+    "ResponseMatrix": "nestdesign.io",
+    "register_reader": "nestdesign.io",
+    # loop measurements
+    "open_loop_from_injection": "nestdesign.loopmeas",
+    "plant_from_open_loop": "nestdesign.loopmeas",
+    # zpk
+    "Zpk": "nestdesign.zpk",
+    # fitting
+    "fit_plant": "nestdesign.fit",
+    "fit_coupling_matrix": "nestdesign.fit",
+    "PlantModel": "nestdesign.plant",
+    "load_plant": "nestdesign.plant",
+    "CouplingMatrix": "nestdesign.plant",
+    # spec / analysis
+    "load_spec": "nestdesign.spec",
+    "analyze": "nestdesign.analysis",
+    "margins": "nestdesign.analysis",
+    "Margins": "nestdesign.analysis",
+    # tuning / export / simulation
+    "tune": "nestdesign.tune",
+    "TuningResult": "nestdesign.tune",
+    "discretize": "nestdesign.discretize",
+    "simulate": "nestdesign.simulate",
+    "lpsd": "nestdesign.spectra",
+    "welch_asd": "nestdesign.spectra",
+    "band_limited_rms": "nestdesign.spectra",
+}
+
+__all__ = [
+    "__version__",
+    "FrequencyResponse",
+    "NestDesignError",
+    "MeasurementFormatError",
+    "SpecError",
+    "FitError",
+    "AnalysisError",
+    "TuningError",
+    "ExportError",
+    "SimulationError",
+    "NestDesignWarning",
+    "DataQualityWarning",
+    "FitQualityWarning",
+    "MarginWarning",
+    "DiscretizationWarning",
+    *_LAZY,
+]
+
+
+def __getattr__(name: str) -> Any:
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'nestdesign' has no attribute {name!r}")
+    value = getattr(importlib.import_module(mod), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,0 +1,107 @@
+"""Command-line entry point ``nestdesign``.
+
+Each sub-command lives in its own module in :mod:`nestdesign.commands` and defines ``NAME``,
+``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; they are discovered here.  This is
+the only place that configures logging, warnings display and the matplotlib backend.  User errors
+(:class:`~nestdesign.errors.NestDesignError`, missing files) print one line
+``error: <what>`` and exit with status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import pkgutil
+import sys
+import warnings
+from typing import Sequence
+
+from ._version import __version__
+from .errors import NestDesignError
+
+__all__ = ["main", "build_parser"]
+
+USER_ERROR = 2
+
+
+def _command_modules() -> list:
+    from . import commands
+
+    mods = []
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"{commands.__name__}.{info.name}")
+        if hasattr(mod, "NAME") and hasattr(mod, "run"):
+            mods.append(mod)
+    order = getattr(commands, "ORDER", [])
+    mods.sort(key=lambda m: (order.index(m.NAME) if m.NAME in order else len(order), m.NAME))
+    return mods
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse usage errors: one line, status 2
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"error: {message}\n")
+        raise SystemExit(USER_ERROR)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with every discovered sub-command."""
+    parser = _Parser(
+        prog="nestdesign",
+        description="Fit, tune, export and verify nested precision-pointing control loops.",
+    )
+    parser.add_argument("--version", action="version", version=f"nestdesign {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for mod in _command_modules():
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    sys.stderr.write(f"warning: {message}\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the process exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2), format="%(levelname)s: %(message)s"
+    )
+    warnings.showwarning = _show_warning
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    except ImportError:  # pragma: no cover - matplotlib is a dependency
+        pass
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args._run(args) or 0)
+    except NestDesignError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return USER_ERROR
+    except FileNotFoundError as exc:
+        sys.stderr.write(f"error: {exc.filename or exc}: file not found\n")
+        return USER_ERROR
+    except IsADirectoryError as exc:
+        sys.stderr.write(f"error: {exc.filename or exc}: is a directory, expected a file\n")
+        return USER_ERROR
+    except PermissionError as exc:
+        sys.stderr.write(f"error: {exc.filename or exc}: permission denied\n")
+        return USER_ERROR
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
