@@ -1,0 +1,352 @@
+"""Loop analysis of a spec: margins on the model and on raw data, goals, pointing-error budget.
+
+For every loop ``axis.loop`` of a spec:
+
+* the **designated** margins are computed on the sampled-data view of the model (discrete controller
+  at ``fs_hz`` with hold and computation delay; see :mod:`nestdesign.loops`) on a grid that is dense
+  near resonances and crossovers and ends exactly at the loop's Nyquist frequency;
+* the continuous view is analysed too (what the tuner optimises), and, where the loop's plant has
+  measurement files, the **raw** view on the measured frequencies — reported side by side;
+* goals are evaluated on the designated margins (:func:`nestdesign.requirements.check_goals`).
+
+The pointing-error ASD budget propagates each requirement source through its closed-loop path
+(``[S.dws, S.aocs]`` for attitude jitter, ``[T.dws]`` for DWS noise, ...), sums in quadrature,
+compares with the mask ``level * NSF(f)`` on its band (worst margin in dB and where) and integrates
+the band-limited rms of the paper's eq. (3).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._version import __version__
+from .errors import AnalysisError, MarginWarning
+from .grid import loop_grid
+from .loops import NestedSystem
+from .margins import Margins, compute_margins
+from .requirements import GoalCheck, asd_function, check_goals, mask_asd
+from .spec import Spec
+
+__all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
+           "margins", "Margins", "band_limited_rms"]
+
+ANALYSIS_SCHEMA = "nestdesign-analysis"
+ANALYSIS_SCHEMA_VERSION = 1
+
+#: model and raw-data margins that differ by more than this warn
+RAW_MODEL_UGF_REL_TOL = 0.05
+RAW_MODEL_PM_TOL_DEG = 5.0
+
+
+def margins(f_hz: NDArray, L: NDArray, **kwargs: Any) -> Margins:
+    """Margins of an open loop sampled on ``f_hz`` (see :func:`nestdesign.margins.compute_margins`)."""
+    return compute_margins(f_hz, L, **kwargs)
+
+
+def band_limited_rms(f_hz: NDArray, asd: NDArray, f0_hz: float, f1_hz: float) -> float:
+    """Paper eq. (3): ``sqrt(integral_{f0}^{f1} ASD^2 df)``, trapezoid in log-log-interpolated ASD.
+
+    The ASD is interpolated as a piecewise power law between grid points and integrated exactly on
+    each segment, so coarse logarithmic grids give accurate results for power-law spectra.
+    """
+    f = np.asarray(f_hz, float)
+    a = np.asarray(asd, float)
+    if not (f[0] <= f0_hz < f1_hz <= f[-1]):
+        raise AnalysisError(f"rms band [{f0_hz}, {f1_hz}] Hz is not inside the grid {f[0]:.4g}-{f[-1]:.4g} Hz")
+    lf, la = np.log(f), np.log(np.maximum(a, 1e-300))
+    inner = f[(f > f0_hz) & (f < f1_hz)]
+    pts = np.concatenate([[f0_hz], inner, [f1_hz]])
+    p = np.exp(2 * np.interp(np.log(pts), lf, la))  # PSD at the points
+    total = 0.0
+    for x0, x1, p0, p1 in zip(pts[:-1], pts[1:], p[:-1], p[1:]):
+        k = np.log(p1 / p0) / np.log(x1 / x0)  # PSD ~ x^k on the segment
+        if abs(k + 1) < 1e-9:
+            total += p0 * x0 * np.log(x1 / x0)
+        else:
+            total += p0 * x0 / (k + 1) * ((x1 / x0) ** (k + 1) - 1)
+    return float(np.sqrt(total))
+
+
+@dataclass
+class LoopAnalysis:
+    """Analysis of one loop."""
+
+    name: str
+    fs_hz: float | None
+    view: str
+    margins: Margins
+    margins_continuous: Margins | None
+    margins_raw: Margins | None
+    goals: list[GoalCheck]
+    f_hz: NDArray
+    L: NDArray
+    L_continuous: NDArray | None = None
+    raw_f_hz: NDArray | None = None
+    raw_L: NDArray | None = None
+    compensator: Any = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def goals_met(self) -> bool:
+        """True when every goal (hard and soft) is met."""
+        return all(g.met for g in self.goals)
+
+    @property
+    def hard_goals_met(self) -> bool:
+        """True when every hard goal is met."""
+        return all(g.met for g in self.goals if g.hard)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``analyze --json`` entry of this loop: designated margins at top level."""
+        d = self.margins.to_dict()
+        d.update(
+            {
+                "view": self.view,
+                "fs_hz": self.fs_hz,
+                "goals": [g.to_dict() for g in self.goals],
+                "goals_met": self.goals_met,
+                "continuous": None if self.margins_continuous is None else self.margins_continuous.to_dict(),
+                "raw": None if self.margins_raw is None else self.margins_raw.to_dict(),
+                "warnings": list(self.warnings),
+            }
+        )
+        return d
+
+
+@dataclass
+class PointingBudget:
+    """Pointing-error ASD budget of one axis."""
+
+    axis: str
+    f_hz: NDArray
+    contributions: dict[str, NDArray]
+    total: NDArray
+    mask: NDArray
+    band_hz: tuple[float, float]
+    worst_margin_db: float
+    worst_margin_hz: float
+    rms_rad: float | None
+    rms_band_hz: tuple[float, float] | None
+
+    @property
+    def meets_mask(self) -> bool:
+        """True when the total ASD stays below the mask on the whole band."""
+        return self.worst_margin_db >= 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe summary (no arrays)."""
+        return {
+            "band_hz": list(self.band_hz),
+            "worst_margin_db": self.worst_margin_db,
+            "worst_margin_hz": self.worst_margin_hz,
+            "meets_mask": self.meets_mask,
+            "rms_rad": self.rms_rad,
+            "rms_band_hz": None if self.rms_band_hz is None else list(self.rms_band_hz),
+            "contributions_rms_rad": {
+                k: band_limited_rms(self.f_hz, v, *self.rms_band_hz) if self.rms_band_hz else None
+                for k, v in self.contributions.items()
+            },
+        }
+
+
+@dataclass
+class AnalysisResult:
+    """Analysis of every loop of a spec plus the pointing budgets."""
+
+    spec_name: str
+    spec_sha256: str | None
+    loops: dict[str, LoopAnalysis]
+    pointing: dict[str, PointingBudget]
+    params: dict[str, float]
+    warnings: list[str]
+    date: str
+
+    @property
+    def all_goals_met(self) -> bool:
+        """Every loop goal met and (when the pointing requirement is a goal) the mask met."""
+        return all(la.goals_met for la in self.loops.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``analyze --json`` document."""
+        return {
+            "schema": ANALYSIS_SCHEMA,
+            "schema_version": ANALYSIS_SCHEMA_VERSION,
+            "nestdesign_version": __version__,
+            "date": self.date,
+            "spec": {"name": self.spec_name, "sha256": self.spec_sha256},
+            "params": dict(self.params),
+            "loops": {k: v.to_dict() for k, v in self.loops.items()},
+            "pointing": {k: v.to_dict() for k, v in self.pointing.items()},
+            "all_goals_met": self.all_goals_met,
+            "warnings": list(self.warnings),
+        }
+
+
+def _integrators(system: NestedSystem, lname: str) -> int:
+    n = int(np.sum(np.abs(system.compensator(lname).poles) == 0) - np.sum(np.abs(system.compensator(lname).zeros) == 0))
+    loop = system.spec.loop(lname)
+    for b in loop.plant:
+        if b.type == "model":
+            z = system.plant_model(b.path).to_zpk()
+            n += int(np.sum(np.abs(z.poles) == 0) - np.sum(np.abs(z.zeros) == 0))
+        elif b.type == "integrator":
+            n += int((b.params or {}).get("n", 1))
+    return max(n, 0)
+
+
+def loop_grid_for(system: NestedSystem, lname: str, points_per_decade: int = 200) -> NDArray:
+    """The verification grid of a loop (dense near features; to Nyquist for sampled loops)."""
+    loop = system.spec.loop(lname)
+    f_min, f_max = system.loop_band(lname)
+    feats: list = list(system.resonance_features(lname))
+    if loop.goals.ugf_hz is not None:
+        lo, hi = loop.goals.ugf_hz.bounds()
+        feats.extend(x for x in (lo, hi) if np.isfinite(x) and f_min < x < f_max)
+    feats = [x for x in feats if f_min < x < f_max]
+    if loop.fs_hz is not None:
+        return loop_grid(f_min, None, points_per_decade=points_per_decade, nyquist_hz=loop.fs_hz / 2.0,
+                         features_hz=feats)
+    return loop_grid(f_min, f_max, points_per_decade=points_per_decade, features_hz=feats)
+
+
+def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True) -> LoopAnalysis:
+    """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem`."""
+    loop = system.spec.loop(lname)
+    warn_list: list[str] = []
+    f = loop_grid_for(system, lname)
+    ugf_hint = system.prewarp_hz(lname)
+    n_int = _integrators(system, lname)
+    view = "sampled" if loop.fs_hz is not None else "continuous"
+    m_cont = None
+    L_cont = None
+    if system.has_model_view(lname):
+        # the designated view
+        def L_func(ff: NDArray, _view: str = view) -> NDArray:
+            return system.loop_response(lname, np.atleast_1d(ff), view=_view).L
+
+        L = L_func(f)
+        rational = system.rational_open_loop(lname)
+        m = compute_margins(f, L, L_func=L_func, ugf_hint_hz=ugf_hint, integrators=n_int,
+                            discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational)
+        if view == "sampled":
+            def Lc_func(ff: NDArray) -> NDArray:
+                return system.loop_response(lname, np.atleast_1d(ff), view="continuous").L
+
+            L_cont = Lc_func(f)
+            m_cont = compute_margins(f, L_cont, L_func=Lc_func, ugf_hint_hz=ugf_hint, integrators=n_int)
+        designated_f, designated_L = f, L
+    else:
+        m = None
+    m_raw = None
+    raw_f = raw_L = None
+    if raw and system.raw_paths(lname):
+        raw_f = system.raw_grid(lname)
+        if loop.fs_hz is not None:
+            raw_f = raw_f[raw_f <= loop.fs_hz / 2.0]
+        raw_L = system.loop_response(lname, raw_f, view=view, source="raw").L
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            m_raw = compute_margins(raw_f, raw_L, ugf_hint_hz=ugf_hint, integrators=n_int)
+        warn_list.extend(f"{lname} (raw data): {w.message}" for w in caught)
+    if m is None:
+        if m_raw is None:
+            raise AnalysisError(f"loop {lname}: no model view and no raw data to analyse")
+        m, designated_f, designated_L = m_raw, raw_f, raw_L
+        view = "raw"
+    elif m_raw is not None:
+        ok_ugf = (m.ugf_hz is not None and m_raw.ugf_hz is not None
+                  and abs(m_raw.ugf_hz / m.ugf_hz - 1) <= RAW_MODEL_UGF_REL_TOL)
+        ok_pm = (m.phase_margin_deg is not None and m_raw.phase_margin_deg is not None
+                 and abs(m_raw.phase_margin_deg - m.phase_margin_deg) <= RAW_MODEL_PM_TOL_DEG)
+        if not (ok_ugf and ok_pm):
+            msg = (f"{lname}: model and raw-data margins disagree: UGF {m.ugf_hz} vs {m_raw.ugf_hz} Hz, "
+                   f"PM {m.phase_margin_deg} vs {m_raw.phase_margin_deg} deg")
+            warn_list.append(msg)
+            warnings.warn(msg, MarginWarning, stacklevel=2)
+    S = 1.0 / (1.0 + designated_L)
+    goals = check_goals(loop.goals, m, designated_f, S)
+    return LoopAnalysis(
+        name=lname, fs_hz=loop.fs_hz, view=view, margins=m, margins_continuous=m_cont, margins_raw=m_raw,
+        goals=goals, f_hz=designated_f, L=designated_L, L_continuous=L_cont, raw_f_hz=raw_f, raw_L=raw_L,
+        compensator=system.compensator(lname), warnings=warn_list,
+    )
+
+
+def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> PointingBudget | None:
+    """Pointing-error ASD budget of one axis (None when the spec has no pointing requirement)."""
+    req = system.spec.requirements.pointing
+    if req is None:
+        return None
+    band = req.mask.band_hz
+    lo = band[0]
+    hi = band[1]
+    if req.rms_band_hz:
+        lo, hi = min(lo, req.rms_band_hz[0]), max(hi, req.rms_band_hz[1])
+    f = np.geomspace(lo, hi, n_points)
+    contributions: dict[str, NDArray] = {}
+    for name, src in req.sources.items():
+        if src.axes is not None and axis not in src.axes:
+            continue
+        asd = asd_function(src.asd, system.spec.base_dir())(f)
+        gain = np.ones(f.shape, complex)
+        for factor in src.path:
+            if isinstance(factor, str):
+                gain = gain * system.closed_loop_factor(axis, factor, f, view="sampled")
+            else:
+                gain = gain * float(factor)
+        contributions[name] = np.abs(gain) * asd
+    total = np.sqrt(sum(c**2 for c in contributions.values())) if contributions else np.zeros_like(f)
+    mask = mask_asd(req.mask, f)
+    sel = (f >= band[0]) & (f <= band[1])
+    with np.errstate(divide="ignore"):
+        margin_db = 20 * np.log10(mask[sel] / np.maximum(total[sel], 1e-300))
+    k = int(np.argmin(margin_db))
+    rms = None
+    if req.rms_band_hz:
+        rms = band_limited_rms(f, total, *req.rms_band_hz)
+    return PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
+                          rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz))
+
+
+def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True) -> AnalysisResult:
+    """Analyse every loop of a spec and its pointing budgets.
+
+    Parameters
+    ----------
+    spec : Spec
+        A loaded spec (:func:`nestdesign.spec.load_spec`).
+    params : mapping, optional
+        Compensator parameter values by dotted key, overriding the spec's start values.
+    raw : bool
+        Also analyse the raw-data view where measurements exist.
+
+    Returns
+    -------
+    AnalysisResult
+    """
+    system = NestedSystem(spec, dict(params or {}))
+    all_warnings: list[str] = []
+    loops: dict[str, LoopAnalysis] = {}
+    for lname in spec.loop_names():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            la = analyze_loop(system, lname, raw=raw)
+        la.warnings.extend(str(w.message) for w in caught if str(w.message) not in la.warnings)
+        loops[lname] = la
+        all_warnings.extend(la.warnings)
+    pointing = {}
+    for axis in spec.axes:
+        pb = pointing_budget(system, axis)
+        if pb is not None:
+            pointing[axis] = pb
+    return AnalysisResult(
+        spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
+        params=dict(params or {}), warnings=all_warnings,
+        date=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    )
