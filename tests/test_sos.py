@@ -1,0 +1,86 @@
+"""SOS built from z-plane roots: response, gain distribution, exact integrators, delays, errors."""
+
+import numpy as np
+import pytest
+import scipy.signal as sg
+
+from nestdesign.errors import ExportError
+from nestdesign.sos import group_roots, sos_response, sos_to_zpk, zpk_to_sos
+
+FS = 1000.0
+F = np.geomspace(0.01, 499.0, 300)
+
+
+def _example():
+    # integrator, a resonant pole pair, a real pole, a complex zero pair, a real zero
+    z = np.array([0.95 * np.exp(0.3j), 0.95 * np.exp(-0.3j), 0.7])
+    p = np.array([1.0, 0.99 * np.exp(0.05j), 0.99 * np.exp(-0.05j), 0.2])
+    return z, p, 3.7
+
+
+def test_response_matches_scipy_freqz_zpk():
+    z, p, k = _example()
+    sos = zpk_to_sos(z, p, k, fs_hz=FS)
+    ref = sg.freqz_zpk(z, p, k, worN=F, fs=FS)[1]  # positive powers of z: true relative degree
+    np.testing.assert_allclose(sos_response(sos, F, FS), ref, rtol=1e-10)
+    np.testing.assert_allclose(sg.sosfreqz(sos, worN=F, fs=FS)[1], ref, rtol=1e-10)
+
+
+def test_strictly_proper_keeps_its_delay():
+    z, p, k = np.array([0.5]), np.array([0.9, 0.3, -0.2]), 2.0
+    sos = zpk_to_sos(z, p, k)
+    ref = sg.freqz_zpk(z, p, k, worN=F, fs=FS)[1]
+    np.testing.assert_allclose(sos_response(sos, F, FS), ref, rtol=1e-12)
+    # impulse response starts two samples late (relative degree 2)
+    y = sg.sosfilt(sos, np.r_[1.0, np.zeros(9)])
+    assert y[0] == 0 and y[1] == 0 and y[2] == pytest.approx(2.0)
+
+
+def test_gain_distributed_equal_peaks_unlike_scipy():
+    z, p, k = _example()
+    sos = zpk_to_sos(z, p, k, fs_hz=FS)
+    grid = np.geomspace(FS * 1e-7, FS / 2, 400)
+    peaks = [np.max(np.abs(sos_response(row[None], grid, FS))) for row in sos]
+    assert max(peaks) / min(peaks) == pytest.approx(1.0, rel=1e-9)
+    ref = sg.zpk2sos(z, np.asarray(p), k)
+    ref_peaks = [np.max(np.abs(sos_response(row[None], grid, FS))) for row in ref]
+    assert max(ref_peaks) / min(ref_peaks) > 10  # scipy puts the whole gain in one section
+
+
+def test_integrator_exact_at_z_equal_one():
+    z, p, k = _example()
+    sos = zpk_to_sos(z, p, k)
+    integ = [row for row in sos if 1.0 + row[4] + row[5] == 0.0]
+    assert len(integ) == 1  # exactly zero, not 1e-17
+
+
+def test_round_trip_roots():
+    z, p, k = _example()
+    z2, p2, k2 = sos_to_zpk(zpk_to_sos(z, p, k))
+    np.testing.assert_allclose(np.sort_complex(z2), np.sort_complex(z), atol=1e-12)
+    np.testing.assert_allclose(np.sort_complex(p2), np.sort_complex(p), atol=1e-12)
+    assert k2 == pytest.approx(k, rel=1e-12)
+
+
+def test_pairing_nearest_zero_goes_with_nearest_pole():
+    z = np.array([0.98 * np.exp(0.05j), 0.98 * np.exp(-0.05j), -0.5, -0.6])
+    p = np.array([0.99 * np.exp(0.05j), 0.99 * np.exp(-0.05j), 0.1, 0.2])
+    secs = group_roots(z, p, order="up")
+    last_z, last_p = secs[-1]  # poles closest to the circle last
+    assert np.all(np.abs(last_p) == pytest.approx(0.99))
+    assert np.all(np.abs(last_z) == pytest.approx(0.98))
+    first_z, _ = group_roots(z, p, order="down")[0]
+    assert np.all(np.abs(first_z) == pytest.approx(0.98))
+
+
+def test_errors():
+    with pytest.raises(ExportError, match="non-causal"):
+        zpk_to_sos([0.1, 0.2], [0.3], 1.0)
+    with pytest.raises(ExportError, match="conjugate"):
+        zpk_to_sos([], [0.5 + 0.5j], 1.0)
+    with pytest.raises(ExportError, match="gain"):
+        zpk_to_sos([], [0.5], 0.0)
+    with pytest.raises(ExportError, match="pairing"):
+        zpk_to_sos([], [0.5], 1.0, pairing="magic")
+    with pytest.raises(ExportError, match="shape"):
+        sos_response(np.ones((2, 5)), F, FS)
