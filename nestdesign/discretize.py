@@ -381,9 +381,12 @@ class LoopDiscretizationReport:
 
 
 def _finite_delta(a: float | None, b: float | None) -> float:
-    if a is None or b is None or not (np.isfinite(a) and np.isfinite(b)):
-        return float("nan") if (a is None) == (b is None) else float("inf")
-    return float(b - a)
+    """``b - a``; NaN when neither is finite (nothing to compare), inf when only one is."""
+    fa = a is not None and np.isfinite(a)
+    fb = b is not None and np.isfinite(b)
+    if fa and fb:
+        return float(b - a)
+    return float("inf") if fa != fb else float("nan")
 
 
 def compare_loops(
@@ -405,25 +408,50 @@ def compare_loops(
     The continuous reference is ``C(jw) P(jw) exp(-jw tau)`` with ``tau = reference_delay_s``
     (default: the same computation delay, ``n T``), so the deltas isolate what sampling adds:
     the controller mapping and the hold.  Both loops are analysed with
-    :func:`nestdesign.margins.compute_margins` on ``f_hz`` (cut at Nyquist).
+    :func:`nestdesign.margins.compute_margins`: the continuous one on all of ``f_hz``, the sampled
+    one on ``f_hz`` up to Nyquist (``f_hz`` must reach it).  A callable plant (or an object with
+    ``.response``) lets the margins be refined between grid points; an array is used as is.
 
     Raises a :class:`DiscretizationWarning` naming the value for each delta beyond
     ``max_ugf_rel`` (relative), ``max_pm_deg`` or ``max_gm_db`` (absolute).
     """
     from .margins import compute_margins
 
-    f = np.asarray(f_hz, dtype=float)
     fs = controller.fs_hz
-    f = f[(f > 0) & (f <= 0.5 * fs)]
-    if f.size < 10:
-        raise ExportError(f"compare_loops: need >= 10 frequencies in (0, fs/2 = {0.5 * fs}] Hz")
-    P = _plant_at(plant_h, f)
+    f_all = np.asarray(f_hz, dtype=float)
+    if isinstance(plant_h, np.ndarray) or not (callable(plant_h) or hasattr(plant_h, "response")):
+        samples = np.asarray(plant_h, dtype=complex)
+        if samples.shape != f_all.shape:
+            raise ExportError(f"plant_h: expected {f_all.shape} samples on f_hz, got {samples.shape}")
+        plant = None
+    else:
+        plant = plant_h
+    nyq = f_all <= 0.5 * fs * (1 + 1e-9)
+    f = f_all[nyq]
+    if f.size < 10 or f[-1] < 0.5 * fs * (1 - 1e-3):
+        raise ExportError(
+            f"compare_loops: f_hz needs >= 10 points up to Nyquist fs/2 = {0.5 * fs} Hz (within 0.1 %)"
+        )
     tau = computation_delay_samples / fs if reference_delay_s is None else float(reference_delay_s)
-    Lc = continuous.response(f) * np.exp(-1j * TWO_PI * f * tau) * P
-    Ld = sampled_loop_response(controller, P, f, computation_delay_samples=computation_delay_samples,
-                               hold=hold)
-    mc = compute_margins(f, Lc, ugf_hint_hz=ugf_hint_hz)
-    md = compute_margins(f, Ld, ugf_hint_hz=ugf_hint_hz, discrete_fs_hz=fs)
+
+    def lc(x: NDArray) -> NDArray:
+        return continuous.response(x) * np.exp(-1j * TWO_PI * x * tau) * _plant_at(plant, x)
+
+    def ld(x: NDArray) -> NDArray:
+        x = np.minimum(x, 0.5 * fs)
+        return sampled_loop_response(controller, _plant_at(plant, x), x,
+                                     computation_delay_samples=computation_delay_samples, hold=hold)
+
+    if plant is not None:
+        mc = compute_margins(f_all, lc(f_all), L_func=lc, ugf_hint_hz=ugf_hint_hz, integrators="auto")
+        md = compute_margins(f, ld(f), L_func=ld, ugf_hint_hz=ugf_hint_hz, integrators="auto",
+                             discrete_fs_hz=fs)
+    else:  # samples on f_hz only: grid analysis, no refinement
+        Lc = continuous.response(f_all) * np.exp(-1j * TWO_PI * f_all * tau) * samples
+        Ld = sampled_loop_response(controller, samples[nyq], np.minimum(f, 0.5 * fs),
+                                   computation_delay_samples=computation_delay_samples, hold=hold)
+        mc = compute_margins(f_all, Lc, ugf_hint_hz=ugf_hint_hz, integrators="auto")
+        md = compute_margins(f, Ld, ugf_hint_hz=ugf_hint_hz, integrators="auto", discrete_fs_hz=fs)
     ugf_c, ugf_d = getattr(mc, "ugf_hz", None), getattr(md, "ugf_hz", None)
     d_ugf = (_finite_delta(ugf_c, ugf_d) / ugf_c) if ugf_c else float("nan")
     d_pm = _finite_delta(getattr(mc, "phase_margin_deg", None), getattr(md, "phase_margin_deg", None))

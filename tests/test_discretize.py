@@ -176,3 +176,40 @@ def test_errors():
         sampled_loop_response(d, np.ones(3), [1.0, 2.0])
     with pytest.raises(ExportError, match="hold"):
         sampled_loop_response(d, np.ones(1), [1.0], hold="foh")
+
+
+def _dws_plant(x):
+    x = np.asarray(x, float)
+    return 1.0 / (1 + 1j * x / 2000.0) * np.exp(-1j * W * x * 1e-4)
+
+
+def test_compare_loops_pm_loss_is_the_hold_lag_at_the_ugf():
+    from nestdesign.discretize import compare_loops
+
+    c = Zpk([], [0.0], 703.5)
+    ugf = 703.5 / W  # |C P| ~ 1 there (plant ~ 1 at 112 Hz)
+    d = discretize(c, FS, prewarp_hz=ugf)
+    f = np.geomspace(0.1, FS / 2, 2000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rep = compare_loops(c, d, _dws_plant, f, computation_delay_samples=0.5, ugf_hint_hz=ugf)
+    ugf_c = rep.continuous.ugf_hz
+    # Tustin prewarped at ~UGF is exact there; the ZOH adds 180 f/fs degrees of lag, |sinc| ~ 1
+    assert rep.delta_pm_deg == pytest.approx(-180 * ugf_c / FS, abs=0.02)
+    assert abs(rep.delta_ugf_rel) < 1e-3
+    assert rep.warnings == ()
+    with pytest.warns(Warning, match="phase margin changed"):
+        rep2 = compare_loops(c, d, _dws_plant, f, computation_delay_samples=0.5, max_pm_deg=0.2)
+    assert rep2.warnings and "phase margin" in rep2.warnings[0]
+
+
+def test_compare_loops_sampled_plant_and_grid_errors():
+    from nestdesign.discretize import compare_loops
+
+    c = Zpk([], [0.0], 703.5)
+    d = discretize(c, FS, prewarp_hz=112.0)
+    f = np.geomspace(0.1, FS / 2, 2000)
+    rep = compare_loops(c, d, _dws_plant(f), f, computation_delay_samples=0.5)
+    assert rep.delta_pm_deg == pytest.approx(-180 * rep.continuous.ugf_hz / FS, abs=0.1)
+    with pytest.raises(ExportError, match="Nyquist"):
+        compare_loops(c, d, _dws_plant, np.geomspace(0.1, 1000, 100))
