@@ -7,9 +7,10 @@ fs=fs_hz)`` and ``scipy.signal.sosfilt`` use them unchanged.  Compared with
 * every section is formed from its own roots (``a1 = -2 Re p``, ``a2 = |p|^2``), so an integrator
   given as a pole at exactly ``z = 1`` gives ``1 + a1 + a2 == 0`` exactly;
 * the gain is distributed across sections (scipy puts all of it in the first one): each section is
-  first scaled to unit peak magnitude on a log grid up to Nyquist, then the remaining gain is split
-  equally, so every section has the same peak gain (L-infinity scaling, Jackson 1970) and no
-  section's coefficients are orders of magnitude apart from the others;
+  first scaled to unit peak magnitude on a log grid up to Nyquist (an integrator counted by its
+  Nyquist gain 1/2), then the remaining gain is split equally, so every section has the same peak
+  gain (L-infinity scaling, Jackson 1970) and no section's coefficients are orders of magnitude
+  apart from the others;
 * pairing and ordering are explicit options.
 """
 
@@ -21,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ExportError
 from .units import TWO_PI
 
-__all__ = ["zpk_to_sos", "sos_response", "sos_to_zpk", "group_roots"]
+__all__ = ["zpk_to_sos", "sos_response", "sos_to_zpk", "group_roots", "z_minus_one", "quad_at"]
 
 _PAIRINGS = ("nearest",)
 _ORDERS = ("up", "down")
@@ -130,11 +131,29 @@ def sos_response(sos: ArrayLike, f_hz: ArrayLike, fs_hz: float) -> NDArray[np.co
     sos = np.atleast_2d(np.asarray(sos, dtype=float))
     if sos.ndim != 2 or sos.shape[1] != 6:
         raise ExportError(f"sos: expected shape (n, 6), got {sos.shape}")
-    zi = np.exp(-1j * TWO_PI * np.asarray(f_hz, dtype=float) / float(fs_hz))
-    h = np.ones(zi.shape, dtype=complex)
+    theta = TWO_PI * np.asarray(f_hz, dtype=float) / float(fs_hz)
+    e = z_minus_one(theta)
+    h = np.ones(e.shape, dtype=complex)
     for b0, b1, b2, a0, a1, a2 in sos:
-        h = h * ((b0 + zi * (b1 + zi * b2)) / (a0 + zi * (a1 + zi * a2)))
+        h = h * (quad_at(b0, b1, b2, e) / quad_at(a0, a1, a2, e))
     return h
+
+
+def z_minus_one(theta: ArrayLike) -> NDArray[np.complex128]:
+    """``exp(j theta) - 1`` without cancellation: ``2j sin(theta/2) exp(j theta/2)``."""
+    t = np.asarray(theta, dtype=float)
+    return 2j * np.sin(0.5 * t) * np.exp(0.5j * t)
+
+
+def quad_at(c0: float, c1: float, c2: float, e: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``(c0 + c1/z + c2/z^2)`` at ``z = 1 + e``, evaluated around ``z = 1``.
+
+    ``z^2 (c0 + c1/z + c2/z^2) = c0 e^2 + (2 c0 + c1) e + (c0 + c1 + c2)``: for roots near
+    ``z = 1`` (low corners at a high rate) the small sums ``2 + a1`` and ``1 + a1 + a2`` are formed
+    once, exactly when Sterbenz applies, instead of cancelling at every frequency.
+    """
+    z = 1.0 + e
+    return (c0 * e * e + (2.0 * c0 + c1) * e + ((c0 + c1) + c2)) / (z * z)
 
 
 def _peak_grid(fs_hz: float) -> NDArray[np.float64]:
@@ -187,9 +206,14 @@ def zpk_to_sos(
     sections = group_roots(z, p, pairing=pairing, order=order)
     grid = _peak_grid(fs_hz)
     rows, log_scale = [], 0.0
+    zi = np.exp(-1j * TWO_PI * grid / fs_hz)
     for sz, sp in sections:
         row = np.concatenate([_poly2(sz), _poly2(sp)])
-        peak = float(np.max(np.abs(sos_response(row[None, :], grid, fs_hz))))
+        # integrators (poles at z = 1) are measured by their gain at Nyquist, |1/(1 - 1/z)| = 1/2,
+        # so that their unbounded DC gain does not push the gain into the other sections
+        n_int = int(np.sum(sp == 1.0))
+        h = sos_response(row[None, :], grid, fs_hz) * ((1.0 - zi) / 2.0) ** n_int
+        peak = float(np.max(np.abs(h)))
         if not np.isfinite(peak) or peak == 0:
             peak = 1.0
         row[:3] /= peak

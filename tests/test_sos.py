@@ -36,15 +36,30 @@ def test_strictly_proper_keeps_its_delay():
     assert y[0] == 0 and y[1] == 0 and y[2] == pytest.approx(2.0)
 
 
+def _peaks(sos):
+    grid = np.geomspace(FS * 1e-7, FS / 2, 400)
+    zi = np.exp(-2j * np.pi * grid / FS)
+    out = []
+    for row in sos:
+        n_int = int(1.0 + row[4] + row[5] == 0.0)  # integrators are measured by their Nyquist gain
+        out.append(np.max(np.abs(sos_response(row[None], grid, FS) * ((1 - zi) / 2) ** n_int)))
+    return np.array(out)
+
+
 def test_gain_distributed_equal_peaks_unlike_scipy():
     z, p, k = _example()
-    sos = zpk_to_sos(z, p, k, fs_hz=FS)
-    grid = np.geomspace(FS * 1e-7, FS / 2, 400)
-    peaks = [np.max(np.abs(sos_response(row[None], grid, FS))) for row in sos]
-    assert max(peaks) / min(peaks) == pytest.approx(1.0, rel=1e-9)
-    ref = sg.zpk2sos(z, np.asarray(p), k)
-    ref_peaks = [np.max(np.abs(sos_response(row[None], grid, FS))) for row in ref]
-    assert max(ref_peaks) / min(ref_peaks) > 10  # scipy puts the whole gain in one section
+    peaks = _peaks(zpk_to_sos(z, p, k, fs_hz=FS))
+    assert peaks.max() / peaks.min() == pytest.approx(1.0, rel=1e-9)
+    ref = _peaks(sg.zpk2sos(z, np.asarray(p), k))
+    assert ref.max() / ref.min() > 10  # scipy puts the whole gain in one section
+
+
+def test_integrator_section_coefficients_stay_small():
+    # 703.5/s at 19.5 kHz next to a 4 kHz low-pass: no section needs |b| > 1
+    T = 1 / 19531.25
+    p = np.exp(2j * np.pi * 4000 * T * np.array([1, -1]) * 0.7) * 0.6
+    sos = zpk_to_sos([-1.0, -1.0, -1.0], np.r_[1.0, p], 703.5 * T / 2 * 0.1)
+    assert np.max(np.abs(sos[:, :3])) < 1.0
 
 
 def test_integrator_exact_at_z_equal_one():
