@@ -32,9 +32,15 @@ from .loops import NestedSystem
 from .margins import Margins, compute_margins
 from .requirements import GoalCheck, asd_function, check_goals, mask_asd
 from .spec import Spec
+from .spectra import band_limited_rms as _blrms
 
 __all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
            "margins", "Margins", "band_limited_rms"]
+
+
+def band_limited_rms(f_hz: NDArray, asd: NDArray, f0_hz: float, f1_hz: float) -> float:
+    """Paper eq. (3) on a budget grid: exact for piecewise power-law ASDs (see :mod:`nestdesign.spectra`)."""
+    return _blrms(f_hz, asd, f0_hz, f1_hz, method="powerlaw")
 
 ANALYSIS_SCHEMA = "nestdesign-analysis"
 ANALYSIS_SCHEMA_VERSION = 1
@@ -47,30 +53,6 @@ RAW_MODEL_PM_TOL_DEG = 5.0
 def margins(f_hz: NDArray, L: NDArray, **kwargs: Any) -> Margins:
     """Margins of an open loop sampled on ``f_hz`` (see :func:`nestdesign.margins.compute_margins`)."""
     return compute_margins(f_hz, L, **kwargs)
-
-
-def band_limited_rms(f_hz: NDArray, asd: NDArray, f0_hz: float, f1_hz: float) -> float:
-    """Paper eq. (3): ``sqrt(integral_{f0}^{f1} ASD^2 df)``, trapezoid in log-log-interpolated ASD.
-
-    The ASD is interpolated as a piecewise power law between grid points and integrated exactly on
-    each segment, so coarse logarithmic grids give accurate results for power-law spectra.
-    """
-    f = np.asarray(f_hz, float)
-    a = np.asarray(asd, float)
-    if not (f[0] <= f0_hz < f1_hz <= f[-1]):
-        raise AnalysisError(f"rms band [{f0_hz}, {f1_hz}] Hz is not inside the grid {f[0]:.4g}-{f[-1]:.4g} Hz")
-    lf, la = np.log(f), np.log(np.maximum(a, 1e-300))
-    inner = f[(f > f0_hz) & (f < f1_hz)]
-    pts = np.concatenate([[f0_hz], inner, [f1_hz]])
-    p = np.exp(2 * np.interp(np.log(pts), lf, la))  # PSD at the points
-    total = 0.0
-    for x0, x1, p0, p1 in zip(pts[:-1], pts[1:], p[:-1], p[1:]):
-        k = np.log(p1 / p0) / np.log(x1 / x0)  # PSD ~ x^k on the segment
-        if abs(k + 1) < 1e-9:
-            total += p0 * x0 * np.log(x1 / x0)
-        else:
-            total += p0 * x0 / (k + 1) * ((x1 / x0) ** (k + 1) - 1)
-    return float(np.sqrt(total))
 
 
 @dataclass

@@ -25,14 +25,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import SpecError
 from .spec import AsdSpec, Goals, Mask
+from .spectra import nsf
 
 __all__ = ["GoalCheck", "check_goals", "asd_function", "nsf", "mask_asd", "goal_names"]
-
-
-def nsf(f_hz: ArrayLike, f_c_hz: float = 3e-3) -> NDArray[np.float64]:
-    """Noise-shaping function ``sqrt(1 + (f_c/f)^4)``."""
-    f = np.asarray(f_hz, dtype=float)
-    return np.sqrt(1.0 + (f_c_hz / f) ** 4)
 
 
 def mask_asd(mask: Mask, f_hz: ArrayLike) -> NDArray[np.float64]:
