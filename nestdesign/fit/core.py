@@ -1,0 +1,408 @@
+"""``fit_plant``: rational + delay model of a measured frequency response, at the noise floor.
+
+Pipeline (all numerics on frequency-normalised data, ``s = j w / w0`` with ``w0`` the geometric
+centre of the band):
+
+1. per-point sigma from the file's quality figures, or an estimated noise floor
+   (:mod:`.weights`); data with no usable signal raise :class:`~nestdesign.errors.FitError`;
+2. known roots (``fixed_poles`` / ``fixed_zeros``) divided out;
+3. for each candidate order, in order of increasing number of parameters: relaxed vector
+   fitting for the poles on de-delayed data over a delay grid (:mod:`.vectfit`, :mod:`.delay`),
+   the numerator by linear LS, then weighted output-error NLS of roots, gain and delay jointly
+   (:mod:`.nls`);
+4. the smallest model that passes the chi-square and whiteness tests wins (:mod:`.order`);
+   otherwise the lowest BIC, with a :class:`~nestdesign.errors.FitQualityWarning` naming chi2.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import FitError, FitQualityWarning
+from ..plant import FitStats, PlantModel, provenance_record
+from ..response import FrequencyResponse
+from ..units import TWO_PI
+from .delay import DelaySpec, delay_grid, parse_delay
+from .nls import NlsResult, log_residual, refine
+from .order import Candidate, choose
+from .vectfit import numerator_for_poles, vectfit_poles
+from .weights import Weights, data_weights
+
+__all__ = ["fit_plant", "MAX_POLES", "MAX_RELATIVE_DEGREE"]
+
+MAX_POLES = 12
+MAX_RELATIVE_DEGREE = 4
+#: Median per-point sigma above which the data are treated as noise (no model can be claimed).
+NOISE_SIGMA = 0.5
+#: Stop the automatic search after this many parameter counts without a BIC improvement.
+PATIENCE = 4
+#: Linear starts refined by NLS per parameter count.
+N_REFINE = 2
+
+
+@dataclass(frozen=True)
+class _Problem:
+    s: NDArray[np.complex128]
+    h: NDArray[np.complex128]  # data with fixed roots divided out
+    sigma: NDArray[np.float64]
+    w0: float
+    stable: bool
+    delay: DelaySpec
+    n_obs: int
+
+
+def _complete_roots(roots: Sequence[complex], label: str) -> NDArray[np.complex128]:
+    from ..zpk import pair_conjugates
+
+    arr = np.atleast_1d(np.asarray(list(roots), dtype=complex))
+    if arr.size == 0:
+        return arr
+    if not np.all(np.isfinite(arr)):
+        raise FitError(f"{label}: non-finite root in {arr}")
+    try:
+        return pair_conjugates(arr)
+    except ValueError as exc:
+        raise FitError(f"{label} (rad/s): {exc}; give both members of a complex pair") from None
+
+
+def _factor(s: NDArray, zeros: NDArray, poles: NDArray) -> NDArray[np.complex128]:
+    out = np.ones(s.shape, dtype=complex)
+    for z in zeros:
+        out = out * (s - z)
+    for p in poles:
+        out = out / (s - p)
+    return out
+
+
+def _candidates(order, nfz: int, nfp: int, relative_degree: int | None) -> list[tuple[int, int]]:
+    """Free (nz, np) pairs, ordered by parameter count."""
+    if order != "auto":
+        try:
+            nz_t, np_t = (int(v) for v in order)
+        except (TypeError, ValueError):
+            raise FitError(f"order: expected 'auto' or (nz, np), got {order!r}") from None
+        nz, np_ = nz_t - nfz, np_t - nfp
+        if nz < 0 or np_ < 0:
+            raise FitError(
+                f"order=({nz_t}, {np_t}) is smaller than the fixed roots "
+                f"({nfz} zeros, {nfp} poles)"
+            )
+        if relative_degree is not None and np_t - nz_t != relative_degree:
+            raise FitError(
+                f"order=({nz_t}, {np_t}) contradicts relative_degree={relative_degree}"
+            )
+        return [(nz, np_)]
+    out = []
+    for np_ in range(0, MAX_POLES + 1):
+        for nz in range(0, np_ + nfp - nfz + 1):
+            rd = (np_ + nfp) - (nz + nfz)
+            if relative_degree is not None:
+                if rd != relative_degree:
+                    continue
+            elif not 0 <= rd <= MAX_RELATIVE_DEGREE:
+                continue
+            out.append((nz, np_))
+    if not out:
+        raise FitError(
+            f"no order is compatible with relative_degree={relative_degree} and the fixed roots "
+            f"({nfz} zeros, {nfp} poles)"
+        )
+    return sorted(out, key=lambda t: (t[0] + t[1], t[1]))
+
+
+class _Initialiser:
+    """Linear initial models: vector-fit poles per (n_poles, delay), the delay from a grid.
+
+    The grid is scanned with a few cheap vector-fit iterations; the winning delay (and the
+    delay of the best refined model so far, ``hint``) get a fully converged vector fit.
+    """
+
+    def __init__(self, prob: _Problem) -> None:
+        self.prob = prob
+        self.taus = delay_grid(prob.delay) * prob.w0
+        self.cache: dict[tuple[int, float, int], NDArray] = {}
+        self.wt = 1.0 / (np.abs(prob.h) * prob.sigma)
+        self.log_h = np.log(prob.h)
+        self.hint: float | None = None
+
+    def _poles(self, n: int, tau: float, n_iter: int) -> NDArray:
+        key = (n, float(tau), n_iter)
+        if key not in self.cache:
+            p = self.prob
+            hd = p.h * np.exp(p.s * tau)
+            self.cache[key] = vectfit_poles(p.s, hd, self.wt, n, stable=p.stable, n_iter=n_iter)
+        return self.cache[key]
+
+    def _model(self, nz: int, poles: NDArray, tau: float):
+        p = self.prob
+        zeros, k = numerator_for_poles(p.s, p.h * np.exp(p.s * tau), self.wt, poles, nz)
+        if k == 0 or not np.isfinite(k) or not np.all(np.isfinite(zeros)):
+            return None
+        r = log_residual(p.s, self.log_h, zeros, poles, k, tau) / p.sigma
+        return float(np.sum(r.real**2 + r.imag**2)), zeros, poles, k, tau
+
+    def initial(self, nz: int, np_: int):
+        """Best linear model (chi2, zeros, poles, k, tau) of this order, normalised units."""
+        coarse = None
+        for tau in self.taus:
+            m = self._model(nz, self._poles(np_, tau, 6), tau)
+            if m is not None and (coarse is None or m[0] < coarse[0]):
+                coarse = m
+        finals = [] if coarse is None else [coarse[4]]
+        if self.hint is not None and not self.prob.delay.fixed:
+            finals.append(self.hint)
+        best = coarse
+        for tau in finals:
+            m = self._model(nz, self._poles(np_, tau, 20), tau)
+            if m is not None and (best is None or m[0] < best[0]):
+                best = m
+        if best is None:
+            raise FitError("linear initialisation failed for every delay candidate")
+        return best
+
+
+def _fit_order(prob: _Problem, start) -> NlsResult:
+    _, zeros, poles, k, tau = start
+    bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
+    return refine(prob.s, prob.h, prob.sigma, zeros, poles, k, tau=tau, tau_bounds=bounds,
+                  stable=prob.stable)
+
+
+def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float, float | None]:
+    """1-sigma of roots (re + 1j*im), gain and delay in normalised units."""
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    st = res.structure
+    i = 0
+    zs: list[complex] = []
+    for _ in range(st.n_real_zeros):
+        zs.append(complex(sd[i], 0.0))
+        i += 1
+    pair_z = res.zeros[st.n_real_zeros :: 2]
+    for z in pair_z:
+        v = complex(sd[i], abs(z.imag) * sd[i + 1])
+        zs += [v, v]
+        i += 2
+    ps: list[complex] = []
+    for p in res.poles[: st.n_real_poles]:
+        ps.append(complex((abs(p.real) if st.stable else 1.0) * sd[i], 0.0))
+        i += 1
+    for p in res.poles[st.n_real_poles :: 2]:
+        v = complex((abs(p.real) if st.stable else 1.0) * sd[i], abs(p.imag) * sd[i + 1])
+        ps += [v, v]
+        i += 2
+    k_sig = abs(res.k) * sd[i]
+    tau_sig = sd[i + 1] if st.fit_delay else None
+    return np.array(zs, complex), np.array(ps, complex), float(k_sig), tau_sig
+
+
+def fit_plant(
+    response: FrequencyResponse,
+    *,
+    band_hz: tuple[float, float] | None = None,
+    order: str | tuple[int, int] = "auto",
+    delay: str | float | tuple[float, float] | None = "auto",
+    weights: str | ArrayLike = "auto",
+    stable: bool = True,
+    relative_degree: int | None = None,
+    fixed_poles: Sequence[complex] = (),
+    fixed_zeros: Sequence[complex] = (),
+    seed: int = 0,
+) -> PlantModel:
+    """Fit ``k prod(s - z) / prod(s - p) exp(-s tau)`` to a measured response.
+
+    Parameters
+    ----------
+    response : FrequencyResponse
+        The measurement (quality figures, if any, set the weights).
+    band_hz : (fmin, fmax), optional
+        Fit only this band (Hz).
+    order : "auto" or (nz, np)
+        Total numbers of zeros and poles (fixed roots included); ``"auto"`` selects the smallest
+        model that reaches the noise floor (at most 12 free poles).
+    delay : "auto", None, float or (lo, hi)
+        ``"auto"`` estimates the pure delay jointly within [0, data-derived ceiling]; ``None`` or
+        ``0`` fits none; a number fixes it (s); a pair bounds it (s).
+    weights : str or array_like
+        See :func:`nestdesign.fit.weights.data_weights`.
+    stable : bool
+        Forbid right-half-plane poles (zeros may lie in either half-plane).
+    relative_degree : int, optional
+        Force (number of poles - number of zeros), fixed roots included.
+    fixed_poles, fixed_zeros : sequence of complex
+        Known roots in rad/s (complex pairs given in full), e.g. ``fixed_poles=(0,)`` for an
+        integrator; they are kept exactly.
+    seed : int
+        Recorded in the provenance; the algorithm itself is deterministic.
+
+    Returns
+    -------
+    PlantModel
+
+    Raises
+    ------
+    FitError
+        Contradictory settings, or data no model fits (pure noise, a wrong file).
+
+    Warns
+    -----
+    FitQualityWarning
+        The chosen model does not reach the noise floor (chi2 per dof named).
+    """
+    if not isinstance(response, FrequencyResponse):
+        raise FitError(f"fit_plant: expected a FrequencyResponse, got {type(response).__name__}")
+    resp = response if band_hz is None else response.band(*band_hz)
+    if resp.n_points < 4:
+        raise FitError(f"{resp._label()}: only {resp.n_points} points in band; need at least 4")
+    if np.any(resp.h == 0):
+        raise FitError(f"{resp._label()}: response is exactly zero at some point; mask it first")
+    wts: Weights = data_weights(resp, weights)
+    med = float(np.median(wts.sigma))
+    if med > NOISE_SIGMA:
+        raise FitError(
+            f"{resp._label()}: data are indistinguishable from noise (median relative error "
+            f"{med:.3g} per point from {wts.kind} weights); check the file and the band"
+        )
+    fz = _complete_roots(fixed_zeros, "fixed_zeros")
+    fp = _complete_roots(fixed_poles, "fixed_poles")
+    if stable and np.any(fp.real > 0):
+        raise FitError(f"fixed_poles {fp[fp.real > 0]} lie in the right half-plane but stable=True")
+    w = resp.w_rad_s
+    w0 = float(np.sqrt(w[0] * w[-1]))
+    s = 1j * w / w0
+    h = resp.h / _factor(s, fz / w0, fp / w0)
+    dspec = parse_delay(delay, resp.f_hz, resp.phase_rad[-1] - resp.phase_rad[0])
+    prob = _Problem(s, h, wts.sigma, w0, stable, dspec, 2 * resp.n_points)
+    init = _Initialiser(prob)
+
+    from .order import whiteness_z
+
+    groups: dict[int, list[tuple[int, int]]] = {}
+    for nz, np_ in _candidates(order, fz.size, fp.size, relative_degree):
+        groups.setdefault(nz + np_, []).append((nz, np_))
+    cands: list[Candidate] = []
+    best_bic, stale = np.inf, 0
+    for m in sorted(groups):
+        if m + 2 >= prob.n_obs:
+            break
+        starts = []
+        for nz, np_ in groups[m]:
+            try:
+                starts.append((init.initial(nz, np_), nz, np_))
+            except (FitError, np.linalg.LinAlgError, ValueError):
+                continue
+        # refine only the most promising linear starts of this size
+        starts.sort(key=lambda t: t[0][0])
+        for start, nz, np_ in starts[:N_REFINE]:
+            try:
+                res = _fit_order(prob, start)
+            except (np.linalg.LinAlgError, FloatingPointError, ValueError):
+                continue
+            cands.append(Candidate(nz + fz.size, np_ + fp.size, res.structure.n_params, res.chi2,
+                                   prob.n_obs - res.structure.n_params,
+                                   whiteness_z(res.residual), res))
+        if not cands:
+            continue
+        top = min(cands, key=lambda c: c.chi2)
+        init.hint = top.result.tau
+        if any(c.passes for c in cands):
+            break
+        b = min(c.bic() for c in cands)
+        stale = 0 if b < best_bic else stale + 1
+        best_bic = min(best_bic, b)
+        if stale >= PATIENCE:
+            break
+    if not cands:
+        raise FitError(f"{resp._label()}: no candidate order could be fitted")
+    chosen, reached = choose(cands)
+    if not wts.absolute and wts.kind != "estimated":
+        reached = False
+    return _build_model(resp, chosen, reached, cands, prob, wts, fz, fp, {
+        "band_hz": None if band_hz is None else list(band_hz),
+        "order": order if isinstance(order, str) else list(order),
+        "delay": delay if delay is None or isinstance(delay, (str, float, int)) else list(delay),
+        "weights": weights if isinstance(weights, str) else "user array",
+        "stable": stable,
+        "relative_degree": relative_degree,
+        "fixed_poles_rad_s": [[float(p.real), float(p.imag)] for p in fp],
+        "fixed_zeros_rad_s": [[float(z.real), float(z.imag)] for z in fz],
+    }, seed)
+
+
+def _build_model(resp, chosen: Candidate, reached: bool, cands, prob: _Problem, wts: Weights,
+                 fz, fp, settings: dict[str, Any], seed: int) -> PlantModel:
+    res: NlsResult = chosen.result
+    w0 = prob.w0
+    J = res.jac
+    scale = max(1.0, chosen.chi2_dof) if wts.absolute else chosen.chi2_dof
+    try:
+        cov = np.linalg.pinv(J.T @ J) * scale
+    except np.linalg.LinAlgError:
+        cov = np.full((J.shape[1], J.shape[1]), np.nan)
+    zsig, psig, ksig, tsig = _root_sigmas(res, cov)
+    nz_tot, np_tot = res.zeros.size + fz.size, res.poles.size + fp.size
+    gain_scale = w0 ** (np_tot - nz_tot)
+    zeros = np.concatenate([res.zeros * w0, fz])
+    poles = np.concatenate([res.poles * w0, fp])
+    zs = np.concatenate([zsig * w0, np.zeros(fz.size, complex)])
+    ps = np.concatenate([psig * w0, np.zeros(fp.size, complex)])
+    r = log_residual(prob.s, np.log(prob.h), res.zeros, res.poles, res.k, res.tau)
+    rel = np.abs(np.exp(r) - 1.0)
+    rms, mx = float(np.sqrt(np.mean(rel**2))), float(np.max(rel))
+    label = resp._label()
+    med_log = float(np.median(np.abs(r)))
+    if settings["order"] == "auto" and med_log > 1.0:
+        raise FitError(
+            f"{label}: no model in the allowed class fits (best: {chosen.nz} zeros / {chosen.np_} "
+            f"poles, median |log(H_model/H_data)| {med_log:.3g}, chi2/dof {chosen.chi2_dof:.3g})"
+        )
+    if not reached:
+        warnings.warn(
+            f"{label}: fit did not reach the noise floor: chi2/dof = {chosen.chi2_dof:.3g} "
+            f"({wts.kind} weights, {chosen.nz} zeros / {chosen.np_} poles, residual whiteness "
+            f"z = {chosen.white_z:.2f}, rms |dH/H| = {rms:.3g})",
+            FitQualityWarning,
+            stacklevel=3,
+        )
+    stats = FitStats(
+        n_points=resp.n_points,
+        n_params=chosen.n_params,
+        chi2=chosen.chi2,
+        dof=chosen.dof,
+        chi2_dof=chosen.chi2_dof,
+        weights=wts.kind,
+        absolute=wts.absolute,
+        reached_noise_floor=reached,
+        whiteness_z=chosen.white_z,
+        rms_rel_error=rms,
+        max_rel_error=mx,
+        orders_tried=tuple(
+            {"nz": c.nz, "np": c.np_, "chi2_dof": round(float(c.chi2_dof), 6),
+             "whiteness_z": round(float(c.white_z), 3), "bic": round(float(c.bic()), 3),
+             "passes": bool(c.passes)}
+            for c in cands
+        ),
+        f_hz=resp.f_hz.copy(),
+        residual=r,
+        sigma=prob.sigma.copy(),
+    )
+    return PlantModel(
+        zeros=zeros,
+        poles=poles,
+        gain=res.k * gain_scale,
+        delay_s=res.tau / w0,
+        band_hz=resp.band_hz,
+        stats=stats,
+        zeros_sigma=zs,
+        poles_sigma=ps,
+        gain_sigma=ksig * gain_scale,
+        delay_sigma_s=None if tsig is None else tsig / w0,
+        covariance=cov,
+        param_names=tuple(res.structure.names()),
+        provenance=provenance_record(resp.source, settings, seed),
+        name=resp.name,
+    )

@@ -1,0 +1,1 @@
+def fit_coupling_matrix(*a, **k): raise NotImplementedError

@@ -1,0 +1,252 @@
+"""Weighted nonlinear least squares on the output error of a zpk + delay model.
+
+The residual is ``log(H_model / H_data) / sigma`` split into its real part (log-magnitude error)
+and imaginary part (phase error, wrapped into (-pi, pi]), so decades of dynamic range count
+equally and no phase unwrapping of the data is needed.  Parameters (normalised units
+``s = 1j w / w0``):
+
+===================  =====================================  ==========================
+root kind            stable=True                            stable=False
+===================  =====================================  ==========================
+real pole            ``p = -exp(u)``                        ``p = u``
+complex pole pair    ``p = -exp(u) +- j exp(v)``            ``p = u +- j exp(v)``
+real zero            ``z = u`` (either half plane)
+complex zero pair    ``z = u +- j exp(v)``
+gain                 ``k = sign * exp(g)`` (sign fixed by the initial value)
+delay                ``tau_n = t`` (= tau * w0), bounded
+===================  =====================================  ==========================
+
+The Jacobian is analytic.  scipy ``least_squares`` (``trf``; ``x_scale='jac'``) does the search.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+
+from .vectfit import split_real_complex
+
+__all__ = ["Structure", "NlsResult", "refine", "log_residual"]
+
+#: Bound of exponent arguments (normalised units: roots within e^+-40 of the band centre).
+_EXP_LIM = 40.0
+
+
+@dataclass(frozen=True)
+class Structure:
+    """Root layout of the free part of a model (counts of real roots and complex pairs)."""
+
+    n_real_zeros: int
+    n_pair_zeros: int
+    n_real_poles: int
+    n_pair_poles: int
+    fit_delay: bool
+    stable: bool
+
+    @property
+    def n_params(self) -> int:
+        """Number of real parameters (gain and delay included)."""
+        return (
+            self.n_real_zeros
+            + 2 * self.n_pair_zeros
+            + self.n_real_poles
+            + 2 * self.n_pair_poles
+            + 1
+            + int(self.fit_delay)
+        )
+
+    def names(self) -> list[str]:
+        """Parameter names in vector order."""
+        out = [f"zero_real[{i}]" for i in range(self.n_real_zeros)]
+        for i in range(self.n_pair_zeros):
+            out += [f"zero_pair[{i}].re", f"zero_pair[{i}].log_im"]
+        pr = "log_neg_re" if self.stable else "re"
+        out += [f"pole_real[{i}].{pr}" for i in range(self.n_real_poles)]
+        for i in range(self.n_pair_poles):
+            out += [f"pole_pair[{i}].{pr}", f"pole_pair[{i}].log_im"]
+        out.append("log_abs_gain")
+        if self.fit_delay:
+            out.append("delay_normalised")
+        return out
+
+
+@dataclass
+class NlsResult:
+    """Outcome of :func:`refine` (normalised units)."""
+
+    zeros: NDArray[np.complex128]
+    poles: NDArray[np.complex128]
+    k: float
+    tau: float
+    x: NDArray[np.float64]
+    jac: NDArray[np.float64]
+    residual: NDArray[np.float64]
+    chi2: float
+    structure: Structure
+    success: bool
+    nfev: int
+
+
+def _pack(zeros, poles, k, tau, st: Structure) -> NDArray:
+    rz, cz = split_real_complex(zeros)
+    rp, cp = split_real_complex(poles)
+    x: list[float] = list(rz)
+    for z in cz:
+        x += [z.real, np.log(z.imag)]
+    for p in rp:
+        x.append(np.log(max(-p, 1e-12)) if st.stable else p)
+    for p in cp:
+        x += [np.log(max(-p.real, 1e-12)) if st.stable else p.real, np.log(p.imag)]
+    x.append(np.log(abs(k)))
+    if st.fit_delay:
+        x.append(tau)
+    return np.array(x, dtype=float)
+
+
+def _exp(a):
+    return np.exp(np.clip(a, -_EXP_LIM, _EXP_LIM))
+
+
+def _unpack(x: NDArray, st: Structure):
+    i = 0
+    zr = x[i : i + st.n_real_zeros].astype(complex)
+    i += st.n_real_zeros
+    zc = x[i : i + 2 * st.n_pair_zeros : 2] + 1j * _exp(x[i + 1 : i + 2 * st.n_pair_zeros : 2])
+    i += 2 * st.n_pair_zeros
+    a = x[i : i + st.n_real_poles]
+    pr = (-_exp(a) if st.stable else a).astype(complex)
+    i += st.n_real_poles
+    a = x[i : i + 2 * st.n_pair_poles : 2]
+    b = x[i + 1 : i + 2 * st.n_pair_poles : 2]
+    pc = (-_exp(a) if st.stable else a) + 1j * _exp(b)
+    i += 2 * st.n_pair_poles
+    g = x[i]
+    tau = x[i + 1] if st.fit_delay else None
+    return zr, zc, pr, pc, g, tau
+
+
+def _roots(zr, zc, pr, pc):
+    zeros = np.concatenate([zr, np.ravel(np.column_stack([zc, np.conj(zc)])) if zc.size else zc])
+    poles = np.concatenate([pr, np.ravel(np.column_stack([pc, np.conj(pc)])) if pc.size else pc])
+    return zeros, poles
+
+
+def log_residual(s: NDArray, log_h: NDArray, zeros, poles, k: float, tau: float) -> NDArray:
+    """Complex ``log(H_model) - log(H_data)`` with the imaginary part wrapped into (-pi, pi]."""
+    L = np.full(s.shape, np.log(complex(k)), dtype=complex) - s * tau
+    for z in zeros:
+        L += np.log(s - z)
+    for p in poles:
+        L -= np.log(s - p)
+    r = L - log_h
+    return r.real + 1j * (np.angle(np.exp(1j * r.imag)))
+
+
+def refine(
+    s: NDArray,
+    h: NDArray,
+    sigma: NDArray,
+    zeros: NDArray,
+    poles: NDArray,
+    k: float,
+    *,
+    tau: float = 0.0,
+    tau_bounds: tuple[float, float] | None = None,
+    stable: bool = True,
+    max_nfev: int = 200,
+) -> NlsResult:
+    """Refine a zpk + delay model by weighted output-error NLS.
+
+    Parameters
+    ----------
+    s, h : ndarray
+        Normalised complex frequencies and data.
+    sigma : ndarray
+        Per-point 1-sigma of each of log|h| and arg h (relative error).
+    zeros, poles, k : initial model (normalised units); conjugate pairs complete.
+    tau : float
+        Initial (or fixed) normalised delay ``tau * w0``.
+    tau_bounds : (lo, hi) or None
+        Bounds of the normalised delay; ``None`` keeps ``tau`` fixed.
+    stable : bool
+        Keep every free pole in the open left half-plane.
+    """
+    rz, cz = split_real_complex(zeros)
+    rp, cp = split_real_complex(poles)
+    if stable:
+        rp = np.minimum(rp, -1e-9)
+        cp = np.where(cp.real >= 0, -np.abs(cp.real) - 1e-9 * np.abs(cp), cp.real) + 1j * cp.imag
+    st = Structure(rz.size, cz.size, rp.size, cp.size, tau_bounds is not None, stable)
+    zeros0, poles0 = _roots(rz.astype(complex), cz, rp.astype(complex), cp)
+    sign = 1.0 if k >= 0 else -1.0
+    log_h = np.log(h)
+    inv_sig = 1.0 / np.asarray(sigma, dtype=float)
+
+    def model(x):
+        zr, zc, pr, pc, g, t = _unpack(x, st)
+        return zr, zc, pr, pc, g, (tau if t is None else t)
+
+    def fun(x):
+        zr, zc, pr, pc, g, t = model(x)
+        ze, po = _roots(zr, zc, pr, pc)
+        r = log_residual(s, log_h, ze, po, sign * _exp(g), t) * inv_sig
+        return np.concatenate([r.real, r.imag])
+
+    def jac(x):
+        zr, zc, pr, pc, g, t = model(x)
+        cols = []
+        for z in zr:
+            cols.append(-1.0 / (s - z))
+        for z in zc:
+            u, v = 1.0 / (s - z), 1.0 / (s - np.conj(z))
+            cols.append(-(u + v))
+            cols.append(-(1j * u - 1j * v) * z.imag)
+        for p in pr:
+            cols.append((p.real if st.stable else 1.0) / (s - p))
+        for p in pc:
+            u, v = 1.0 / (s - p), 1.0 / (s - np.conj(p))
+            cols.append((u + v) * (p.real if st.stable else 1.0))
+            cols.append((1j * u - 1j * v) * p.imag)
+        cols.append(np.ones_like(s))
+        if st.fit_delay:
+            cols.append(-s)
+        J = np.column_stack(cols) * inv_sig[:, None]
+        return np.concatenate([J.real, J.imag], axis=0)
+
+    x0 = _pack(zeros0, poles0, k, tau, st)
+    lo = np.full(x0.size, -np.inf)
+    hi = np.full(x0.size, np.inf)
+    if st.fit_delay:
+        lo[-1], hi[-1] = tau_bounds
+        x0[-1] = float(np.clip(x0[-1], lo[-1], hi[-1]))
+    # Levenberg-Marquardt (MINPACK) first; the bounded trust-region solver only when the
+    # unconstrained optimum leaves the delay bounds.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        sol = _solve(fun, jac, x0, lo, hi, st.fit_delay, max_nfev)
+    zr, zc, pr, pc, g, t = model(sol.x)
+    ze, po = _roots(zr, zc, pr, pc)
+    return NlsResult(
+        zeros=ze,
+        poles=po,
+        k=float(sign * _exp(g)),
+        tau=float(t),
+        x=sol.x,
+        jac=sol.jac,
+        residual=sol.fun,
+        chi2=float(sol.fun @ sol.fun),
+        structure=st,
+        success=bool(sol.success),
+        nfev=int(sol.nfev),
+    )
+
+
+def _solve(fun, jac, x0, lo, hi, bounded_delay: bool, max_nfev: int):
+    sol = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", max_nfev=max_nfev,
+                        xtol=1e-9, ftol=1e-9, gtol=1e-9)
+    if bounded_delay and not lo[-1] <= sol.x[-1] <= hi[-1]:
+        sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
+                            max_nfev=max_nfev, xtol=1e-9, ftol=1e-9, gtol=1e-9)
+    return sol

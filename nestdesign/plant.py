@@ -1,0 +1,537 @@
+"""Fitted plant models and coupling matrices: dataclasses with YAML round trips.
+
+``plants/NAME.yaml`` files (``schema: nestdesign-plant``, ``schema_version: 1``) store each
+real root and each conjugate pair once, readably (``f_hz`` and ``q``) and exactly
+(``re_rad_s``, ``im_rad_s``), with the fit's 1-sigma where known.  A hand-written file may give
+only ``f_hz`` and ``q`` (q = 0.5 a real LHP root, q = -0.5 a real RHP root, q < 0 an RHP pair,
+f_hz = 0 a root at s = 0).  Spec files load them with ``load_plant(path).response(f_hz)``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+from numpy.typing import ArrayLike, NDArray
+
+from ._version import __version__
+from .atomic import atomic_write_text
+from .errors import SpecError
+from .units import TWO_PI
+from .zpk import Zpk, format_roots_hz, pair_conjugates, root_to_hz_q, zpk_response
+
+__all__ = [
+    "FitStats",
+    "PlantModel",
+    "load_plant",
+    "CouplingMatrix",
+    "load_coupling_matrix",
+    "PLANT_SCHEMA",
+    "MATRIX_SCHEMA",
+]
+
+PLANT_SCHEMA = "nestdesign-plant"
+MATRIX_SCHEMA = "nestdesign-matrix"
+SCHEMA_VERSION = 1
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+
+
+@dataclass(frozen=True)
+class FitStats:
+    """Quality figures of a fit.
+
+    ``chi2_dof`` is chi-square per degree of freedom with the ``weights`` sigma: meaningful as a
+    noise-floor test when ``absolute`` (quality figures of the file) or ``weights == 'estimated'``
+    (noise floor estimated from the data).  ``rms_rel_error`` / ``max_rel_error`` are of
+    ``|H_model / H_data - 1|`` over the band.  Arrays (``residual`` = complex
+    ``log(H_model/H_data)``, ``sigma``) are kept in memory for plots, not written to YAML.
+    """
+
+    n_points: int
+    n_params: int
+    chi2: float
+    dof: int
+    chi2_dof: float
+    weights: str
+    absolute: bool
+    reached_noise_floor: bool
+    whiteness_z: float
+    rms_rel_error: float
+    max_rel_error: float
+    orders_tried: tuple[dict, ...] = ()
+    f_hz: NDArray | None = field(default=None, repr=False)
+    residual: NDArray | None = field(default=None, repr=False)
+    sigma: NDArray | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Scalar figures as a plain dict."""
+        return {
+            "n_points": self.n_points,
+            "n_params": self.n_params,
+            "chi2": float(self.chi2),
+            "dof": self.dof,
+            "chi2_dof": float(self.chi2_dof),
+            "weights": self.weights,
+            "absolute_weights": self.absolute,
+            "reached_noise_floor": self.reached_noise_floor,
+            "whiteness_z": float(self.whiteness_z),
+            "rms_rel_error": float(self.rms_rel_error),
+            "max_rel_error": float(self.max_rel_error),
+            "orders_tried": [dict(d) for d in self.orders_tried],
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "FitStats":
+        """Inverse of :meth:`to_dict`."""
+        return cls(
+            n_points=int(d["n_points"]),
+            n_params=int(d["n_params"]),
+            chi2=float(d["chi2"]),
+            dof=int(d["dof"]),
+            chi2_dof=float(d["chi2_dof"]),
+            weights=str(d["weights"]),
+            absolute=bool(d["absolute_weights"]),
+            reached_noise_floor=bool(d["reached_noise_floor"]),
+            whiteness_z=float(d["whiteness_z"]),
+            rms_rel_error=float(d["rms_rel_error"]),
+            max_rel_error=float(d["max_rel_error"]),
+            orders_tried=tuple(dict(x) for x in d.get("orders_tried", [])),
+        )
+
+
+def _upper_and_real(roots: NDArray) -> list[int]:
+    return [i for i, r in enumerate(roots) if r.imag >= -1e-12 * max(1.0, abs(r))]
+
+
+def _roots_to_yaml(roots: NDArray, sigma: NDArray | None) -> list[dict]:
+    out = []
+    for i in _upper_and_real(roots):
+        r = roots[i]
+        f, q = root_to_hz_q(r)
+        d: dict[str, Any] = {"f_hz": float(f)}
+        if f > 0:
+            d["q"] = float(q)
+        d["re_rad_s"] = float(r.real)
+        d["im_rad_s"] = float(r.imag)
+        if abs(r.imag) > 1e-12 * max(1.0, abs(r)):
+            d["pair"] = True
+        if sigma is not None:
+            d["sigma_re_rad_s"] = float(sigma[i].real)
+            d["sigma_im_rad_s"] = float(sigma[i].imag)
+        out.append(d)
+    out.sort(key=lambda d: d["f_hz"])
+    return out
+
+
+_ROOT_KEYS = {"f_hz", "q", "re_rad_s", "im_rad_s", "pair", "sigma_re_rad_s", "sigma_im_rad_s"}
+
+
+def _roots_from_yaml(items: Any, where: str) -> tuple[NDArray, NDArray | None]:
+    if items is None:
+        items = []
+    if not isinstance(items, list):
+        raise SpecError(f"{where}: expected a list of roots, got {type(items).__name__}")
+    roots: list[complex] = []
+    sig: list[complex] = []
+    have_sigma = True
+    for n, d in enumerate(items):
+        w = f"{where}[{n}]"
+        if not isinstance(d, dict):
+            raise SpecError(f"{w}: expected a mapping with f_hz/q or re_rad_s/im_rad_s")
+        bad = set(d) - _ROOT_KEYS
+        if bad:
+            raise SpecError(f"{w}: unknown key(s) {sorted(bad)}; allowed {sorted(_ROOT_KEYS)}")
+        try:
+            if "re_rad_s" in d:
+                r = complex(float(d["re_rad_s"]), float(d.get("im_rad_s", 0.0)))
+            elif "f_hz" in d:
+                wn = TWO_PI * float(d["f_hz"])
+                q = float(d.get("q", 0.5))
+                if wn == 0:
+                    r = 0j
+                elif abs(q) == 0.5:
+                    r = complex(-wn if q > 0 else wn, 0.0)
+                elif abs(q) < 0.5:
+                    raise SpecError(f"{w}.q: |q| must be >= 0.5 (0.5 = real root), got {q}")
+                else:
+                    re = -wn / (2 * q)
+                    r = complex(re, np.sqrt(wn**2 - re**2))
+            else:
+                raise SpecError(f"{w}: needs f_hz (and q) or re_rad_s/im_rad_s")
+        except (TypeError, ValueError) as exc:
+            raise SpecError(f"{w}: non-numeric value ({exc})") from None
+        s = complex(float(d.get("sigma_re_rad_s", np.nan)), float(d.get("sigma_im_rad_s", np.nan)))
+        have_sigma &= "sigma_re_rad_s" in d
+        is_pair = abs(r.imag) > 1e-12 * max(1.0, abs(r))
+        roots.append(r)
+        sig.append(s)
+        if is_pair:
+            roots.append(np.conj(r))
+            sig.append(s)
+    arr = np.array(roots, dtype=complex)
+    return arr, (np.array(sig, dtype=complex) if have_sigma and roots else None)
+
+
+@dataclass(frozen=True, eq=False)
+class PlantModel:
+    """A continuous plant ``gain * prod(s - z) / prod(s - p) * exp(-s delay_s)``, roots in rad/s.
+
+    Attributes
+    ----------
+    zeros, poles : ndarray of complex
+        Roots in rad/s (conjugate pairs complete).
+    gain : float
+        Gain of the ``k * prod(s - z) / prod(s - p)`` form.
+    delay_s : float
+        Pure delay in seconds.
+    band_hz : (float, float) or None
+        Frequency band the model was fitted on.
+    stats : FitStats or None
+        Fit quality figures.
+    zeros_sigma, poles_sigma : ndarray of complex or None
+        1-sigma of the real and imaginary parts (``sigma_re + 1j*sigma_im``) of each root, rad/s.
+    gain_sigma, delay_sigma_s : float or None
+        1-sigma of gain and delay.
+    covariance : ndarray or None
+        Covariance of the internal fit parameters (names in ``param_names``, normalised units).
+    provenance : dict
+        Source file and sha256, settings, seed, tool version and date.
+    name : str
+        Short label.
+    """
+
+    zeros: NDArray[np.complex128]
+    poles: NDArray[np.complex128]
+    gain: float
+    delay_s: float = 0.0
+    band_hz: tuple[float, float] | None = None
+    stats: FitStats | None = None
+    zeros_sigma: NDArray | None = None
+    poles_sigma: NDArray | None = None
+    gain_sigma: float | None = None
+    delay_sigma_s: float | None = None
+    covariance: NDArray | None = field(default=None, repr=False)
+    param_names: tuple[str, ...] = ()
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        z = np.atleast_1d(np.asarray(self.zeros, dtype=complex))
+        p = np.atleast_1d(np.asarray(self.poles, dtype=complex))
+        for label, arr in (("zeros", z), ("poles", p)):
+            if not np.all(np.isfinite(arr)):
+                raise SpecError(f"PlantModel.{label}: non-finite root in {arr}")
+            try:
+                pair_conjugates(arr, tol=1e-9)
+            except ValueError as exc:
+                raise SpecError(f"PlantModel.{label}: {exc}") from None
+        if not np.isfinite(self.gain) or not np.isfinite(self.delay_s) or self.delay_s < 0:
+            raise SpecError(
+                f"PlantModel: gain must be finite and delay_s >= 0, got {self.gain}, {self.delay_s}"
+            )
+        object.__setattr__(self, "zeros", z)
+        object.__setattr__(self, "poles", p)
+        object.__setattr__(self, "gain", float(self.gain))
+        object.__setattr__(self, "delay_s", float(self.delay_s))
+        object.__setattr__(self, "provenance", dict(self.provenance))
+
+    # ----------------------------------------------------------------- evaluation
+    def response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
+        """Complex response at ``f_hz`` (Hz), delay included."""
+        return zpk_response(self.zeros, self.poles, self.gain, f_hz, self.delay_s)
+
+    def to_zpk(self) -> Zpk:
+        """The model as a :class:`nestdesign.zpk.Zpk` (delay kept)."""
+        return Zpk(self.zeros, self.poles, self.gain, self.delay_s)
+
+    def to_control(self, pade_order: int | None = None):
+        """python-control TransferFunction; the delay is dropped (see ``delay_s``) unless
+        ``pade_order`` asks for a Padé approximant of that order."""
+        return self.to_zpk().to_control(pade_order=pade_order)
+
+    @property
+    def is_stable(self) -> bool:
+        """No pole in the closed right half-plane except poles exactly at s = 0."""
+        return bool(np.all((self.poles.real < 0) | (self.poles == 0)))
+
+    @property
+    def is_minimum_phase(self) -> bool:
+        """No zero in the open right half-plane."""
+        return bool(np.all(self.zeros.real <= 0))
+
+    # ----------------------------------------------------------------- text
+    def __str__(self) -> str:
+        lines = [f"PlantModel {self.name or ''}".rstrip()]
+        lines.append(f"  gain    k = {self.gain:.6g}" + (f" +- {self.gain_sigma:.2g}" if self.gain_sigma else ""))
+        d = f"  delay   {self.delay_s * 1e6:.4g} us"
+        if self.delay_sigma_s:
+            d += f" +- {self.delay_sigma_s * 1e6:.2g} us"
+        lines.append(d)
+        for label, roots in (("zeros", self.zeros), ("poles", self.poles)):
+            items = format_roots_hz(roots)
+            lines.append(f"  {label:<7} " + ("; ".join(items) if items else "none"))
+        if self.band_hz:
+            lines.append(f"  band    {self.band_hz[0]:.6g} - {self.band_hz[1]:.6g} Hz")
+        if self.stats:
+            s = self.stats
+            lines.append(
+                f"  fit     chi2/dof = {s.chi2_dof:.3g} ({s.weights} weights), "
+                f"rms |dH/H| = {s.rms_rel_error:.3g}, max = {s.max_rel_error:.3g}, "
+                f"noise floor {'reached' if s.reached_noise_floor else 'NOT reached'}"
+            )
+        return "\n".join(lines)
+
+    # ----------------------------------------------------------------- YAML
+    def to_dict(self) -> dict[str, Any]:
+        """The YAML document as a plain dict."""
+        d: dict[str, Any] = {
+            "schema": PLANT_SCHEMA,
+            "schema_version": SCHEMA_VERSION,
+            "name": self.name,
+            "gain": self.gain,
+            "delay_s": self.delay_s,
+        }
+        if self.gain_sigma is not None:
+            d["gain_sigma"] = float(self.gain_sigma)
+        if self.delay_sigma_s is not None:
+            d["delay_sigma_s"] = float(self.delay_sigma_s)
+        d["zeros"] = _roots_to_yaml(self.zeros, self.zeros_sigma)
+        d["poles"] = _roots_to_yaml(self.poles, self.poles_sigma)
+        if self.band_hz is not None:
+            d["band_hz"] = [float(self.band_hz[0]), float(self.band_hz[1])]
+        if self.stats is not None:
+            d["stats"] = self.stats.to_dict()
+        d["provenance"] = _plain(dict(self.provenance))
+        return d
+
+    def save(self, path: str | Path) -> Path:
+        """Write the YAML file atomically; returns the path."""
+        text = yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None, width=100)
+        return atomic_write_text(Path(path), "# nestdesign fitted plant model\n" + text)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "<plant>") -> "PlantModel":
+        """Validate and build from a parsed YAML document."""
+        if not isinstance(d, Mapping):
+            raise SpecError(f"{where}: expected a mapping at top level")
+        allowed = {
+            "schema", "schema_version", "name", "gain", "delay_s", "gain_sigma", "delay_sigma_s",
+            "zeros", "poles", "band_hz", "stats", "provenance",
+        }
+        bad = set(d) - allowed
+        if bad:
+            raise SpecError(f"{where}: unknown key(s) {sorted(bad)}")
+        if d.get("schema") != PLANT_SCHEMA:
+            raise SpecError(f"{where}: schema: expected {PLANT_SCHEMA!r}, got {d.get('schema')!r}")
+        if d.get("schema_version") != SCHEMA_VERSION:
+            raise SpecError(
+                f"{where}: schema_version: expected {SCHEMA_VERSION}, got {d.get('schema_version')!r}"
+            )
+        if "gain" not in d:
+            raise SpecError(f"{where}: gain: missing")
+        zeros, zs = _roots_from_yaml(d.get("zeros"), f"{where}: zeros")
+        poles, ps = _roots_from_yaml(d.get("poles"), f"{where}: poles")
+        band = d.get("band_hz")
+        try:
+            return cls(
+                zeros=zeros,
+                poles=poles,
+                gain=float(d["gain"]),
+                delay_s=float(d.get("delay_s", 0.0)),
+                band_hz=None if band is None else (float(band[0]), float(band[1])),
+                stats=None if d.get("stats") is None else FitStats.from_dict(d["stats"]),
+                zeros_sigma=zs,
+                poles_sigma=ps,
+                gain_sigma=None if d.get("gain_sigma") is None else float(d["gain_sigma"]),
+                delay_sigma_s=None if d.get("delay_sigma_s") is None else float(d["delay_sigma_s"]),
+                provenance=d.get("provenance") or {},
+                name=str(d.get("name") or ""),
+            )
+        except (TypeError, ValueError, KeyError) as exc:
+            raise SpecError(f"{where}: invalid value ({exc})") from None
+
+
+def _read_yaml(path: str | Path) -> Any:
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise SpecError(f"{path}: not valid YAML ({exc})") from None
+
+
+def load_plant(path: str | Path) -> PlantModel:
+    """Read a ``nestdesign-plant`` YAML file.
+
+    Raises
+    ------
+    SpecError
+        If the file is not a valid plant file (message names the file and key).
+    """
+    return PlantModel.from_dict(_read_yaml(path), where=str(path))
+
+
+def _plain(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, complex):
+        return [obj.real, obj.imag]
+    return obj
+
+
+# ====================================================================== coupling matrices
+@dataclass(frozen=True, eq=False)
+class CouplingMatrix:
+    """A frequency-flat 2x2 coupling matrix ``y = M x`` with its decomposition.
+
+    Attributes
+    ----------
+    matrix, sigma : ndarray (2, 2)
+        Least-squares estimate (real) and 1-sigma of each element.
+    band_hz : (float, float)
+        Band the estimate was taken over.
+    rotation_deg : float
+        Rotation angle of the polar decomposition ``M = R(theta) S`` (S symmetric positive
+        definite; a reflection, det M < 0, is folded into ``R`` and flagged by ``reflection``).
+    gain : float
+        Mean gain sqrt(|det M|).
+    gain_mismatch : float
+        (s1 - s2) / (s1 + s2) of the singular values.
+    reflection : bool
+        det M < 0.
+    inverse : ndarray (2, 2)
+        The decoupling matrix ``M^-1``.
+    flatness : ndarray (2, 2)
+        Per element, the largest relative departure of the data from the flat estimate in band.
+    chi2_dof : float or None
+        Against the data's own uncertainties when available.
+    provenance : dict
+        Sources, settings, version, date.
+    """
+
+    matrix: NDArray[np.float64]
+    sigma: NDArray[np.float64]
+    band_hz: tuple[float, float]
+    rotation_deg: float
+    gain: float
+    gain_mismatch: float
+    reflection: bool
+    inverse: NDArray[np.float64]
+    flatness: NDArray[np.float64]
+    chi2_dof: float | None = None
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+    name: str = ""
+
+    def __str__(self) -> str:
+        m, s = self.matrix, self.sigma
+        rows = [
+            f"  [{m[i, 0]: .6g} +- {s[i, 0]:.2g}, {m[i, 1]: .6g} +- {s[i, 1]:.2g}]" for i in range(2)
+        ]
+        inv = self.inverse
+        return "\n".join(
+            [f"CouplingMatrix {self.name}".rstrip(), *rows,
+             f"  rotation {self.rotation_deg:.4g} deg{' (with reflection)' if self.reflection else ''}, "
+             f"gain {self.gain:.6g}, gain mismatch {self.gain_mismatch:.4g}",
+             f"  inverse [[{inv[0, 0]:.6g}, {inv[0, 1]:.6g}], [{inv[1, 0]:.6g}, {inv[1, 1]:.6g}]]",
+             f"  band {self.band_hz[0]:.6g} - {self.band_hz[1]:.6g} Hz, max departure from flat "
+             f"{np.max(self.flatness):.3g}"
+             + (f", chi2/dof {self.chi2_dof:.3g}" if self.chi2_dof is not None else "")]
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The YAML document as a plain dict."""
+        return _plain({
+            "schema": MATRIX_SCHEMA,
+            "schema_version": SCHEMA_VERSION,
+            "name": self.name,
+            "matrix": self.matrix,
+            "sigma": self.sigma,
+            "band_hz": list(self.band_hz),
+            "rotation_deg": self.rotation_deg,
+            "gain": self.gain,
+            "gain_mismatch": self.gain_mismatch,
+            "reflection": self.reflection,
+            "inverse": self.inverse,
+            "flatness": self.flatness,
+            "chi2_dof": self.chi2_dof,
+            "provenance": dict(self.provenance),
+        })
+
+    def save(self, path: str | Path) -> Path:
+        """Write the YAML file atomically."""
+        text = yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None, width=100)
+        return atomic_write_text(Path(path), "# nestdesign coupling matrix\n" + text)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "<matrix>") -> "CouplingMatrix":
+        """Validate and build from a parsed YAML document."""
+        if not isinstance(d, Mapping):
+            raise SpecError(f"{where}: expected a mapping at top level")
+        keys = set(cls.__dataclass_fields__) | {"schema", "schema_version"}
+        bad = set(d) - keys
+        if bad:
+            raise SpecError(f"{where}: unknown key(s) {sorted(bad)}")
+        if d.get("schema") != MATRIX_SCHEMA or d.get("schema_version") != SCHEMA_VERSION:
+            raise SpecError(
+                f"{where}: schema: expected {MATRIX_SCHEMA!r} version {SCHEMA_VERSION}, got "
+                f"{d.get('schema')!r} version {d.get('schema_version')!r}"
+            )
+
+        def mat(key: str) -> NDArray:
+            try:
+                a = np.asarray(d[key], dtype=float)
+            except KeyError:
+                raise SpecError(f"{where}: {key}: missing") from None
+            except (TypeError, ValueError):
+                raise SpecError(f"{where}: {key}: expected a 2x2 list of numbers") from None
+            if a.shape != (2, 2) or not np.all(np.isfinite(a)):
+                raise SpecError(f"{where}: {key}: expected a finite 2x2 matrix, got shape {a.shape}")
+            return a
+
+        try:
+            return cls(
+                matrix=mat("matrix"),
+                sigma=mat("sigma"),
+                band_hz=(float(d["band_hz"][0]), float(d["band_hz"][1])),
+                rotation_deg=float(d["rotation_deg"]),
+                gain=float(d["gain"]),
+                gain_mismatch=float(d["gain_mismatch"]),
+                reflection=bool(d["reflection"]),
+                inverse=mat("inverse"),
+                flatness=mat("flatness"),
+                chi2_dof=None if d.get("chi2_dof") is None else float(d["chi2_dof"]),
+                provenance=d.get("provenance") or {},
+                name=str(d.get("name") or ""),
+            )
+        except KeyError as exc:
+            raise SpecError(f"{where}: {exc.args[0]}: missing") from None
+
+
+def load_coupling_matrix(path: str | Path) -> CouplingMatrix:
+    """Read a ``nestdesign-matrix`` YAML file (raises :class:`SpecError` naming file and key)."""
+    return CouplingMatrix.from_dict(_read_yaml(path), where=str(path))
+
+
+def provenance_record(source: Any, settings: Mapping[str, Any], seed: int | None) -> dict[str, Any]:
+    """Provenance block shared by fitted outputs."""
+    rec: dict[str, Any] = {"tool": "nestdesign", "version": __version__, "date": _now()}
+    if source is not None:
+        rec["source"] = source.to_dict() if hasattr(source, "to_dict") else source
+    rec["settings"] = _plain(dict(settings))
+    if seed is not None:
+        rec["seed"] = int(seed)
+    return rec
