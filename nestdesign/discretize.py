@@ -42,6 +42,7 @@ __all__ = [
     "discretize",
     "sampled_loop_response",
     "hold_response",
+    "nyquist_grid",
     "LoopDiscretizationReport",
     "compare_loops",
 ]
@@ -299,6 +300,26 @@ def hold_response(f_hz: ArrayLike, fs_hz: float, hold: str = "zoh") -> NDArray[n
     return np.sinc(f / float(fs_hz)) * np.exp(-1j * x)
 
 
+def nyquist_grid(f_hz: ArrayLike, fs_hz: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """The part of ``f_hz`` in ``(0, fs/2]`` for sampled-loop margins, and the mask that selects it.
+
+    A point at Nyquist is moved to ``fs/2 (1 - 1e-6)``: a Tustin controller has zeros at
+    ``z = -1``, where the loop is exactly 0 (no phase), while margins need the curve's end.
+    Raises if the grid does not reach Nyquist within 0.1 % (needed for the discrete Nyquist test).
+    """
+    f = np.asarray(f_hz, dtype=float)
+    nyq = 0.5 * float(fs_hz)
+    keep = (f > 0) & (f <= nyq * (1 + 1e-9))
+    g = np.minimum(f[keep], nyq * (1 - 1e-6))
+    if g.size < 10 or g[-1] < nyq * (1 - 1e-3):
+        raise ExportError(
+            f"f_hz needs >= 10 points up to Nyquist fs/2 = {nyq} Hz (within 0.1 %) for the sampled loop"
+        )
+    if np.any(np.diff(g) <= 0):
+        raise ExportError("f_hz must be strictly increasing")
+    return g, keep
+
+
 def _plant_at(plant_h: Any, f: NDArray[np.float64]) -> NDArray[np.complex128]:
     if callable(plant_h):
         h = plant_h(f)
@@ -426,19 +447,14 @@ def compare_loops(
         plant = None
     else:
         plant = plant_h
-    nyq = f_all <= 0.5 * fs * (1 + 1e-9)
-    f = f_all[nyq]
-    if f.size < 10 or f[-1] < 0.5 * fs * (1 - 1e-3):
-        raise ExportError(
-            f"compare_loops: f_hz needs >= 10 points up to Nyquist fs/2 = {0.5 * fs} Hz (within 0.1 %)"
-        )
+    f, nyq = nyquist_grid(f_all, fs)
     tau = computation_delay_samples / fs if reference_delay_s is None else float(reference_delay_s)
 
     def lc(x: NDArray) -> NDArray:
         return continuous.response(x) * np.exp(-1j * TWO_PI * x * tau) * _plant_at(plant, x)
 
     def ld(x: NDArray) -> NDArray:
-        x = np.minimum(x, 0.5 * fs)
+        x = np.minimum(x, 0.5 * fs * (1 - 1e-6))
         return sampled_loop_response(controller, _plant_at(plant, x), x,
                                      computation_delay_samples=computation_delay_samples, hold=hold)
 
@@ -448,7 +464,7 @@ def compare_loops(
                              discrete_fs_hz=fs)
     else:  # samples on f_hz only: grid analysis, no refinement
         Lc = continuous.response(f_all) * np.exp(-1j * TWO_PI * f_all * tau) * samples
-        Ld = sampled_loop_response(controller, samples[nyq], np.minimum(f, 0.5 * fs),
+        Ld = sampled_loop_response(controller, samples[nyq], f,
                                    computation_delay_samples=computation_delay_samples, hold=hold)
         mc = compute_margins(f_all, Lc, ugf_hint_hz=ugf_hint_hz, integrators="auto")
         md = compute_margins(f, Ld, ugf_hint_hz=ugf_hint_hz, integrators="auto", discrete_fs_hz=fs)
