@@ -55,12 +55,12 @@ def check_grid(f_hz: ArrayLike, name: str = "f_hz") -> NDArray[np.float64]:
     bad = np.flatnonzero(~np.isfinite(f) | (f <= 0))
     if bad.size:
         i = int(bad[0])
-        raise AnalysisError(f"{name}[{i}] = {f[i]!r}: frequencies must be finite and > 0 Hz")
+        raise AnalysisError(f"{name}[{i}] = {float(f[i])!r}: frequencies must be finite and > 0 Hz")
     step = np.flatnonzero(np.diff(f) <= 0)
     if step.size:
         i = int(step[0])
         raise AnalysisError(
-            f"{name}[{i + 1}] = {f[i + 1]!r} <= {name}[{i}] = {f[i]!r}: frequencies must be strictly increasing"
+            f"{name}[{i + 1}] = {float(f[i + 1])!r} <= {name}[{i}] = {float(f[i])!r}: frequencies must be strictly increasing"
         )
     return f
 
@@ -252,12 +252,15 @@ def refine_extrema(
     *,
     kind: str = "min",
     xatol: float = 1e-12,
+    max_candidates: int = 24,
 ) -> tuple[float, float]:
     """Global minimum (or maximum) of a real function of frequency, refined around grid extrema.
 
-    Every interior local extremum of ``values`` on the grid (and an extremum at either end) is a
-    candidate; with ``func`` each candidate is polished by bounded scalar minimisation on ``ln f``
-    between its grid neighbours; the best one is returned.
+    The ``max_candidates`` best strict interior local extrema of ``values`` on the grid and the
+    global grid extremum (possibly at an end) are candidates; with ``func`` each candidate is
+    polished by bounded scalar minimisation on ``ln f`` between its grid neighbours; the best one
+    is returned.  Densify the grid first (:func:`densify`) so that a sharp extremum between grid
+    points shows as a grid extremum.
 
     Returns
     -------
@@ -274,7 +277,8 @@ def refine_extrema(
         return best_f, sgn * best_v
     u = np.log(f)
     n = f.size
-    interior = np.flatnonzero((v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:])) + 1
+    interior = np.flatnonzero((v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])) + 1
+    interior = interior[np.argsort(v[interior])][:max_candidates]
     cand = set(int(i) for i in interior)
     cand.add(i_best)
     for i in sorted(cand):

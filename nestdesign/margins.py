@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import AnalysisError, MarginWarning
 from .grid import ResponseFunc, check_grid, densify, refine_crossings, refine_extrema
 from .units import TWO_PI, mag_to_db, rad_to_deg, wrap_deg
-from .zpk import Zpk
+from .zpk import Zpk, pair_conjugates
 
 __all__ = [
     "Margins",
@@ -374,7 +374,11 @@ def closed_loop_poles(
         raise AnalysisError(f"closed loop is ill-posed: 1 + L(inf) = {1 + D:.3g}")
     Acl = A - (B @ C) / (1.0 + D)
     ev = np.linalg.eigvals(Acl)
-    return ev[np.argsort(-ev.real)], order
+    try:
+        ev = pair_conjugates(ev, tol=1e-8)
+    except ValueError:  # pragma: no cover - a pair split beyond 1e-6: report raw eigenvalues
+        pass
+    return ev[np.lexsort((ev.imag, -ev.real))], order
 
 
 def _interp_L(f: NDArray[np.float64], h: NDArray[np.complex128], fq: float) -> complex:
@@ -393,7 +397,7 @@ def _validate(f_hz, L, discrete_fs_hz, integrators, open_loop_rhp_poles):
     bad = np.flatnonzero(~np.isfinite(h) | (h == 0))
     if bad.size:
         i = int(bad[0])
-        raise AnalysisError(f"L[{i}] = {h[i]!r} at {f[i]:.6g} Hz: expected a finite, non-zero response")
+        raise AnalysisError(f"L[{i}] = {complex(h[i])!r} at {f[i]:.6g} Hz: expected a finite, non-zero response")
     if discrete_fs_hz is not None:
         fs = float(discrete_fs_hz)
         if not (math.isfinite(fs) and fs > 0):
@@ -411,6 +415,16 @@ def _validate(f_hz, L, discrete_fs_hz, integrators, open_loop_rhp_poles):
     if integrators != "auto" and not (isinstance(integrators, (int, np.integer)) and integrators >= 0):
         raise AnalysisError(f"integrators = {integrators!r}: expected an integer >= 0 or 'auto'")
     return f, h
+
+
+def _at_nyquist(L_func: ResponseFunc | None, nyq: float, L_end: complex) -> complex:
+    """L at exactly Nyquist from the model when it is finite there, else the last grid value."""
+    if L_func is not None:
+        with np.errstate(all="ignore"):
+            v = complex(np.ravel(np.asarray(L_func(np.array([nyq])), dtype=complex))[0])
+        if np.isfinite(v) and v != 0:
+            return v
+    return complex(L_end)
 
 
 def _direction(f: NDArray[np.float64], v: NDArray[np.float64], fc: float) -> int:
@@ -501,7 +515,7 @@ def compute_margins(
     f_span = (float(f[0]), float(f[-1]))
 
     def L1(fq: float) -> complex:
-        return complex(np.asarray(L_func(np.array([fq])), dtype=complex)[0])
+        return complex(np.ravel(np.asarray(L_func(np.array([fq])), dtype=complex))[0])
 
     if L_func is not None:
         fw, hw = densify(L_func, f, h)
@@ -521,8 +535,14 @@ def compute_margins(
 
     # phase crossovers
     sfun = (lambda fq: (lambda x: x.imag / abs(x))(L1(fq))) if L_func is not None else None
-    fpcs = refine_crossings(sfun, fw, hw.imag / np.abs(hw), accept=lambda fq: eval_L(fq).real < 0)
-    gms = [float(-mag_to_db(abs(eval_L(fp)))) for fp in fpcs]
+    fpcs = list(refine_crossings(sfun, fw, hw.imag / np.abs(hw), accept=lambda fq: eval_L(fq).real < 0))
+    if discrete:
+        # the discrete contour crosses the real axis at Nyquist (L real there)
+        nyq = float(discrete_fs_hz) / 2.0
+        Ln = _at_nyquist(L_func, nyq, hw[-1])
+        if Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
+            fpcs.append(nyq)
+    gms = [float(-mag_to_db(abs(eval_L(fp) if fp < fw[-1] else _at_nyquist(L_func, fp, hw[-1])))) for fp in fpcs]
     gm = min(gms, key=abs) if gms else math.inf
 
     # extrema of |1+L|, |T| and |S - 1/2|
@@ -542,7 +562,7 @@ def compute_margins(
             f"|L| = {abs(hw[-1]):.3g} at the grid end {fw[-1]:.6g} Hz (> {END_GAIN_WARN}): the Nyquist count "
             "assumes |L| << 1 beyond the grid", MarginWarning, stacklevel=2,
         )
-    if n_int == 0 and abs(hw[0]) > 1 and abs(np.angle(hw[0])) > math.radians(60):
+    if n_int == 0 and abs(hw[0]) > 1 and detect_integrators(fw, hw) > 0:
         warnings.warn(
             f"L = {abs(hw[0]):.3g} at {math.degrees(np.angle(hw[0])):.1f} deg at the grid start {fw[0]:.6g} Hz "
             "looks like integrators or low-frequency poles: pass integrators=N or 'auto'",

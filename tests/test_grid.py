@@ -1,0 +1,153 @@
+"""Analysis grids and refinement helpers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nestdesign.errors import AnalysisError
+from nestdesign.grid import (
+    check_grid,
+    densify,
+    feature_frequencies,
+    loop_grid,
+    refine_crossings,
+    refine_extrema,
+)
+from nestdesign.zpk import Zpk
+
+TWO_PI = 2 * math.pi
+
+
+def test_loop_grid_log_spacing_and_exact_ends():
+    f = loop_grid(0.013, 770.0, points_per_decade=50)
+    assert f[0] == 0.013 and f[-1] == 770.0
+    assert np.all(np.diff(f) > 0)
+    decades = math.log10(770.0 / 0.013)
+    assert f.size == math.ceil(decades * 50) + 1
+    r = f[1:] / f[:-1]
+    assert np.allclose(r, r[0], rtol=1e-9)
+    assert r[0] <= 10 ** (1 / 50) + 1e-12
+
+
+def test_loop_grid_ends_exactly_at_nyquist():
+    fs = 2.384
+    f = loop_grid(1e-5, None, nyquist_hz=fs / 2)
+    assert f[-1] == fs / 2 and f[0] == 1e-5
+    f2 = loop_grid(1e-5, 0.5, nyquist_hz=fs / 2)  # a lower f_max still reaches Nyquist
+    assert f2[-1] == fs / 2
+    with pytest.raises(AnalysisError, match="exceeds nyquist"):
+        loop_grid(1e-5, 2.0, nyquist_hz=fs / 2)
+    with pytest.raises(AnalysisError, match="f_max_hz"):
+        loop_grid(1e-5, None)
+    with pytest.raises(AnalysisError, match="bounds"):
+        loop_grid(10.0, 1.0)
+    with pytest.raises(AnalysisError, match="points_per_decade"):
+        loop_grid(1.0, 10.0, points_per_decade=1)
+
+
+def test_loop_grid_feature_clusters():
+    f0, q = 1000.0, 500.0
+    base = loop_grid(1.0, 1e4)
+    f = loop_grid(1.0, 1e4, features_hz=[(f0, q), 50.0], refine=81)
+    assert np.all(np.diff(f) > 0)
+    hb = f0 / (2 * q)  # half-power half-bandwidth, 1 Hz
+    n_in = np.sum(np.abs(f - f0) <= hb)
+    assert np.sum(np.abs(base - f0) <= hb) <= 1
+    assert n_in >= 20
+    # the cluster spans +-10 half-bandwidths and is densest at the centre
+    inside = f[np.abs(f - f0) <= 10 * hb * (1 + 1e-9)]
+    assert inside.min() == pytest.approx(f0 - 10 * hb) and inside.max() == pytest.approx(f0 + 10 * hb)
+    gaps = np.diff(inside)
+    assert gaps[len(gaps) // 2] < gaps[0]
+    # a bare frequency gets a broad cluster (Q = 20), a low-Q one stays positive
+    assert np.sum(np.abs(f - 50.0) <= 50.0 / 40) >= 20
+    g = loop_grid(1.0, 1e4, features_hz=[(3.0, 0.5)])
+    assert g.min() == 1.0 and np.all(np.diff(g) > 0)
+    with pytest.raises(AnalysisError, match="features_hz"):
+        loop_grid(1.0, 10.0, features_hz=[(-1.0, 3.0)])
+    with pytest.raises(AnalysisError, match="features_hz"):
+        loop_grid(1.0, 10.0, features_hz=[(1.0, 2.0, 3.0)])
+
+
+def test_feature_frequencies_from_zpk():
+    w = TWO_PI * 10.0
+    q = 50.0
+    p = w * (-1 / (2 * q) + 1j * math.sqrt(1 - 1 / (4 * q * q)))
+    model = Zpk(zeros=[-TWO_PI * 3.0], poles=[p, np.conj(p), -1.0, 0.0], k=1.0)
+    feats = feature_frequencies(model)
+    assert len(feats) == 1
+    assert feats[0][0] == pytest.approx(10.0, rel=1e-12)
+    assert feats[0][1] == pytest.approx(q, rel=1e-12)
+
+
+def test_check_grid_messages():
+    with pytest.raises(AnalysisError, match=r"f_hz\[1\] = 0.0"):
+        check_grid([1.0, 0.0, 2.0])
+    with pytest.raises(AnalysisError, match="strictly increasing"):
+        check_grid([1.0, 2.0, 2.0])
+    with pytest.raises(AnalysisError, match="1-D"):
+        check_grid([[1.0, 2.0]])
+
+
+def test_refine_crossings_brent_and_interpolation():
+    f = np.geomspace(1.0, 100.0, 21)
+    target = 3.7
+
+    def g(x):
+        return math.log(x) - math.log(target)
+
+    v = np.log(f) - math.log(target)
+    got = refine_crossings(g, f, v)
+    assert got == pytest.approx([target], rel=1e-13)
+    # without func: linear in ln f is interpolated exactly
+    assert refine_crossings(None, f, v) == pytest.approx([target], rel=1e-12)
+    # a nonlinear function: Brent is exact, interpolation is not
+    h = lambda x: math.sin(3 * math.log(x))  # noqa: E731
+    vh = np.sin(3 * np.log(f))
+    roots = refine_crossings(h, f, vh)
+    ref = np.exp(np.arange(0, 5) * math.pi / 3)  # the first one is the grid start, an exact zero
+    assert roots == pytest.approx(ref, rel=1e-12)
+    assert np.max(np.abs(refine_crossings(None, f, vh) / ref - 1)) > 1e-6
+    # accept filter and exact zeros on the grid
+    assert refine_crossings(h, f, vh, accept=lambda x: x > 10) == pytest.approx(ref[ref > 10], rel=1e-12)
+    z = np.array([1.0, 0.0, -1.0])
+    assert refine_crossings(None, np.array([1.0, 2.0, 3.0]), z) == pytest.approx([2.0])
+
+
+def test_refine_extrema():
+    f = np.geomspace(1.0, 100.0, 30)
+    fmin = 2.5
+
+    def q(x):
+        return (math.log(x) - math.log(fmin)) ** 2 + 1.0
+
+    v = np.array([q(x) for x in f])
+    fx, vx = refine_extrema(q, f, v)
+    assert fx == pytest.approx(fmin, rel=1e-8) and vx == pytest.approx(1.0, abs=1e-14)
+    fg, vg = refine_extrema(None, f, v)  # grid only: the grid minimum, never below the truth
+    assert fg in f and vg > 1.0
+    fM, vM = refine_extrema(lambda x: -q(x), f, -v, kind="max")
+    assert fM == pytest.approx(fmin, rel=1e-8) and vM == pytest.approx(-1.0, abs=1e-14)
+    with pytest.raises(AnalysisError, match="kind"):
+        refine_extrema(None, f, v, kind="median")
+
+
+def test_densify_finds_sharp_resonance():
+    f0, q = 1234.5, 2000.0
+    w0 = TWO_PI * f0
+
+    def L(f):
+        s = 1j * TWO_PI * np.asarray(f, dtype=float)
+        return 0.5 * w0**2 / (s**2 + s * w0 / q + w0**2) * (100.0 / (s + 100.0))
+
+    f = loop_grid(1.0, 1e4, points_per_decade=100)
+    fd, hd = densify(L, f, L(f))
+    assert np.all(np.diff(fd) > 0) and fd.size > f.size
+    assert np.allclose(hd, L(fd))
+    dense = np.linspace(f0 - 5, f0 + 5, 200_001)
+    true = np.max(np.abs(L(dense)))
+    assert np.max(np.abs(hd)) == pytest.approx(true, rel=0.02)
+    assert np.max(np.abs(L(f))) < 0.5 * true  # the base grid alone misses the peak
