@@ -1,0 +1,140 @@
+"""Fuzzing the readers: corrupted variants of valid files either read as a valid response or raise
+MeasurementFormatError naming the file -- nothing else may escape, and the safety net inside
+read_raw must never be what catches it."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from nestdesign import FrequencyResponse, MeasurementFormatError, read_response
+from nestdesign.io import RawFile, read_raw
+
+from _fixtures import DATA, REALDATA
+
+# seeds: (name, bytes, in-memory siblings)
+_SEEDS: list[tuple[str, bytes, dict[str, bytes]]] = []
+for p in sorted(DATA.glob("srm_*.txt")) + sorted(DATA.glob("gen_*")):
+    _SEEDS.append((p.name, p.read_bytes(), {}))
+for stem in ("tf3", "tf5", "tfsent", "ag"):
+    dat, par = (DATA / f"{stem}.dat").read_bytes(), (DATA / f"{stem}.par").read_bytes()
+    _SEEDS.append((f"{stem}.dat", dat, {f"{stem}.par": par}))
+    _SEEDS.append((f"{stem}.par", par, {f"{stem}.dat": dat}))
+_real = REALDATA / "sr785"
+if _real.is_dir():  # read in memory only, never copied
+    for p in sorted(_real.glob("*.txt")) + sorted(_real.glob("*.dat")):
+        sib = {}
+        if p.suffix == ".dat" and p.with_suffix(".par").is_file():
+            sib = {p.with_suffix(".par").name: p.with_suffix(".par").read_bytes()}
+        _SEEDS.append((p.name, p.read_bytes(), sib))
+
+JUNK = [b"nan", b"NaN", b"inf", b"-inf", b"1e999", b"-1e400", b"abc", b"1.2.3", b"+", b"",
+        b"1e308", b"-2.5252232e+007", b"0", b"-0", b"\xfb", b"\x00", b"1,5", b"9" * 400]
+
+
+def _lines(b: bytes) -> list[bytes]:
+    return b.split(b"\n")
+
+
+@st.composite
+def mutated(draw):
+    name, data, sib = draw(st.sampled_from(_SEEDS))
+    target_sibling = bool(sib) and draw(st.booleans()) and draw(st.booleans())
+    key = next(iter(sib)) if target_sibling else None
+    buf = sib[key] if target_sibling else data
+    for _ in range(draw(st.integers(1, 3))):
+        op = draw(st.sampled_from(
+            ["truncate", "token", "shuffle", "duplicate", "delete", "columns", "noise", "flip", "empty", "huge"]))
+        lines = _lines(buf)
+        i = draw(st.integers(0, max(len(lines) - 1, 0)))
+        if op == "truncate":
+            buf = buf[: draw(st.integers(0, len(buf)))]
+        elif op == "token":
+            toks = lines[i].split(b" ")
+            j = draw(st.integers(0, max(len(toks) - 1, 0)))
+            toks[j] = draw(st.sampled_from(JUNK))
+            lines[i] = b" ".join(toks)
+            buf = b"\n".join(lines)
+        elif op == "shuffle":
+            perm = draw(st.permutations(range(len(lines))))
+            buf = b"\n".join(lines[k] for k in perm)
+        elif op == "duplicate":
+            lines.insert(i, lines[i])
+            buf = b"\n".join(lines)
+        elif op == "delete":
+            del lines[i]
+            buf = b"\n".join(lines)
+        elif op == "columns":
+            lines[i] = lines[i] + draw(st.sampled_from([b" 1.0", b",1.0", b"\t1"])) if draw(st.booleans()) \
+                else lines[i].rsplit(b" ", 1)[0]
+            buf = b"\n".join(lines)
+        elif op == "noise":
+            at = draw(st.integers(0, len(buf)))
+            buf = buf[:at] + draw(st.binary(min_size=1, max_size=64)) + buf[at:]
+        elif op == "flip":
+            if buf:
+                at = draw(st.integers(0, len(buf) - 1))
+                buf = buf[:at] + bytes([draw(st.integers(0, 255))]) + buf[at + 1:]
+        elif op == "empty":
+            buf = draw(st.sampled_from([b"", b"\n\n", b"   ", b"#\n"]))
+        elif op == "huge":
+            toks = lines[i].split()
+            if toks:
+                toks[-1] = draw(st.sampled_from([b"1e300", b"-1e300", b"1e38", b"1e-320", b"123456789e100"]))
+                lines[i] = b"    ".join(toks)
+                buf = b"\n".join(lines)
+    if target_sibling:
+        return name, data, {**sib, key: buf}
+    return name, buf, sib
+
+
+def _check(name: str, data: bytes, sib: dict[str, bytes]) -> None:
+    raw = RawFile(name, data, sib)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            r = read_raw(raw)
+        except MeasurementFormatError as exc:
+            msg = str(exc)
+            assert name in msg, msg
+            assert "internal reader error" not in msg, msg
+            return
+    assert isinstance(r, FrequencyResponse)
+    assert r.n_points >= 1 and np.all(np.diff(r.f_hz) > 0) and np.all(r.f_hz > 0)
+    assert np.all(np.isfinite(r.h))
+
+
+@settings(max_examples=2500, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(mutated())
+def test_corrupted_variants(case):
+    _check(*case)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(st.binary(max_size=2048), st.sampled_from(["x.txt", "x.dat", "x.par", "x.csv", "x_param.txt"]))
+def test_binary_noise(data, name):
+    _check(name, data, {})
+
+
+@pytest.mark.parametrize("seed", range(len(_SEEDS)))
+def test_seeds_themselves_read_or_refuse_cleanly(seed):
+    _check(*_SEEDS[seed])
+
+
+def test_on_disk_variants(tmp_path):
+    base = (DATA / "tf3.dat").read_bytes()
+    variants = [base[:37], base.replace(b"+", b"-", 5), base + b"\x00\x01", b"", base.replace(b"e+001", b"e+999")]
+    (tmp_path / "v.par").write_bytes((DATA / "tf3.par").read_bytes())
+    for k, v in enumerate(variants):
+        p = tmp_path / "v.dat"
+        p.write_bytes(v)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                read_response(p)
+        except MeasurementFormatError as exc:
+            assert str(p) in str(exc) and "internal reader error" not in str(exc)
