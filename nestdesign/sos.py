@@ -225,7 +225,7 @@ def zpk_to_sos(
     sos[:, :3] *= np.exp(log_rest / len(sos))
     sos[0, :3] *= np.sign(k)
     _shift_origin_zeros(sos, n_delay)
-    return sos
+    return sos + 0.0  # no negative zeros in exported text
 
 
 def _shift_origin_zeros(sos: NDArray[np.float64], n: int) -> None:

@@ -1,0 +1,73 @@
+"""``nestdesign export DESIGN.json``: discrete coefficients of every loop, in several formats."""
+
+from __future__ import annotations
+
+import sys
+
+from ._common import fmt
+
+NAME = "export"
+HELP = "discretise a design and write coefficient files (json, csv, C, foton, fixed point)"
+DESCRIPTION = (
+    "Discretise every compensator of DESIGN.json at its own sample rate and write coefficients.json "
+    "plus the requested formats into OUT.  Every file is read back and compared with the design "
+    "before it is written; fixed-point limits that are exceeded stop the export (exit 2)."
+)
+
+
+def add_arguments(p) -> None:
+    from ..discretize import METHODS
+    from ..export import FORMATS
+    from ..fixedpoint import FORMS
+
+    p.add_argument("design", metavar="DESIGN.json", help="design file written by 'nestdesign tune'")
+    p.add_argument("-o", "--out", required=True, metavar="OUT", help="output folder")
+    p.add_argument("--format", dest="formats", action="append", default=None,
+                   metavar="|".join(FORMATS + ("all",)),
+                   help="format(s) to write, comma-separated or repeated (default json; json is "
+                        "always written)")
+    p.add_argument("--method", choices=METHODS, default=None,
+                   help="discretisation method for every loop (default tustin_prewarp at the loop UGF)")
+    p.add_argument("--fixed-format", metavar="Qm.n|float32", default=None,
+                   help="number format of the fixed tables, e.g. Q2.30 (default), Q2.16, float32")
+    p.add_argument("--word-bits", type=int, default=None, metavar="N", help="fixed-point word length")
+    p.add_argument("--frac-bits", type=int, default=None, metavar="M", help="fractional bits")
+    p.add_argument("--form", choices=FORMS, default="df2t",
+                   help="realisation quantised by 'fixed' (biquad = LIGO RCG low-noise form)")
+    p.add_argument("--max-dev-db", type=float, default=None, metavar="X",
+                   help="fail if a quantised controller deviates by more than X dB")
+    p.add_argument("--max-dev-deg", type=float, default=None, metavar="X",
+                   help="fail if a quantised controller deviates by more than X degrees")
+    p.add_argument("--min-pole-margin", type=float, default=None, metavar="X",
+                   help="fail if a quantised pole (other than an integrator) has 1 - |p| < X")
+
+
+def run(args) -> int:
+    from ..errors import ExportError
+    from ..export import write_coefficients
+
+    if (args.word_bits is None) != (args.frac_bits is None):
+        raise ExportError("--word-bits and --frac-bits go together")
+    if args.fixed_format and args.word_bits is not None:
+        raise ExportError("give either --fixed-format or --word-bits/--frac-bits, not both")
+    res = write_coefficients(
+        args.design, args.out, args.formats or ["json"], method=args.method,
+        fixed_format=args.fixed_format, word_bits=args.word_bits, frac_bits=args.frac_bits,
+        form=args.form, max_dev_db=args.max_dev_db, max_dev_deg=args.max_dev_deg,
+        min_pole_margin=args.min_pole_margin,
+    )
+    out = sys.stdout
+    for name, lc in res.coefficients.loops.items():
+        line = (f"{name}: fs {fmt(lc.fs_hz, '.10g')} Hz, {lc.method}"
+                + (f" @ {fmt(lc.prewarp_hz, '.5g')} Hz" if lc.prewarp_hz else "")
+                + f", {len(lc.sos)} section(s), deviation to fs/20 {fmt(lc.max_dev_db, '.3g')} dB / "
+                  f"{fmt(lc.max_dev_deg, '.3g')} deg")
+        rep = res.quantization.get(name)
+        if rep is not None:
+            line += (f"; {rep.fmt} {rep.form}: {fmt(rep.max_dev_db, '.3g')} dB / "
+                     f"{fmt(rep.max_dev_deg, '.3g')} deg, pole margin {fmt(rep.pole_margin, '.3g')}")
+        out.write(line + "\n")
+    for fm, paths in res.files.items():
+        out.write(f"wrote {', '.join(str(p) for p in paths)} (read back: max rel. diff "
+                  f"{res.round_trip.get(fm, 0.0):.1e})\n")
+    return 0
