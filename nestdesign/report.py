@@ -1,0 +1,442 @@
+"""The design report: one self-contained ``index.html`` plus ``summary.json`` and PNG figures.
+
+The report assembles stored results; it never tunes.  Its input is one of
+
+* a tuner output folder ``OUTDIR`` (``tuned.yaml``, and when present ``design.json`` from
+  ``nestdesign tune`` and ``coefficients.json`` from ``nestdesign export``),
+* the ``design.json`` file of such a folder,
+* a spec YAML (analysis only: no tuning or export sections).
+
+The spec found there is analysed (:func:`nestdesign.analysis.analyze`, cheap and deterministic)
+to get the responses the figures need; stages whose output is absent are listed as skipped and
+their sections say so.  Writing goes through :func:`nestdesign.atomic.atomic_directory`: a failure
+leaves the previous report (or nothing) in place, never half a report.
+
+Layout of ``OUT/``::
+
+    index.html          figures embedded as PNG data URIs, no network access needed
+    summary.json        schema ``nestdesign-report`` v1: goals, margins, budgets, provenance
+    figures/*.png       the same figures as files
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import warnings
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Mapping
+
+from ._version import __version__
+from .atomic import atomic_directory, atomic_write_bytes, atomic_write_text
+from .errors import NestDesignError, SpecError
+
+__all__ = [
+    "REPORT_SCHEMA",
+    "REPORT_SCHEMA_VERSION",
+    "ReportInputs",
+    "ReportResult",
+    "collect_inputs",
+    "assemble_inputs",
+    "fsm_only_budgets",
+    "build_summary",
+    "render_figures",
+    "write_report",
+    "report",
+]
+
+REPORT_SCHEMA = "nestdesign-report"
+REPORT_SCHEMA_VERSION = 1
+
+#: file names the report looks for in an OUTDIR
+DESIGN_FILE = "design.json"
+TUNED_SPEC_FILE = "tuned.yaml"
+COEFFICIENTS_FILE = "coefficients.json"
+
+#: packages whose versions go into the provenance block
+VERSION_PACKAGES = ("numpy", "scipy", "matplotlib", "control", "casadi", "cvxpy", "pydantic")
+
+
+@dataclass
+class ReportInputs:
+    """Everything a report shows, already loaded.
+
+    Attributes
+    ----------
+    spec : nestdesign.spec.Spec
+        The analysed spec (the tuned one when a tuner output is given).
+    analysis : nestdesign.analysis.AnalysisResult
+        Its analysis.
+    fsm_only : dict
+        Axis -> pointing budget with the AOCS loop open (empty without pointing requirement or AOCS).
+    design : dict or None
+        ``design.json`` content (tuner output).
+    coefficients : dict or None
+        ``coefficients.json`` content (exporter output).
+    plants : dict
+        Spec path -> :class:`~nestdesign.plant.PlantModel` of every ``model`` plant block.
+    measurements : dict
+        Spec path of a model -> its raw measurement (``FrequencyResponse``) when the spec names one.
+    notes : list of str
+        What was skipped and why.
+    files : dict
+        Role -> path of every input file (hashed into the provenance).
+    """
+
+    spec: Any
+    analysis: Any
+    fsm_only: dict[str, Any] = field(default_factory=dict)
+    design: dict | None = None
+    coefficients: dict | None = None
+    plants: dict[str, Any] = field(default_factory=dict)
+    measurements: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    files: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
+class ReportResult:
+    """Paths written by :func:`write_report`."""
+
+    directory: Path
+    index_html: Path
+    summary_json: Path
+    figures: list[Path]
+    notes: list[str]
+
+
+def _read_json(path: Path, what: str) -> dict:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise NestDesignError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); expected the {what}") from None
+    if not isinstance(doc, dict):
+        raise NestDesignError(f"{path}: expected a JSON object (the {what}), found {type(doc).__name__}")
+    return doc
+
+
+def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
+    """(spec path, design.json or None, coefficients.json or None) for an OUTDIR, design.json or spec."""
+    p = Path(source)
+    if not p.exists():
+        raise FileNotFoundError(2, "No such file or directory", str(p))
+    if p.is_dir():
+        folder = p
+        spec = folder / TUNED_SPEC_FILE
+        if not spec.exists():
+            yamls = sorted(folder.glob("*.yaml"))
+            if len(yamls) != 1:
+                raise NestDesignError(
+                    f"{folder}: expected {TUNED_SPEC_FILE} (a tuner output folder) or exactly one spec *.yaml, "
+                    f"found {[y.name for y in yamls]}"
+                )
+            spec = yamls[0]
+    elif p.suffix == ".json":
+        folder = p.parent
+        spec = folder / TUNED_SPEC_FILE
+        if not spec.exists():
+            raise NestDesignError(f"{p}: no {TUNED_SPEC_FILE} beside it; the report needs the tuned spec to analyse")
+    elif p.suffix in (".yaml", ".yml"):
+        return p, None, None
+    else:
+        raise NestDesignError(f"{p}: expected a tuner output folder, a design.json or a spec .yaml")
+    design = folder / DESIGN_FILE
+    coeffs = folder / COEFFICIENTS_FILE
+    return spec, design if design.exists() else None, coeffs if coeffs.exists() else None
+
+
+def fsm_only_budgets(spec, params: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """Pointing budgets of the FSM-only design: the same spec with every AOCS loop removed.
+
+    Factors ``S.aocs`` / ``T.aocs`` of the sources' paths then evaluate to 1 / 0 (the loop is open),
+    which is what "FSM only" means in the paper's comparison.  Returns ``{}`` when the spec has no
+    pointing requirement or no AOCS loop.
+    """
+    from .analysis import pointing_budget
+    from .loops import NestedSystem
+
+    if spec.requirements.pointing is None or not any(ax.aocs is not None for ax in spec.axes.values()):
+        return {}
+    axes = {a: ax.model_copy(update={"aocs": None}) for a, ax in spec.axes.items()}
+    reduced = spec.model_copy(update={"axes": axes})
+    keep = {k: v for k, v in (params or {}).items() if k.split(".")[1] != "aocs"}
+    system = NestedSystem(reduced, keep)
+    out = {}
+    for a in reduced.axes:
+        pb = pointing_budget(system, a)
+        if pb is not None:
+            out[a] = pb
+    return out
+
+
+def _load_plants(spec, notes: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    from .io import read_response
+    from .plant import load_plant
+
+    plants: dict[str, Any] = {}
+    meas: dict[str, Any] = {}
+    for lname in spec.loop_names():
+        for b in spec.loop(lname).plant:
+            if b.type != "model" or b.path in plants:
+                continue
+            plants[b.path] = load_plant(spec.resolve_path(b.path))
+            if b.measurement:
+                try:
+                    meas[b.path] = read_response(spec.resolve_path(b.measurement))
+                except (NestDesignError, OSError) as exc:
+                    notes.append(f"plant {b.path}: measurement {b.measurement} not readable ({exc}); fit figure omitted")
+    return plants, meas
+
+
+def collect_inputs(source: str | Path, *, overrides: tuple[str, ...] | list[str] = (), analysis=None,
+                   raw: bool = True) -> ReportInputs:
+    """Load what a report shows from a tuner output folder, a design.json or a spec.
+
+    Parameters
+    ----------
+    source : str or Path
+        ``OUTDIR`` of ``nestdesign tune``, its ``design.json``, or a spec YAML.
+    overrides : sequence of str
+        ``key.path=value`` spec overrides (as ``--set``).
+    analysis : AnalysisResult, optional
+        An analysis already computed for this spec (e.g. by :mod:`nestdesign.pipeline`); computed
+        here when omitted.
+    raw : bool
+        Analyse the raw-data view where measurements exist.
+
+    Returns
+    -------
+    ReportInputs
+    """
+    from .spec import load_spec
+
+    spec_path, design_path, coeff_path = _locate(source)
+    spec = load_spec(spec_path, overrides=list(overrides))
+    notes: list[str] = []
+    files = {"spec": str(spec_path)}
+    design = coefficients = None
+    if design_path is not None:
+        design = _read_json(design_path, "tuner's design.json")
+        files["design"] = str(design_path)
+    else:
+        notes.append("tune: no design.json, so the compensators are the spec's values (no tuning section)")
+    if coeff_path is not None:
+        coefficients = _read_json(coeff_path, "exporter's coefficients.json")
+        files["coefficients"] = str(coeff_path)
+    else:
+        notes.append("export: no coefficients.json; the discrete SOS shown are the ones the analysis used")
+    return assemble_inputs(spec, analysis=analysis, design=design, coefficients=coefficients, files=files,
+                           notes=notes, raw=raw)
+
+
+def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coefficients: dict | None = None,
+                    files: Mapping[str, str] | None = None, notes: list[str] | None = None,
+                    raw: bool = True) -> ReportInputs:
+    """:class:`ReportInputs` from an already loaded spec (and optionally its analysis and stage outputs).
+
+    Analyses the spec when ``analysis`` is None, computes the FSM-only budgets and loads the fitted
+    plants (and their measurements) the spec names.
+    """
+    from .analysis import analyze
+
+    notes = list(notes or [])
+    files = dict(files or {})
+    if "spec" not in files and spec.source_path:
+        files["spec"] = spec.source_path
+    if analysis is None:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            analysis = analyze(spec, raw=raw)
+        for w in caught:
+            if str(w.message) not in analysis.warnings:
+                analysis.warnings.append(str(w.message))
+    plants, meas = _load_plants(spec, notes)
+    for path in plants:
+        files[f"plant {path}"] = str(spec.resolve_path(path))
+    return ReportInputs(spec=spec, analysis=analysis, fsm_only=fsm_only_budgets(spec, analysis.params),
+                        design=design, coefficients=coefficients, plants=plants, measurements=meas,
+                        notes=notes, files=files)
+
+
+# ----------------------------------------------------------------------------- summary
+def _sha256(path: str | Path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _versions() -> dict[str, str | None]:
+    from importlib import metadata
+
+    out: dict[str, str | None] = {"nestdesign": __version__, "python": platform.python_version()}
+    for name in VERSION_PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def _seed(inputs: ReportInputs) -> int | None:
+    d = inputs.design or {}
+    for where in (d.get("provenance") or {}, d, d.get("tuning") or {}):
+        if isinstance(where, Mapping) and where.get("seed") is not None:
+            return where["seed"]
+    return inputs.spec.tuning.seed
+
+
+def goal_rows(inputs: ReportInputs) -> list[dict[str, Any]]:
+    """One row per goal of every loop plus one per pointing budget (``kind: pointing``)."""
+    rows = []
+    for lname, la in inputs.analysis.loops.items():
+        for g in la.goals:
+            d = g.to_dict()
+            d.update({"loop": lname, "kind": "loop"})
+            rows.append(d)
+    req = inputs.spec.requirements.pointing
+    for axis, pb in inputs.analysis.pointing.items():
+        rows.append({
+            "loop": f"{axis} (pointing)", "kind": "pointing", "goal": "mask_margin_db",
+            "value": pb.worst_margin_db, "limit": 0.0, "at_hz": pb.worst_margin_hz,
+            "normalized": 10 ** (-pb.worst_margin_db / 20.0), "slack": 1.0 - 10 ** (-pb.worst_margin_db / 20.0),
+            "met": pb.meets_mask, "hard": bool(req.goal) if req is not None else False,
+        })
+    return rows
+
+
+def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dict[str, Any]:
+    """The ``summary.json`` document (strict-JSON-able after :func:`nestdesign.commands._common.dumps_json`)."""
+    a = inputs.analysis
+    rows = goal_rows(inputs)
+    hard_fail = [r for r in rows if r["hard"] and not r["met"]]
+    soft_fail = [r for r in rows if not r["hard"] and not r["met"]]
+    design = inputs.design or {}
+    return {
+        "schema": REPORT_SCHEMA,
+        "schema_version": REPORT_SCHEMA_VERSION,
+        "spec": {"name": inputs.spec.name, "description": inputs.spec.description,
+                 "sha256": inputs.spec.resolved_sha256, "path": inputs.files.get("spec")},
+        "verdict": "met" if not hard_fail and not soft_fail else ("hard goals met" if not hard_fail else "violated"),
+        "all_goals_met": not hard_fail and not soft_fail,
+        "goals": rows,
+        "loops": {k: v.to_dict() for k, v in a.loops.items()},
+        "pointing": {k: v.to_dict() for k, v in a.pointing.items()},
+        "pointing_fsm_only": {k: v.to_dict() for k, v in inputs.fsm_only.items()},
+        "tuning": None if inputs.design is None else {
+            k: design.get(k) for k in ("status", "objective", "wall_time_s", "seed", "backend") if k in design
+        },
+        "stages": {"tune": inputs.design is not None, "export": inputs.coefficients is not None,
+                   "analyze": True},
+        "notes": list(inputs.notes),
+        "warnings": list(a.warnings),
+        "figures": list(figures or []),
+        "provenance": {
+            "nestdesign_version": __version__,
+            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "analysis_date": a.date,
+            "spec_sha256": inputs.spec.resolved_sha256,
+            "seed": _seed(inputs),
+            "versions": _versions(),
+            "inputs": {role: {"path": p, "sha256": _sha256(p)} for role, p in inputs.files.items()},
+        },
+    }
+
+
+# ----------------------------------------------------------------------------- figures
+def _fit_figure(model, measurement):
+    """H2's data-vs-fit figure when :mod:`nestdesign.plot_fit` is available, else None."""
+    try:
+        from . import plot_fit
+    except ImportError:
+        return None
+    fn = getattr(plot_fit, "plot_fit", None)
+    if fn is None:
+        return None
+    return fn(measurement, model)
+
+
+def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
+    """Every figure of the report as PNG bytes, keyed by file name (ordered as shown)."""
+    import io
+
+    from . import plot
+
+    figs: dict[str, Any] = {}
+    for lname, la in inputs.analysis.loops.items():
+        for kind, fig in plot.loop_figures(la, goals=inputs.spec.loop(lname).goals).items():
+            figs[f"{lname}.{kind}.png"] = fig
+    for axis, pb in inputs.analysis.pointing.items():
+        figs[f"pointing.{axis}.png"] = plot.plot_pointing_comparison(pb, inputs.fsm_only.get(axis))
+    history = tuning_history(inputs.design)
+    if history:
+        figs["tuning-history.png"] = plot.plot_tuning_history(history)
+    for path, model in inputs.plants.items():
+        meas = inputs.measurements.get(path)
+        if meas is not None:
+            fig = _fit_figure(model, meas)
+            if fig is not None:
+                figs[f"plant.{Path(path).stem}.png"] = fig
+    out = {}
+    import matplotlib.pyplot as plt
+
+    for name, fig in figs.items():
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=plot.DPI)
+        plt.close(fig)
+        out[name] = buf.getvalue()
+    return out
+
+
+def tuning_history(design: Mapping[str, Any] | None) -> list:
+    """The per-start history stored in a design.json (``[]`` when absent)."""
+    if not design:
+        return []
+    for where in (design, design.get("tuning") or {}, design.get("result") or {}):
+        if isinstance(where, Mapping):
+            h = where.get("history") or where.get("starts")
+            if isinstance(h, list) and h:
+                return h
+    return []
+
+
+# ----------------------------------------------------------------------------- writing
+def write_report(inputs: ReportInputs, out_dir: str | Path) -> ReportResult:
+    """Write ``index.html``, ``summary.json`` and ``figures/*.png`` into ``out_dir`` atomically.
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        From :func:`collect_inputs`.
+    out_dir : str or Path
+        The report folder; replaced as a whole only when everything was written.
+
+    Returns
+    -------
+    ReportResult
+    """
+    from .commands._common import dumps_json
+    from .report_html import render_html
+
+    out = Path(out_dir)
+    pngs = render_figures(inputs)
+    summary = build_summary(inputs, [f"figures/{n}" for n in pngs])
+    html = render_html(inputs, summary, pngs)
+    with atomic_directory(out) as tmp:
+        for name, data in pngs.items():
+            atomic_write_bytes(tmp / "figures" / name, data)
+        atomic_write_text(tmp / "summary.json", dumps_json(summary) + "\n")
+        atomic_write_text(tmp / "index.html", html)
+    return ReportResult(directory=out, index_html=out / "index.html", summary_json=out / "summary.json",
+                        figures=[out / "figures" / n for n in pngs], notes=list(inputs.notes))
+
+
+def report(source: str | Path, out_dir: str | Path, *, overrides: tuple[str, ...] | list[str] = (),
+           raw: bool = True) -> ReportResult:
+    """Collect the results at ``source`` (OUTDIR, design.json or spec) and write the report to ``out_dir``."""
+    if Path(out_dir).resolve() == Path(source).resolve():
+        raise SpecError(f"-o {out_dir}: the report folder must differ from the input {source}")
+    return write_report(collect_inputs(source, overrides=overrides, raw=raw), out_dir)
