@@ -1,0 +1,221 @@
+"""Coefficient export: every format written, read back and compared with the design."""
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.signal as sg
+
+from nestdesign.cli import main
+from nestdesign.discretize import discretize
+from nestdesign.errors import ExportError
+from nestdesign.export import (
+    FILE_NAMES,
+    coefficients_from_design,
+    parse_c_header,
+    parse_csv,
+    parse_fixed,
+    parse_foton,
+    read_coefficients,
+    render_foton,
+    write_coefficients,
+)
+from nestdesign.sos import sos_response
+from nestdesign.zpk import Zpk
+
+DESIGN_PATH = Path(__file__).parent / "data" / "design_example.json"
+DESIGN = json.loads(DESIGN_PATH.read_text())
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("export")
+    return write_coefficients(DESIGN_PATH, out, "all"), out
+
+
+def test_all_files_written(exported):
+    res, out = exported
+    assert sorted(res.files) == ["c", "csv", "fixed", "foton", "json"]
+    for names in FILE_NAMES.values():
+        for n in names:
+            assert (out / n).is_file()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
+
+
+def test_coefficients_json_is_the_discrete_controller(exported):
+    _, out = exported
+    doc = json.loads((out / "coefficients.json").read_text())
+    assert doc["schema"] == "nestdesign-coefficients" and doc["schema_version"] == 1
+    assert set(doc["loops"]) == set(DESIGN["compensators"])
+    prov = doc["provenance"]
+    assert prov["design_sha256"] == hashlib.sha256(DESIGN_PATH.read_bytes()).hexdigest()
+    assert prov["seed"] == 0 and prov["nestdesign_version"] and prov["date"]
+    for name, e in doc["loops"].items():
+        comp = DESIGN["compensators"][name]
+        c = Zpk.from_dict(comp["zpk"])
+        sos, fs = np.array(e["sos"]), e["fs_hz"]
+        assert fs == comp["fs_hz"] and e["method"] == "tustin_prewarp"
+        assert e["prewarp_hz"] == comp["ugf_hz"]
+        assert np.all(sos[:, 3] == 1.0)
+        # the done-when figures, checked with scipy's own evaluator
+        f = np.geomspace(fs * 1e-5, fs / 20, 300)
+        r = sg.sosfreqz(sos, worN=f, fs=fs)[1] / c.response(f)
+        assert np.max(np.abs(20 * np.log10(np.abs(r)))) < 0.1, name
+        assert np.max(np.abs(np.degrees(np.angle(r)))) < 1.0, name
+        u = comp["ugf_hz"]
+        h_u = sg.sosfreqz(sos, worN=[u], fs=fs)[1][0]
+        assert abs(h_u / c.response([u])[0] - 1) < 1e-9, name
+        assert Zpk.from_dict(e["continuous"]).k == c.k
+        assert e["computation_delay_samples"] == comp["computation_delay_samples"]
+        assert e["deviation_to_fs_over_20"]["max_dev_db"] < 0.1
+
+
+def test_json_reader_round_trip(exported):
+    res, out = exported
+    cs = read_coefficients(out / "coefficients.json")
+    for name, lc in res.coefficients.loops.items():
+        np.testing.assert_array_equal(cs.loops[name].sos, lc.sos)
+        np.testing.assert_array_equal(cs.loops[name].continuous.poles, lc.continuous.poles)
+    assert res.round_trip["json"] == 0.0
+
+
+def test_csv_and_c_read_back_bit_exact(exported):
+    res, out = exported
+    csv = parse_csv((out / "coefficients.csv").read_text())
+    hdr = parse_c_header((out / "coefficients.h").read_text())
+    for name, lc in res.coefficients.loops.items():
+        fs, sos = csv[name]
+        assert fs == lc.fs_hz
+        np.testing.assert_array_equal(sos, lc.sos)
+        fs_c, sos_c = hdr[name.replace(".", "_").upper()]
+        assert fs_c == lc.fs_hz
+        np.testing.assert_array_equal(sos_c, lc.sos)
+
+
+def test_foton_layout_and_round_trip(exported):
+    res, out = exported
+    text = (out / "coefficients_foton.txt").read_text()
+    lines = text.splitlines()
+    assert lines[0] == "# FILTERS FOR ONLINE SYSTEM"
+    assert "# MODULES H_DWS V_DWS H_AOCS V_AOCS" in lines
+    mods = parse_foton(text)
+    for name, lc in res.coefficients.loops.items():
+        ident = name.replace(".", "_").upper()
+        head = [ln for ln in lines if ln.startswith(ident + " ")]
+        assert len(head) == 1
+        tok = head[0].split()
+        assert len(tok) == 12 and tok[1] == "0" and int(tok[3]) == len(lc.sos)
+        # gain first = product of b0; then a1 a2 b1 b2 of the first section
+        assert float(tok[7]) == pytest.approx(np.prod(lc.sos[:, 0]), rel=1e-15)
+        b0, b1, b2, _, a1, a2 = lc.sos[0]
+        np.testing.assert_allclose([float(t) for t in tok[8:]], [a1, a2, b1 / b0, b2 / b0], rtol=1e-15)
+        m = mods[ident]
+        assert m["fs_hz"] == lc.fs_hz and m["loop"] == name
+        f = np.geomspace(lc.fs_hz * 1e-4, 0.45 * lc.fs_hz, 100)
+        # b1/b0 then * b0 rounds: same filter to ~1e-15 per coefficient
+        np.testing.assert_allclose(sos_response(m["sections"][0], f, lc.fs_hz), lc.response(f),
+                                   rtol=1e-12)
+        d = m["designs"][0]
+        np.testing.assert_allclose(np.sort_complex(d.poles), np.sort_complex(lc.continuous.poles))
+        assert d.k == lc.continuous.k
+    # continuation lines carry 4 numbers
+    i = lines.index(next(ln for ln in lines if ln.startswith("H_DWS ")))
+    assert len(lines[i + 1].split()) == 4
+
+
+def test_foton_rejects_zoh_delay_and_too_many_sections():
+    cs = coefficients_from_design(DESIGN_PATH, method="zoh")
+    with pytest.raises(ExportError, match="b0 = 0"):
+        render_foton(cs)
+    with pytest.raises(ExportError, match="12-token"):
+        parse_foton("X 0 21 1 0 0 nm 1.0 0 0\n")
+
+
+def test_fixed_tables(exported):
+    res, out = exported
+    got = parse_fixed((out / "coefficients_fixed.json").read_text())
+    assert got["format"] == "Q2.30" and got["form"] == "df2t"
+    doc = json.loads((out / "coefficients_fixed.json").read_text())
+    for name, (fs, table) in got["loops"].items():
+        ints = np.array(doc["loops"][name]["integers"])
+        assert np.all(np.abs(ints) < 2**31)
+        np.testing.assert_allclose(table, res.quantization[name].quantized.table, rtol=0, atol=0)
+        lc = res.coefficients.loops[name]
+        np.testing.assert_allclose(table[:, 3:], lc.sos[:, 4:], atol=2**-31)
+        assert doc["loops"][name]["check"]["max_dev_db"] < 1e-5
+        assert doc["loops"][name]["check"]["integrators_exact"] is True
+
+
+@pytest.mark.parametrize("method", ["tustin", "matched", "zoh"])
+def test_other_methods(tmp_path, method):
+    res = write_coefficients(DESIGN, tmp_path, ["json", "csv", "c"], method=method)
+    for name, lc in res.coefficients.loops.items():
+        comp = DESIGN["compensators"][name]
+        ref = discretize(Zpk.from_dict(comp["zpk"]), comp["fs_hz"], method)
+        np.testing.assert_array_equal(lc.sos, ref.sos)
+        assert lc.prewarp_hz is None and lc.method == method
+
+
+def test_limits_fail_and_write_nothing(tmp_path):
+    with pytest.raises(ExportError, match="max_dev_db"):
+        write_coefficients(DESIGN, tmp_path / "o", "all", fixed_format="Q2.16", max_dev_db=1e-6)
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(ExportError, match="min_pole_margin"):
+        write_coefficients(DESIGN, tmp_path / "o", "fixed", word_bits=32, frac_bits=30,
+                           min_pole_margin=0.05)  # v.aocs has a 3 mHz pole at 2.38 Hz
+    res = write_coefficients(DESIGN, tmp_path / "b", "fixed", fixed_format="float32", form="biquad")
+    assert res.quantization["v.aocs"].form == "biquad"
+
+
+def _bad(tmp_path, mutate):
+    d = json.loads(DESIGN_PATH.read_text())
+    mutate(d)
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(d))
+    return p
+
+
+def test_bad_designs_name_the_key(tmp_path):
+    cases = [
+        (lambda d: d.update(schema="x"), "schema"),
+        (lambda d: d["compensators"]["h.dws"].pop("fs_hz"), r"compensators\.h\.dws\.fs_hz"),
+        (lambda d: d["compensators"]["v.dws"].update(fs_hz=-1), r"v\.dws\.fs_hz"),
+        (lambda d: d["compensators"]["h.aocs"]["zpk"].update(poles_rad_s=[1, 2]), "poles_rad_s"),
+        (lambda d: (d["compensators"]["h.aocs"].pop("ugf_hz"), d["loops"].pop("h.aocs")), "ugf_hz"),
+        (lambda d: d["compensators"]["h.dws"].update(ugf_hz=20000.0), "prewarp_hz"),
+    ]
+    for mutate, pattern in cases:
+        with pytest.raises(ExportError, match=pattern):
+            write_coefficients(_bad(tmp_path, mutate), tmp_path / "o")
+    p = tmp_path / "nojson.json"
+    p.write_text("{")
+    with pytest.raises(ExportError, match="not valid JSON"):
+        write_coefficients(p, tmp_path / "o")
+    with pytest.raises(ExportError, match="format"):
+        write_coefficients(DESIGN, tmp_path / "o", "pdf")
+    with pytest.raises(TypeError):
+        write_coefficients(DESIGN, tmp_path / "o", colour="red")
+
+
+def test_ugf_from_loops_section_when_compensator_lacks_it(tmp_path):
+    d = json.loads(DESIGN_PATH.read_text())
+    d["compensators"]["h.dws"].pop("ugf_hz")
+    res = write_coefficients(d, tmp_path)
+    assert res.coefficients.loops["h.dws"].prewarp_hz == d["loops"]["h.dws"]["ugf_hz"]
+
+
+def test_cli(tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert main(["export", str(DESIGN_PATH), "--format", "json,csv", "--format", "foton",
+                 "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "h.dws: fs 19531.25 Hz, tustin_prewarp @ 112.77 Hz, 2 section(s)" in text
+    assert (out / "coefficients_foton.txt").is_file() and not (out / "coefficients.h").exists()
+    assert main(["export", str(DESIGN_PATH), "--format", "fixed", "--word-bits", "18",
+                 "--frac-bits", "16", "--max-dev-db", "1e-9", "-o", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: fixed-point export (Q2.16, df2t) exceeds limits")
+    assert main(["export", str(DESIGN_PATH), "--word-bits", "18", "-o", str(out)]) == 2
+    assert main(["export", str(tmp_path / "missing.json"), "-o", str(out)]) == 2
