@@ -29,16 +29,21 @@ disk margin
     disk gain margin ``[(2 - a)/(2 + a), (2 + a)/(2 - a)]`` (``-inf, +inf`` dB once ``a >= 2``) and
     disk phase margin ``2 atan(a / 2)``.  Zero for an unstable loop.
 
-Stability (Nyquist criterion on the grid).  The contour is ``s = j omega``, ``omega`` from 0+ to
-the grid end (continuous) or ``z = exp(j omega T)``, ``omega`` in ``[0, pi/T]`` (discrete), mirrored
-for negative frequencies.  ``integrators`` open-loop poles at ``s = 0`` (``z = 1``) are indented
-on the right; the indentation maps to a clockwise arc of infinite radius that turns by about
-``integrators * 180`` degrees, chosen exactly so that it joins the mirrored curve to the first grid
-point.  Below the first grid point the loop is assumed to follow its low-frequency asymptote; for a
-continuous loop ``|L|`` is assumed small beyond the grid end (MarginWarning when ``|L| > 0.1``
-there).  The winding of ``1 + L`` around 0 along this closed polyline gives the net
-counter-clockwise encirclements ``N_ccw`` of -1; the number of unstable closed-loop poles is
-``Z = N_cw + P = P - N_ccw`` with ``P = open_loop_rhp_poles``; stable iff ``Z == 0``.
+Stability: the Nyquist count on the grid (:mod:`nestdesign.stability` describes the contour), and
+the closed-loop poles of a rational model when one is given:
+
+=====================  ==============  ===========================================================
+``rational``           loop            verdict reported
+=====================  ==============  ===========================================================
+None                   any             Nyquist grid (``stability_method = "nyquist-grid"``)
+``Zpk``                continuous      closed-loop poles, delay as Padé (``"both"``)
+``DiscreteZpk``        discrete        closed-loop z-poles, delays exact (``"both"``)
+``Zpk``                discrete        Nyquist grid; the poles of the continuous approximation are
+                                       reported beside it (``"both"``)
+=====================  ==============  ===========================================================
+
+A MarginWarning flags a disagreement between the two verdicts.  A discrete loop whose response
+is exactly 0 at Nyquist (Tustin zeros at ``z = -1``) is evaluated at ``fs/2 (1 - 1e-6)`` there.
 """
 
 from __future__ import annotations
@@ -46,28 +51,42 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import AnalysisError, MarginWarning
 from .grid import ResponseFunc, check_grid, densify, refine_crossings, refine_extrema
-from .units import TWO_PI, mag_to_db, rad_to_deg, wrap_deg
-from .zpk import Zpk, pair_conjugates
+from .stability import (
+    PADE_MAX_ORDER,
+    DiscreteZpk,
+    closed_loop_poles,
+    detect_integrators,
+    nyquist_contour,
+    nyquist_encirclements,
+    pade_order_for,
+    pade_zpk,
+    winding,
+)
+from .units import TWO_PI, mag_to_db, wrap_deg
+from .zpk import Zpk
 
 __all__ = [
     "Margins",
     "compute_margins",
     "sensitivity",
     "complementary",
+    "disk_margin_ranges",
+    "MARGIN_KEYS",
+    # re-exported from nestdesign.stability
+    "DiscreteZpk",
     "nyquist_encirclements",
     "nyquist_contour",
     "detect_integrators",
     "closed_loop_poles",
     "pade_zpk",
     "pade_order_for",
-    "disk_margin_ranges",
 ]
 
 #: JSON keys of :meth:`Margins.to_dict`, in order
@@ -79,13 +98,14 @@ MARGIN_KEYS = (
     "encirclements", "f_min_hz", "f_max_hz",
 )
 
-#: |L| at the end of a continuous grid above which the "L small beyond the grid" assumption warns
+#: |L| at the end of a continuous grid above which "L small beyond the grid" warns
 END_GAIN_WARN = 0.1
 #: relative tolerance on "the discrete grid reaches Nyquist"
 NYQUIST_RTOL = 1e-3
-#: Padé phase error allowed at omega_max * delay (degrees)
-PADE_PHASE_TOL_DEG = 0.5
-PADE_MAX_ORDER = 20
+#: a grid step over which 1 + L turns by more than this (rad) makes the count unreliable
+MAX_STEP_RAD = 0.75 * math.pi
+#: |L| above which the delay still matters for the Padé order
+PADE_GAIN_LEVEL = 0.3
 
 
 def _json_float(x: float | None) -> float | None:
@@ -100,8 +120,11 @@ def _json_float(x: float | None) -> float | None:
 class Margins:
     """Margins and stability verdict of one SISO loop (see the module docstring for definitions).
 
-    All frequencies in Hz.  ``None`` means "not applicable / not computable" (no crossover, no
-    verdict); ``inf`` means "unbounded" (no phase crossover, no gain crossover).
+    All frequencies in Hz.  ``None`` means "not applicable" (no crossover, no verdict), ``inf``
+    "unbounded" (``gain_margin_db`` without phase crossover, ``delay_margin_s`` without gain
+    crossover).  ``closed_loop_poles`` are in rad/s (continuous model) or in the z-plane
+    (``DiscreteZpk``).  ``integrators`` and ``open_loop_rhp_poles`` record what the Nyquist count
+    assumed.
     """
 
     ugf_hz: float | None
@@ -131,20 +154,21 @@ class Margins:
     open_loop_rhp_poles: int = 0
 
     def to_dict(self) -> dict:
-        """JSON-safe dict with exactly the keys of ``MARGIN_KEYS``.
+        """JSON-safe dict with exactly the keys of :data:`MARGIN_KEYS`.
 
-        Infinite or undefined numbers (no phase crossover -> ``gain_margin_db``; no crossover ->
-        ``delay_margin_s``; ``disk_gain_margin_db`` ends once ``disk_margin >= 2``) become
-        ``null``: JSON has neither ``inf`` nor ``NaN``.  ``closed_loop_poles`` is not included.
+        Infinite or undefined numbers become ``null`` (JSON has neither ``inf`` nor ``NaN``):
+        ``gain_margin_db`` without phase crossover, ``delay_margin_s`` without gain crossover or
+        for an unstable loop, the ends of ``disk_gain_margin_db`` once ``disk_margin >= 2``.
+        ``closed_loop_poles``, ``integrators`` and ``open_loop_rhp_poles`` are not included.
         """
         out: dict = {}
         for key in MARGIN_KEYS:
             v = getattr(self, key)
             if isinstance(v, tuple):
                 out[key] = [_json_float(x) for x in v]
-            elif isinstance(v, bool) or v is None or isinstance(v, str):
+            elif v is None or isinstance(v, (bool, str)):
                 out[key] = v
-            elif isinstance(v, (int, np.integer)) and not isinstance(v, float):
+            elif isinstance(v, (int, np.integer)):
                 out[key] = int(v)
             else:
                 out[key] = _json_float(v)
@@ -165,8 +189,8 @@ def complementary(L: ArrayLike) -> NDArray[np.complex128]:
 def disk_margin_ranges(alpha: float) -> tuple[tuple[float, float], float]:
     """Disk gain margin (dB, low/high) and disk phase margin (deg) of a balanced disk margin.
 
-    ``alpha`` is the balanced disk margin; the gain range is ``(2 -+ alpha)/(2 +- alpha)``, and
-    ``(-inf, inf)`` once ``alpha >= 2``; the phase margin is ``2 atan(alpha/2)``.
+    The gain range is ``(2 -+ alpha)/(2 +- alpha)``, ``(-inf, inf)`` dB once ``alpha >= 2``; the
+    phase margin is ``2 atan(alpha/2)`` (Seiler, Packard & Gahinet 2020, skew 0).
     """
     a = float(alpha)
     if a >= 2.0:
@@ -177,270 +201,235 @@ def disk_margin_ranges(alpha: float) -> tuple[tuple[float, float], float]:
     return gm, math.degrees(2.0 * math.atan(a / 2.0))
 
 
-def _winding(L_contour: ArrayLike) -> tuple[float, float]:
-    """Winding number (ccw) of ``1 + L`` around 0 along a closed polyline and its largest step."""
-    g = 1.0 + np.asarray(L_contour, dtype=complex)
-    if g.size < 2:
-        raise AnalysisError("nyquist contour: need at least 2 points")
-    if np.any(g == 0):
-        i = int(np.flatnonzero(g == 0)[0])
-        raise AnalysisError(f"nyquist contour passes through -1 at point {i}: the loop is marginally stable")
-    g = np.append(g, g[0])
-    steps = np.angle(g[1:] / g[:-1])
-    return float(np.sum(steps) / TWO_PI), float(np.max(np.abs(steps)))
+# --------------------------------------------------------------------------- input checks
 
 
-def nyquist_encirclements(L_contour: ArrayLike) -> int:
-    """Net counter-clockwise encirclements of -1 by a closed Nyquist polyline.
-
-    Parameters
-    ----------
-    L_contour : array_like of complex
-        Open-loop values along the closed contour, in order (the last point joins the first).
-        Consecutive points must be close enough that ``1 + L`` turns by less than 180 degrees
-        between them (see :func:`nyquist_contour`).
-
-    Returns
-    -------
-    int
-        ``N_ccw``; for a clockwise (standard) Nyquist contour the closed loop has
-        ``P - N_ccw`` unstable poles.
-    """
-    w, _ = _winding(L_contour)
-    return int(round(w))
+def _check_int(name: str, v: Any, allow_auto: bool = False) -> None:
+    if allow_auto and v == "auto":
+        return
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+        extra = " or 'auto'" if allow_auto else ""
+        raise AnalysisError(f"{name} = {v!r}: expected an integer >= 0{extra}")
 
 
-def detect_integrators(f_hz: ArrayLike, L: ArrayLike, *, span: float = 1.5) -> int:
-    """Count pure integrators from the low-frequency slope of ``|L|``.
-
-    The slope of ``ln|L|`` against ``ln f`` is fitted over the grid points below
-    ``span * f_hz[0]`` (at least three points); the count is ``max(0, round(-slope))``.  A lag
-    pole below the grid start looks like an integrator on the grid; for the Nyquist count that is
-    the same thing (both turn the curve clockwise at large radius).
-    """
-    f = np.asarray(f_hz, dtype=float)
-    h = np.abs(np.asarray(L, dtype=complex))
-    m = max(3, int(np.sum(f <= span * f[0])))
-    m = min(m, f.size)
-    slope = np.polyfit(np.log(f[:m]), np.log(h[:m]), 1)[0]
-    return max(0, int(round(-slope)))
-
-
-def nyquist_contour(
-    f_hz: ArrayLike, L: ArrayLike, *, integrators: int = 0, discrete: bool = False
-) -> tuple[NDArray[np.complex128], float]:
-    """Closed polyline of ``L`` along the full (clockwise) Nyquist contour built from a half grid.
-
-    Order: mirrored curve (``-omega_max`` up to ``-omega_min``), the indentation arc (or the
-    straight join ``conj(L0) -> L0`` without integrators), the grid curve, and the closure at high
-    frequency (through 0 for a continuous loop, straight across the real axis at Nyquist for a
-    discrete one).
-
-    Returns
-    -------
-    (contour, arc_mismatch_deg)
-        ``arc_mismatch_deg`` is how far the arc's turn departs from ``integrators * 180`` deg;
-        more than 90 means the grid does not start in the integrator-dominated region.
-    """
-    h = np.asarray(L, dtype=complex)
-    L0 = h[0]
-    parts = [np.conj(h[::-1])]
-    mismatch = 0.0
-    if integrators > 0:
-        a0 = float(np.angle(L0))
-        target = -integrators * math.pi
-        m = round((target - 2.0 * a0) / TWO_PI)
-        turn = 2.0 * a0 + TWO_PI * m
-        mismatch = abs(math.degrees(turn - target))
-        R = max(abs(L0), 1.0) * 1e6
-        n = int(np.ceil(abs(turn) / 0.05)) + 2
-        theta = -a0 + np.linspace(0.0, turn, n)
-        parts.append(R * np.exp(1j * theta))
-    parts.append(h)
-    if not discrete:
-        parts.append(np.array([0.0 + 0.0j]))
-    return np.concatenate(parts), mismatch
+def _check_discrete_grid(f: NDArray, fs_hz: float) -> float:
+    fs = float(fs_hz)
+    if not (math.isfinite(fs) and fs > 0):
+        raise AnalysisError(f"discrete_fs_hz = {fs_hz!r}: expected a sample rate > 0 Hz")
+    nyq = fs / 2.0
+    if f[-1] > nyq * (1 + 1e-9):
+        raise AnalysisError(
+            f"f_hz[-1] = {f[-1]:.9g} Hz exceeds the Nyquist frequency {nyq:.9g} Hz of "
+            f"fs = {fs:.9g} Hz"
+        )
+    if f[-1] < nyq * (1 - NYQUIST_RTOL):
+        raise AnalysisError(
+            f"f_hz[-1] = {f[-1]:.9g} Hz: a discrete loop's grid must reach Nyquist ({nyq:.9g} Hz)"
+            f" within {NYQUIST_RTOL:g} (use loop_grid(..., nyquist_hz=fs/2))"
+        )
+    return nyq
 
 
-def pade_order_for(delay_s: float, omega_max_rad_s: float, *, tol_deg: float = PADE_PHASE_TOL_DEG) -> int:
-    """Smallest Padé order whose phase error at ``omega_max`` is below ``tol_deg`` (capped at 20).
-
-    The [n/n] Padé approximant of ``exp(-s tau)`` is all-pass, so only its phase errs; the error
-    grows with ``x = omega_max * tau`` and is evaluated directly (about 0.5 deg needs n ~ x/2 + 2).
-    """
-    x = float(omega_max_rad_s) * float(delay_s)
-    if x <= 0:
-        return 0
-    for n in range(1, PADE_MAX_ORDER + 1):
-        z = pade_zpk(1.0, n)
-        ph = np.angle(z.response(np.array([x / TWO_PI]))[0] * np.exp(1j * x))
-        if abs(math.degrees(ph)) < tol_deg:
-            return n
-    return PADE_MAX_ORDER
+def _eval1(L_func: ResponseFunc, fq: float) -> complex:
+    return complex(np.ravel(np.asarray(L_func(np.array([fq])), dtype=complex))[0])
 
 
-def pade_zpk(delay_s: float, order: int) -> Zpk:
-    """[n/n] Padé approximant of ``exp(-s delay_s)`` as a Zpk (poles in the LHP, mirrored zeros).
-
-    The denominator is ``sum_k (2n-k)! n! / ((2n)! k! (n-k)!) (s tau)^k``; its roots are computed
-    in the scale-free variable ``x = s tau`` (order <= 20 keeps them accurate) and scaled by
-    ``1/tau``.
-    """
-    n = int(order)
-    tau = float(delay_s)
-    if n <= 0 or tau <= 0:
-        return Zpk()
-    c = [
-        math.factorial(2 * n - k) * math.factorial(n) / (math.factorial(2 * n) * math.factorial(k) * math.factorial(n - k))
-        for k in range(n + 1)
-    ]
-    r = np.roots(c[::-1])
-    return Zpk(zeros=-r / tau, poles=r / tau, k=(-1.0) ** n)
-
-
-def _pair_sections(zeros: NDArray[np.complex128], poles: NDArray[np.complex128]) -> list[tuple[complex | None, complex]]:
-    """Pair each zero with the nearest unused pole (greedy); leftover poles stand alone."""
-    left = list(poles)
-    pairs: list[tuple[complex | None, complex]] = []
-    for z in sorted(zeros, key=abs):
-        j = int(np.argmin([abs(p - z) for p in left]))
-        pairs.append((z, left.pop(j)))
-    pairs.extend((None, p) for p in left)
-    return pairs
-
-
-def _cascade_ss(zeros, poles, k: float):
-    """Complex state-space realisation of a proper zpk as a cascade of first-order sections.
-
-    Section ``(s - z)/(s - p) = 1 + (p - z)/(s - p)`` or ``1/(s - p)``; no polynomial is expanded.
-    """
-    z = np.asarray(zeros, dtype=complex)
-    p = np.asarray(poles, dtype=complex)
-    if z.size > p.size:
-        raise AnalysisError(f"open loop is improper ({z.size} zeros > {p.size} poles): no state-space realisation")
-    A = np.zeros((0, 0), complex)
-    B = np.zeros((0, 1), complex)
-    C = np.zeros((1, 0), complex)
-    D = 1.0 + 0j
-    for zi, pi in _pair_sections(z, p):
-        c, d = (pi - zi, 1.0) if zi is not None else (1.0, 0.0)
-        m = A.shape[0]
-        An = np.zeros((m + 1, m + 1), complex)
-        An[:m, :m] = A
-        An[m, :m] = C[0]
-        An[m, m] = pi
-        A = An
-        B = np.vstack([B, [[D]]])
-        C = np.hstack([d * C, [[c]]])
-        D = d * D
-    return A, B, k * C, k * D
-
-
-def closed_loop_poles(
-    model: Zpk, *, omega_max_rad_s: float | None = None, pade_order: int | None = None
-) -> tuple[NDArray[np.complex128], int]:
-    """Poles of ``1 / (1 + L)`` for a continuous zpk open loop, its delay as a Padé approximant.
-
-    Parameters
-    ----------
-    model : Zpk
-        Open loop (proper).
-    omega_max_rad_s : float, optional
-        Highest frequency at which the delay's phase matters (where ``|L|`` is still of order 1);
-        sets the Padé order via :func:`pade_order_for`.  Default: 10x the largest root magnitude.
-    pade_order : int, optional
-        Overrides the automatic choice.
-
-    Returns
-    -------
-    (poles_rad_s, pade_order)
-    """
-    order = 0
-    zeros, poles, k = model.zeros, model.poles, model.k
-    if model.delay_s > 0:
-        if pade_order is None:
-            if omega_max_rad_s is None:
-                roots = np.concatenate([zeros, poles])
-                omega_max_rad_s = 10.0 * float(np.max(np.abs(roots))) if roots.size else 1.0 / model.delay_s
-            order = pade_order_for(model.delay_s, omega_max_rad_s)
-        else:
-            order = int(pade_order)
-        pz = pade_zpk(model.delay_s, order)
-        zeros, poles, k = np.concatenate([zeros, pz.zeros]), np.concatenate([poles, pz.poles]), k * pz.k
-    if poles.size == 0:
-        return np.zeros(0, complex), order
-    A, B, C, D = _cascade_ss(zeros, poles, k)
-    if abs(1.0 + D) < 1e-14:
-        raise AnalysisError(f"closed loop is ill-posed: 1 + L(inf) = {1 + D:.3g}")
-    Acl = A - (B @ C) / (1.0 + D)
-    ev = np.linalg.eigvals(Acl)
-    try:
-        ev = pair_conjugates(ev, tol=1e-8)
-    except ValueError:  # pragma: no cover - a pair split beyond 1e-6: report raw eigenvalues
-        pass
-    return ev[np.lexsort((ev.imag, -ev.real))], order
-
-
-def _interp_L(f: NDArray[np.float64], h: NDArray[np.complex128], fq: float) -> complex:
-    """Interpolate L at fq: ln|L| and unwrapped phase, linear in ln f."""
-    u = np.log(f)
-    mag = np.interp(np.log(fq), u, np.log(np.abs(h)))
-    ph = np.interp(np.log(fq), u, np.unwrap(np.angle(h)))
-    return complex(np.exp(mag + 1j * ph))
-
-
-def _validate(f_hz, L, discrete_fs_hz, integrators, open_loop_rhp_poles):
+def _validate(f_hz, L, L_func, discrete_fs_hz):
+    """Checked grid and response; a zero at exactly Nyquist is moved to fs/2 (1 - 1e-6)."""
     f = check_grid(f_hz)
     h = np.asarray(L, dtype=complex)
     if h.shape != f.shape:
         raise AnalysisError(f"L: shape {h.shape} does not match f_hz shape {f.shape}")
+    if discrete_fs_hz is not None:
+        nyq = _check_discrete_grid(f, discrete_fs_hz)
+        if h[-1] == 0 and f[-1] >= nyq * (1 - 1e-9):
+            f = f.copy()
+            h = h.copy()
+            f[-1] = nyq * (1 - 1e-6)
+            h[-1] = _eval1(L_func, f[-1]) if L_func is not None else h[-2]
+            check_grid(f)
     bad = np.flatnonzero(~np.isfinite(h) | (h == 0))
     if bad.size:
         i = int(bad[0])
-        raise AnalysisError(f"L[{i}] = {complex(h[i])!r} at {f[i]:.6g} Hz: expected a finite, non-zero response")
-    if discrete_fs_hz is not None:
-        fs = float(discrete_fs_hz)
-        if not (math.isfinite(fs) and fs > 0):
-            raise AnalysisError(f"discrete_fs_hz = {discrete_fs_hz!r}: expected a sample rate > 0 Hz")
-        nyq = fs / 2.0
-        if f[-1] > nyq * (1 + 1e-9):
-            raise AnalysisError(f"f_hz[-1] = {f[-1]:.9g} Hz exceeds the Nyquist frequency {nyq:.9g} Hz of fs = {fs:.9g} Hz")
-        if f[-1] < nyq * (1 - NYQUIST_RTOL):
-            raise AnalysisError(
-                f"f_hz[-1] = {f[-1]:.9g} Hz: a discrete loop's grid must reach Nyquist ({nyq:.9g} Hz) "
-                f"within {NYQUIST_RTOL:g} (use loop_grid(..., nyquist_hz=fs/2))"
-            )
-    if not (isinstance(open_loop_rhp_poles, (int, np.integer)) and open_loop_rhp_poles >= 0):
-        raise AnalysisError(f"open_loop_rhp_poles = {open_loop_rhp_poles!r}: expected an integer >= 0")
-    if integrators != "auto" and not (isinstance(integrators, (int, np.integer)) and integrators >= 0):
-        raise AnalysisError(f"integrators = {integrators!r}: expected an integer >= 0 or 'auto'")
+        raise AnalysisError(
+            f"L[{i}] = {complex(h[i])!r} at {f[i]:.6g} Hz: expected a finite, non-zero response"
+        )
     return f, h
 
 
-def _at_nyquist(L_func: ResponseFunc | None, nyq: float, L_end: complex) -> complex:
-    """L at exactly Nyquist from the model when it is finite there, else the last grid value."""
-    if L_func is not None:
-        with np.errstate(all="ignore"):
-            v = complex(np.ravel(np.asarray(L_func(np.array([nyq])), dtype=complex))[0])
-        if np.isfinite(v) and v != 0:
-            return v
-    return complex(L_end)
+def _check_rational(rational: Any, discrete_fs_hz: float | None) -> Zpk | DiscreteZpk | None:
+    if rational is None or isinstance(rational, (Zpk, DiscreteZpk)):
+        r = rational
+    elif all(hasattr(rational, a) for a in ("zeros_z", "poles_z", "k", "fs_hz")):
+        r = DiscreteZpk.from_controller(rational)
+    else:
+        raise AnalysisError(
+            f"rational: expected a nestdesign Zpk or DiscreteZpk, got {type(rational).__name__}"
+        )
+    if isinstance(r, DiscreteZpk):
+        if discrete_fs_hz is None:
+            raise AnalysisError("rational: a DiscreteZpk needs discrete_fs_hz (a discrete loop)")
+        if abs(r.fs_hz / float(discrete_fs_hz) - 1) > 1e-9:
+            raise AnalysisError(
+                f"rational.fs_hz = {r.fs_hz!r} differs from discrete_fs_hz = {discrete_fs_hz!r}"
+            )
+    return r
 
 
-def _direction(f: NDArray[np.float64], v: NDArray[np.float64], fc: float) -> int:
-    """+1 if ``v`` rises through the crossing at ``fc``, -1 if it falls (from the grid neighbours)."""
+# --------------------------------------------------------------------------- grid evaluation
+
+
+class _Loop:
+    """The analysed loop on its (densified) grid; point values from the model or interpolated."""
+
+    def __init__(self, f: NDArray, h: NDArray, L_func: ResponseFunc | None):
+        self.f, self.h, self.model = f, h, L_func
+        self._u = np.log(f)
+        self._logmag = np.log(np.abs(h))
+        self._phase = np.unwrap(np.angle(h))
+
+    def at(self, fq: float) -> complex:
+        """L at one frequency: the model, or ln|L| and unwrapped phase linear in ln f."""
+        if self.model is not None:
+            return _eval1(self.model, fq)
+        uq = math.log(fq)
+        return complex(np.exp(np.interp(uq, self._u, self._logmag)
+                              + 1j * np.interp(uq, self._u, self._phase)))
+
+    def scalar(self, g: Callable[[complex], float]) -> Callable[[float], float] | None:
+        """``f -> g(L(f))`` on the model, or None without a model (grid values only)."""
+        return (lambda fq: g(_eval1(self.model, fq))) if self.model is not None else None
+
+
+def _direction(f: NDArray, v: NDArray, fc: float) -> int:
+    """+1 if ``v`` rises through the crossing at ``fc``, -1 if it falls (grid neighbours)."""
     i0 = max(int(np.searchsorted(f, fc, side="left")) - 1, 0)
     i1 = min(int(np.searchsorted(f, fc, side="right")), f.size - 1)
     return 1 if v[i1] > v[i0] else -1
 
 
+def _gain_crossovers(lp: _Loop) -> tuple[list[tuple[float, int]], list[float]]:
+    """Gain crossovers (f, direction) and the phase margin (deg) at each."""
+    fcs = refine_crossings(lp.scalar(lambda x: math.log(abs(x))), lp.f, lp._logmag)
+    crossings = [(float(fc), _direction(lp.f, lp._logmag, fc)) for fc in fcs]
+    pms = [float(wrap_deg(math.degrees(np.angle(lp.at(fc))) + 180.0)) for fc, _ in crossings]
+    return crossings, pms
+
+
+def _phase_crossovers(lp: _Loop, nyq: float | None) -> tuple[list[float], list[float]]:
+    """Phase crossovers (Im L = 0, Re L < 0) and the gain margin (dB) at each.
+
+    A discrete loop is real at Nyquist, where its contour crosses the real axis: a negative value
+    there is a phase crossover at ``fs/2``.
+    """
+    fpcs = list(refine_crossings(lp.scalar(lambda x: x.imag / abs(x)), lp.f,
+                                 lp.h.imag / np.abs(lp.h), accept=lambda fq: lp.at(fq).real < 0))
+    gms = [float(-mag_to_db(abs(lp.at(fp)))) for fp in fpcs]
+    if nyq is not None:
+        Ln = complex(lp.h[-1])
+        if lp.model is not None:
+            with np.errstate(all="ignore"):
+                v = _eval1(lp.model, nyq)
+            if np.isfinite(v) and v != 0:
+                Ln = v
+        if Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
+            fpcs.append(nyq)
+            gms.append(float(-mag_to_db(abs(Ln))))
+    return fpcs, gms
+
+
 def _designate(crossings: list[tuple[float, int]], hint: float | None) -> float | None:
+    """The UGF: nearest to the hint (log f), else the highest downward, else the highest."""
     if not crossings:
         return None
     if hint is not None:
         return min(crossings, key=lambda c: abs(math.log(c[0] / hint)))[0]
     down = [fc for fc, d in crossings if d < 0]
     return max(down) if down else max(fc for fc, _ in crossings)
+
+
+def _peaks(lp: _Loop) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """(f, min |1+L|), (f, max |T|), max |S - 1/2| -- refined on the model when there is one."""
+    def one_plus(x: complex) -> float:
+        return abs(1.0 + x)
+
+    def t_mag(x: complex) -> float:
+        return abs(x / (1.0 + x))
+
+    def s_half(x: complex) -> float:
+        return abs(1.0 / (1.0 + x) - 0.5)
+
+    mm = refine_extrema(lp.scalar(one_plus), lp.f, np.abs(1.0 + lp.h), kind="min")
+    tp = refine_extrema(lp.scalar(t_mag), lp.f, np.abs(complementary(lp.h)), kind="max")
+    _, dmax = refine_extrema(lp.scalar(s_half), lp.f, np.abs(sensitivity(lp.h) - 0.5), kind="max")
+    return mm, tp, dmax
+
+
+# --------------------------------------------------------------------------- stability
+
+
+def _grid_verdict(lp: _Loop, n_int: int, P: int, discrete: bool, notes: list[str]) -> int:
+    """Net ccw encirclements of -1 on the grid's Nyquist contour (appends warnings to notes)."""
+    f, h = lp.f, lp.h
+    if not discrete and abs(h[-1]) > END_GAIN_WARN:
+        notes.append(
+            f"|L| = {abs(h[-1]):.3g} at the grid end {f[-1]:.6g} Hz (> {END_GAIN_WARN}): the "
+            "Nyquist count assumes |L| << 1 beyond the grid"
+        )
+    if n_int == 0 and abs(h[0]) > 1 and detect_integrators(f, h) > 0:
+        notes.append(
+            f"|L| = {abs(h[0]):.3g} falling like {detect_integrators(f, h)} integrator(s) at the "
+            f"grid start {f[0]:.6g} Hz: pass integrators=N or 'auto'"
+        )
+    contour, mismatch = nyquist_contour(f, h, integrators=n_int, discrete=discrete)
+    if mismatch > 90.0:
+        notes.append(
+            f"the phase at the grid start {f[0]:.6g} Hz is {mismatch:.0f} deg off the "
+            f"{n_int}-integrator asymptote: encirclement count unreliable"
+        )
+    wind, max_step = winding(contour)
+    if max_step > MAX_STEP_RAD:
+        notes.append(
+            f"1 + L turns by {math.degrees(max_step):.0f} deg between two grid points: the grid is "
+            "too coarse near -1 for a reliable encirclement count"
+        )
+    return int(round(wind))
+
+
+def _pole_verdict(rational: Zpk | DiscreteZpk, lp: _Loop, discrete: bool, stable_grid: bool,
+                  n_ccw: int, P: int, notes: list[str]) -> tuple[bool, tuple[complex, ...]]:
+    """Closed-loop poles of the model and the verdict to report (see the module docstring)."""
+    if isinstance(rational, DiscreteZpk):
+        cl, _ = closed_loop_poles(rational)
+        unstable = np.abs(cl) >= 1.0 - 1e-12
+    else:
+        above = lp.f[np.abs(lp.h) >= PADE_GAIN_LEVEL]
+        w_max = TWO_PI * float(above[-1] if above.size else lp.f[0])
+        cl, order = closed_loop_poles(rational, omega_max_rad_s=w_max)
+        if order >= PADE_MAX_ORDER and rational.delay_s * w_max > 0:
+            h = pade_zpk(1.0, order).response(np.array([rational.delay_s * w_max / TWO_PI]))[0]
+            err = abs(math.degrees(np.angle(h * np.exp(1j * rational.delay_s * w_max))))
+            if err > 1.0:
+                notes.append(
+                    f"delay {rational.delay_s:.3g} s at {w_max / TWO_PI:.3g} Hz: Padé order "
+                    f"{order} errs by {err:.1f} deg: closed-loop poles approximate"
+                )
+        scale = max(1.0, float(np.max(np.abs(cl)))) if cl.size else 1.0
+        unstable = cl.real >= -1e-12 * scale
+    stable_poles = not bool(np.any(unstable))
+    trust_poles = discrete == isinstance(rational, DiscreteZpk)
+    if stable_poles != stable_grid:
+        what = "stable" if stable_poles else f"unstable ({int(np.sum(unstable))} poles)"
+        kept = "the poles" if trust_poles else "the grid (the model is a continuous approximation)"
+        notes.append(
+            f"stability verdicts disagree: the Nyquist grid says "
+            f"{'stable' if stable_grid else 'unstable'} ({n_ccw} ccw encirclements, P = {P}), "
+            f"the model's closed-loop poles say {what}; reporting {kept}"
+        )
+    return (stable_poles if trust_poles else stable_grid), tuple(complex(x) for x in cl)
+
+
+# --------------------------------------------------------------------------- main entry
 
 
 def compute_margins(
@@ -452,7 +441,7 @@ def compute_margins(
     open_loop_rhp_poles: int = 0,
     integrators: int | str = 0,
     discrete_fs_hz: float | None = None,
-    rational: Zpk | None = None,
+    rational: Zpk | DiscreteZpk | None = None,
 ) -> Margins:
     """Margins and closed-loop stability of a loop sampled on a frequency grid.
 
@@ -460,29 +449,31 @@ def compute_margins(
     ----------
     f_hz : array_like
         Strictly increasing frequencies (Hz, > 0).  A discrete loop's grid must reach its Nyquist
-        frequency (within 0.1 %).
+        frequency within 0.1 % (and not pass it).
     L : array_like of complex
-        Open loop on ``f_hz`` (measured or computed).
+        Open loop on ``f_hz`` (measured or computed), finite and non-zero.
     L_func : callable, optional
         ``L_func(f_hz_array) -> complex array``: the same open loop as a model.  The grid is then
-        densified where the Nyquist curve moves fast, crossings are located by Brent's method and
-        extrema of ``|1+L|``, ``|T|``, ``|S - 1/2|`` by bounded minimisation.  Defaults to
-        ``rational.response`` when ``rational`` is given.
+        densified where the Nyquist curve moves fast (:func:`nestdesign.grid.densify`),
+        crossings are located by Brent's method and the extrema of ``|1+L|``, ``|T|`` and
+        ``|S - 1/2|`` by bounded minimisation.  Defaults to ``rational.response`` when
+        ``rational`` is of the loop's kind (continuous / discrete).
     ugf_hint_hz : float, optional
-        Designate the gain crossover nearest to this frequency (in log f) as the UGF; otherwise the
-        highest-frequency downward crossing.
+        Designate the gain crossover nearest to this frequency (in log f) as the UGF; otherwise
+        the highest-frequency downward crossing.
     open_loop_rhp_poles : int
         ``P``: open-loop poles in the RHP (outside the unit circle for a discrete loop); 0 for a
         measured stable plant.
     integrators : int or "auto"
         Open-loop poles at ``s = 0`` (``z = 1``).  ``"auto"`` counts them from the low-frequency
-        slope of ``|L|`` (:func:`detect_integrators`).
+        slope of ``|L|`` (:func:`nestdesign.stability.detect_integrators`).
     discrete_fs_hz : float, optional
         Sample rate of a discrete loop: the Nyquist contour runs over ``[0, fs/2]``.
-    rational : Zpk, optional
-        Continuous open-loop model (with delay).  Its closed-loop poles (delay as Padé, order from
-        the highest frequency where ``|L| >= 0.3``) give a second stability verdict; the pole
-        verdict is reported and a MarginWarning is issued when it disagrees with the grid.
+    rational : Zpk or DiscreteZpk, optional
+        Rational open-loop model (anything with ``zeros_z, poles_z, k, fs_hz`` is taken as a
+        ``DiscreteZpk``).  Its closed-loop poles give a second stability verdict (table in the
+        module docstring); a continuous delay becomes a Padé approximant whose order keeps the
+        phase error below 0.5 deg up to the highest grid frequency where ``|L| >= 0.3``.
 
     Returns
     -------
@@ -491,127 +482,52 @@ def compute_margins(
     Raises
     ------
     AnalysisError
-        Bad grid or response, a discrete grid that does not reach Nyquist, a rational model for a
-        discrete loop, or an open loop whose Nyquist curve passes through -1.
+        Bad grid or response, a discrete grid that does not reach Nyquist, a ``DiscreteZpk`` for
+        a continuous loop, or an open loop whose Nyquist curve passes through -1.
 
     Warns
     -----
     MarginWarning
         ``|L| > 0.1`` at the end of a continuous grid; a grid too coarse for a reliable
-        encirclement count; a grid that does not start in the integrator region; model/grid
-        stability disagreement.
+        encirclement count; a grid that does not start in the integrator region; integrators
+        seen but not declared; model/grid stability disagreement.
     """
-    f, h = _validate(f_hz, L, discrete_fs_hz, integrators, open_loop_rhp_poles)
+    rational = _check_rational(rational, discrete_fs_hz)
     discrete = discrete_fs_hz is not None
-    if rational is not None:
-        if not isinstance(rational, Zpk):
-            raise AnalysisError(f"rational: expected a nestdesign.zpk.Zpk, got {type(rational).__name__}")
-        if discrete:
-            raise AnalysisError("rational: a continuous Zpk cannot certify a discrete loop (discrete_fs_hz given)")
-        if L_func is None:
-            L_func = rational.response
+    if L_func is None and rational is not None and discrete == isinstance(rational, DiscreteZpk):
+        L_func = rational.response
+    f, h = _validate(f_hz, L, L_func, discrete_fs_hz)
+    _check_int("open_loop_rhp_poles", open_loop_rhp_poles)
+    _check_int("integrators", integrators, allow_auto=True)
     n_int = detect_integrators(f, h) if integrators == "auto" else int(integrators)
     P = int(open_loop_rhp_poles)
-    f_span = (float(f[0]), float(f[-1]))
+    lp = _Loop(*(densify(L_func, f, h) if L_func is not None else (f, h)), L_func)
+    notes: list[str] = []
 
-    def L1(fq: float) -> complex:
-        return complex(np.ravel(np.asarray(L_func(np.array([fq])), dtype=complex))[0])
-
-    if L_func is not None:
-        fw, hw = densify(L_func, f, h)
-    else:
-        fw, hw = f, h
-    eval_L = L1 if L_func is not None else (lambda fq: _interp_L(fw, hw, fq))
-
-    # gain crossovers
-    logmag = np.log(np.abs(hw))
-    gfun = (lambda fq: math.log(abs(L1(fq)))) if L_func is not None else None
-    fcs = refine_crossings(gfun, fw, logmag)
-    crossings = [(float(fc), _direction(fw, logmag, fc)) for fc in fcs]
-    Lc = [eval_L(fc) for fc, _ in crossings]
-    pms = [float(wrap_deg(math.degrees(np.angle(x)) + 180.0)) for x in Lc]
+    crossings, pms = _gain_crossovers(lp)
     ugf = _designate(crossings, ugf_hint_hz)
     pm = pms[[c[0] for c in crossings].index(ugf)] if ugf is not None else None
-
-    # phase crossovers
-    sfun = (lambda fq: (lambda x: x.imag / abs(x))(L1(fq))) if L_func is not None else None
-    fpcs = list(refine_crossings(sfun, fw, hw.imag / np.abs(hw), accept=lambda fq: eval_L(fq).real < 0))
-    if discrete:
-        # the discrete contour crosses the real axis at Nyquist (L real there)
-        nyq = float(discrete_fs_hz) / 2.0
-        Ln = _at_nyquist(L_func, nyq, hw[-1])
-        if Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
-            fpcs.append(nyq)
-    gms = [float(-mag_to_db(abs(eval_L(fp) if fp < fw[-1] else _at_nyquist(L_func, fp, hw[-1])))) for fp in fpcs]
-    gm = min(gms, key=abs) if gms else math.inf
-
-    # extrema of |1+L|, |T| and |S - 1/2|
-    def on_model(g: Callable[[complex], float]):
-        return (lambda fq: g(L1(fq))) if L_func is not None else None
-
-    mfun = lambda x: abs(1.0 + x)  # noqa: E731
-    f_mm, mm = refine_extrema(on_model(mfun), fw, np.abs(1.0 + hw), kind="min")
-    tfun = lambda x: abs(x / (1.0 + x))  # noqa: E731
-    f_t, tpk = refine_extrema(on_model(tfun), fw, np.abs(complementary(hw)), kind="max")
-    dfun = lambda x: abs(1.0 / (1.0 + x) - 0.5)  # noqa: E731
-    _, dmax = refine_extrema(on_model(dfun), fw, np.abs(sensitivity(hw) - 0.5), kind="max")
-
-    # Nyquist count on the grid
-    if not discrete and abs(hw[-1]) > END_GAIN_WARN:
-        warnings.warn(
-            f"|L| = {abs(hw[-1]):.3g} at the grid end {fw[-1]:.6g} Hz (> {END_GAIN_WARN}): the Nyquist count "
-            "assumes |L| << 1 beyond the grid", MarginWarning, stacklevel=2,
-        )
-    if n_int == 0 and abs(hw[0]) > 1 and detect_integrators(fw, hw) > 0:
-        warnings.warn(
-            f"L = {abs(hw[0]):.3g} at {math.degrees(np.angle(hw[0])):.1f} deg at the grid start {fw[0]:.6g} Hz "
-            "looks like integrators or low-frequency poles: pass integrators=N or 'auto'",
-            MarginWarning, stacklevel=2,
-        )
-    contour, mismatch = nyquist_contour(fw, hw, integrators=n_int, discrete=discrete)
-    if mismatch > 90.0:
-        warnings.warn(
-            f"the grid start {fw[0]:.6g} Hz is not integrator-dominated (phase off the {n_int}-integrator "
-            f"asymptote by {mismatch - 0:.0f} deg): encirclement count unreliable", MarginWarning, stacklevel=2,
-        )
+    fpcs, gms = _phase_crossovers(lp, float(discrete_fs_hz) / 2.0 if discrete else None)
+    (f_mm, mm), (f_t, tpk), dmax = _peaks(lp)
     if mm <= 1e-12:
-        raise AnalysisError(f"min |1 + L| = {mm:.3g} at {f_mm:.6g} Hz: the Nyquist curve passes through -1")
-    wind, max_step = _winding(contour)
-    if max_step > 0.75 * math.pi:
-        warnings.warn(
-            f"1 + L turns by {math.degrees(max_step):.0f} deg between two grid points: the grid is too coarse "
-            "near -1 for a reliable encirclement count", MarginWarning, stacklevel=2,
+        raise AnalysisError(
+            f"min |1 + L| = {mm:.3g} at {f_mm:.6g} Hz: the Nyquist curve passes through -1"
         )
-    n_ccw = int(round(wind))
-    stable_grid = (P - n_ccw) == 0
-    stable, method, poles = stable_grid, "nyquist-grid", None
 
+    n_ccw = _grid_verdict(lp, n_int, P, discrete, notes)
+    stable = (P - n_ccw) == 0
+    method, poles = "nyquist-grid", None
     if rational is not None:
-        above = fw[np.abs(hw) >= 0.3]
-        w_max = TWO_PI * float(above[-1] if above.size else fw[0])
-        cl, order = closed_loop_poles(rational, omega_max_rad_s=w_max)
-        if order >= PADE_MAX_ORDER:
-            warnings.warn(
-                f"delay {rational.delay_s:.3g} s at {w_max / TWO_PI:.3g} Hz needs a Padé order above "
-                f"{PADE_MAX_ORDER}: closed-loop poles approximate", MarginWarning, stacklevel=2,
-            )
-        poles = tuple(complex(x) for x in cl)
-        scale = max(1.0, float(np.max(np.abs(cl)))) if cl.size else 1.0
-        stable_poles = bool(np.all(cl.real < -1e-12 * scale))
-        if stable_poles != stable_grid:
-            n_rhp = int(np.sum(cl.real >= -1e-12 * scale))
-            warnings.warn(
-                f"stability verdicts disagree: Nyquist grid says {'stable' if stable_grid else 'unstable'} "
-                f"({n_ccw} ccw encirclements, P = {P}), the model's closed-loop poles say "
-                f"{'stable' if stable_poles else f'unstable ({n_rhp} poles with Re >= 0)'}; reporting the poles",
-                MarginWarning, stacklevel=2,
-            )
-        stable, method = stable_poles, "both"
+        stable, poles = _pole_verdict(rational, lp, discrete, stable, n_ccw, P, notes)
+        method = "both"
+    for msg in notes:
+        warnings.warn(msg, MarginWarning, stacklevel=2)
 
-    alpha = 0.0 if not stable else 1.0 / dmax
+    alpha = 1.0 / dmax if stable else 0.0
     dgm, dpm = disk_margin_ranges(alpha)
+    dm: float | None
     if not crossings:
-        dm: float | None = math.inf
+        dm = math.inf
     elif not stable:
         dm = None
     else:
@@ -622,7 +538,7 @@ def compute_margins(
         crossovers_hz=tuple(c[0] for c in crossings),
         phase_margin_deg=pm,
         phase_margins_deg=tuple(pms),
-        gain_margin_db=float(gm),
+        gain_margin_db=float(min(gms, key=abs)) if gms else math.inf,
         gain_margins_db=tuple(gms),
         phase_crossovers_hz=tuple(float(x) for x in fpcs),
         delay_margin_s=dm,
@@ -639,8 +555,8 @@ def compute_margins(
         stability_method=method,
         encirclements=n_ccw,
         closed_loop_poles=poles,
-        f_min_hz=f_span[0],
-        f_max_hz=f_span[1],
+        f_min_hz=float(f[0]),
+        f_max_hz=float(f[-1]),
         integrators=n_int,
         open_loop_rhp_poles=P,
     )

@@ -19,6 +19,7 @@ from nestdesign.errors import AnalysisError, MarginWarning
 from nestdesign.grid import loop_grid
 from nestdesign.margins import (
     MARGIN_KEYS,
+    DiscreteZpk,
     Margins,
     closed_loop_poles,
     complementary,
@@ -532,8 +533,12 @@ def test_bad_inputs_raise():
         compute_margins(f, L, integrators=-1)
     with pytest.raises(AnalysisError, match="open_loop_rhp_poles"):
         compute_margins(f, L, open_loop_rhp_poles=1.5)
-    with pytest.raises(AnalysisError, match="discrete"):
-        compute_margins(f, L, discrete_fs_hz=2 * f[-1], rational=Zpk([], [0.0], 1.0))
+    with pytest.raises(AnalysisError, match="discrete_fs_hz"):
+        compute_margins(f, L, rational=DiscreteZpk([], [1.0], 0.1, fs_hz=1e3))
+    with pytest.raises(AnalysisError, match="differs"):
+        compute_margins(f, L, rational=DiscreteZpk([], [1.0], 0.1, fs_hz=1e3), discrete_fs_hz=200.0)
+    with pytest.raises(AnalysisError, match="rational"):
+        compute_margins(f, L, rational="1/s")
     assert issubclass(AnalysisError, ValueError)
 
 
@@ -543,3 +548,72 @@ def test_warnings():
         compute_margins(f, 1e3 / (1j * TWO_PI * f), integrators=1)
     with pytest.warns(MarginWarning, match="integrators"):
         compute_margins(f, 1e3 / (1j * TWO_PI * f) ** 2 / (1 + 1j * f / 10) ** 2)
+
+
+# --------------------------------------------------------------------------- discrete rational models
+
+
+def test_discrete_rational_poles_exact_delay():
+    # L(z) = a z^-d / (z - 1): characteristic z^(d+1) - z^d + a = 0
+    fs = 1000.0
+    for a, d in ((0.3, 2), (0.9, 2), (0.5, 0)):
+        model = DiscreteZpk([], [1.0], a, fs_hz=fs, delay_samples=d)
+        f = loop_grid(1e-2, None, nyquist_hz=fs / 2)
+        m = compute_margins(f, model.response(f), rational=model, integrators=1, discrete_fs_hz=fs)
+        ref = np.roots(np.concatenate([[1.0, -1.0], np.zeros(d - 1 if d else 0), [a]])
+                       if d else [1.0, a - 1.0])
+        stable = bool(max(abs(ref)) < 1)
+        assert m.stability_method == "both" and m.stable is stable
+        assert (m.encirclements == 0) is stable  # the grid agrees
+        for r in ref:
+            assert np.min(np.abs(np.asarray(m.closed_loop_poles) - r)) < 1e-9
+
+
+def test_discrete_loop_with_continuous_model_keeps_grid_verdict():
+    # sampled loop: continuous integrator k/s seen through a ZOH + 1 sample, vs its continuous Zpk
+    fs, k = 100.0, 2 * math.pi * 8.0  # ugf 8 Hz at fs = 100 Hz: stable sampled and continuous
+    T = 1 / fs
+
+    def Ld(f):
+        z = np.exp(1j * TWO_PI * np.asarray(f) * T)
+        return k * T / (z - 1) / z
+
+    cont = Zpk([], [0.0], k, 1.5 * T)  # hold + one sample ~ 1.5 T of delay
+    f = loop_grid(1e-2, None, nyquist_hz=fs / 2)
+    m = compute_margins(f, Ld(f), L_func=Ld, rational=cont, integrators=1, discrete_fs_hz=fs)
+    assert m.stable is True and m.stability_method == "both"
+    assert max(np.real(m.closed_loop_poles)) < 0
+    # a gain at which the sampled loop is unstable while the 1.5 T model still claims stability
+    # (z^2 - z + kT = 0 leaves the unit circle at kT = 1; the continuous model at k 1.5 T = pi/2)
+    k2 = 1.02 * fs
+    assert k2 * 1.5 * T < math.pi / 2
+
+    def Ld2(f):
+        z = np.exp(1j * TWO_PI * np.asarray(f) * T)
+        return k2 * T / (z - 1) / z
+
+    with pytest.warns(MarginWarning, match="reporting the grid"):
+        m2 = compute_margins(f, Ld2(f), L_func=Ld2, rational=Zpk([], [0.0], k2, 1.5 * T),
+                             integrators=1, discrete_fs_hz=fs)
+    assert max(abs(np.roots([1.0, -1.0, k2 * T]))) > 1
+    assert m2.stable is False
+
+
+def test_discrete_zero_at_nyquist_is_moved():
+    # Tustin integrator k T/2 (z + 1)/(z - 1) is exactly 0 at Nyquist
+    fs, k = 1000.0, 2 * math.pi * 20
+    T = 1 / fs
+
+    def L(f):
+        z = np.exp(1j * TWO_PI * np.asarray(f) * T)
+        return k * T / 2 * (z + 1) / (z - 1) / z
+
+    f = loop_grid(1e-2, None, nyquist_hz=fs / 2)
+    h = L(f)
+    h[-1] = 0.0  # exact zero (rounding leaves ~1e-17)
+    m = compute_margins(f, h, L_func=L, integrators=1, discrete_fs_hz=fs)
+    assert m.stable is True
+    assert m.f_max_hz == pytest.approx(fs / 2 * (1 - 1e-6))
+    assert m.ugf_hz == pytest.approx(20.0, rel=0.01)
+    # closed loop: z^2 - z + kT/2 (z + 1) = 0
+    assert max(abs(np.roots([1.0, -1.0 + k * T / 2, k * T / 2]))) < 1
