@@ -400,6 +400,18 @@ class LoopDiscretizationReport:
     max_dev_deg: float
     warnings: tuple[str, ...] = ()
 
+    def to_dict(self) -> dict:
+        """JSON-safe summary (non-finite numbers become ``None``)."""
+        def fin(x: float) -> float | None:
+            return float(x) if x is not None and np.isfinite(x) else None
+
+        return {
+            "continuous": self.continuous.to_dict(), "discrete": self.discrete.to_dict(),
+            "delta_ugf_rel": fin(self.delta_ugf_rel), "delta_pm_deg": fin(self.delta_pm_deg),
+            "delta_gm_db": fin(self.delta_gm_db), "max_dev_db": fin(self.max_dev_db),
+            "max_dev_deg": fin(self.max_dev_deg), "warnings": list(self.warnings),
+        }
+
 
 def _finite_delta(a: float | None, b: float | None) -> float:
     """``b - a``; NaN when neither is finite (nothing to compare), inf when only one is."""

@@ -236,7 +236,7 @@ def _shift_origin_zeros(sos: NDArray[np.float64], n: int) -> None:
     relative degree (a strictly proper controller has an inherent delay).
     """
     for row in sos[::-1]:
-        while n and row[2] == 0 and row[0] != 0:
+        while n and row[2] == 0 and (row[0] != 0 or row[1] != 0):
             row[:3] = [0.0, row[0], row[1]]
             n -= 1
     if n:  # pragma: no cover - padding always leaves origin zeros to shift

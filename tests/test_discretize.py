@@ -198,6 +198,9 @@ def test_compare_loops_pm_loss_is_the_hold_lag_at_the_ugf():
     assert rep.delta_pm_deg == pytest.approx(-180 * ugf_c / FS, abs=0.02)
     assert abs(rep.delta_ugf_rel) < 1e-3
     assert rep.warnings == ()
+    js = json.loads(json.dumps(rep.to_dict()))
+    assert js["delta_pm_deg"] == pytest.approx(rep.delta_pm_deg) and js["warnings"] == []
+    assert js["discrete"]["ugf_hz"] == pytest.approx(rep.discrete.ugf_hz)
     with pytest.warns(Warning, match="phase margin changed"):
         rep2 = compare_loops(c, d, _dws_plant, f, computation_delay_samples=0.5, max_pm_deg=0.2)
     assert rep2.warnings and "phase margin" in rep2.warnings[0]

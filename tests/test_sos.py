@@ -99,3 +99,40 @@ def test_errors():
         zpk_to_sos([], [0.5], 1.0, pairing="magic")
     with pytest.raises(ExportError, match="shape"):
         sos_response(np.ones((2, 5)), F, FS)
+
+
+try:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+except ImportError:  # pragma: no cover
+    given = None
+
+if given is not None:
+    _root = st.tuples(st.floats(0.0, 0.999), st.floats(0.0, np.pi), st.booleans())
+
+    @settings(max_examples=60, deadline=None)
+    @given(st.lists(_root, max_size=4), st.lists(_root, min_size=1, max_size=5),
+           st.floats(1e-3, 1e3), st.booleans())
+    def test_random_cascades_match_freqz_zpk(zs, ps, k, integ):
+        def roots(spec):
+            out = []
+            for r, th, cplx in spec:
+                if cplx and 1e-3 < th < np.pi - 1e-3:
+                    out += [r * np.exp(1j * th), r * np.exp(-1j * th)]
+                else:
+                    out.append(r * np.cos(th))
+            return np.array(out, complex)
+
+        p = roots(ps)
+        if integ:
+            p = np.append(p, 1.0)
+        zs = list(zs)
+        while len(roots(zs)) > len(p):  # keep the controller proper
+            zs.pop()
+        z = roots(zs)
+        sos = zpk_to_sos(z, p, k)
+        f = np.geomspace(1.0, 499.0, 60)
+        ref = sg.freqz_zpk(z, p, k, worN=f, fs=FS)[1]
+        np.testing.assert_allclose(sos_response(sos, f, FS), ref, rtol=1e-8)
+        if integ:
+            assert any((1.0 + r[4]) + r[5] == 0.0 for r in sos)
