@@ -799,6 +799,12 @@ def write_coefficients(
     from .fixedpoint import check_quantised, parse_format
 
     fmts = _normalise_formats(formats)
+    fixed_opts = {"fixed_format": fixed_format, "word_bits": word_bits, "frac_bits": frac_bits,
+                  "max_dev_db": max_dev_db, "max_dev_deg": max_dev_deg,
+                  "min_pole_margin": min_pole_margin}
+    given = [k for k, v in fixed_opts.items() if v is not None] + (["form"] if form != "df2t" else [])
+    if given and "fixed" not in fmts:
+        raise ExportError(f"{', '.join(given)}: only used by the 'fixed' format; add it to formats")
     cs = coefficients_from_design(design, method=method)
     texts: dict[str, str] = {}
     round_trip: dict[str, float] = {}

@@ -197,6 +197,8 @@ def test_bad_designs_name_the_key(tmp_path):
         write_coefficients(DESIGN, tmp_path / "o", "pdf")
     with pytest.raises(TypeError):
         write_coefficients(DESIGN, tmp_path / "o", colour="red")
+    with pytest.raises(ExportError, match="only used by the 'fixed' format"):
+        write_coefficients(DESIGN, tmp_path / "o", "csv", max_dev_db=0.1)
 
 
 def test_ugf_from_loops_section_when_compensator_lacks_it(tmp_path):
@@ -218,4 +220,6 @@ def test_cli(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: fixed-point export (Q2.16, df2t) exceeds limits")
     assert main(["export", str(DESIGN_PATH), "--word-bits", "18", "-o", str(out)]) == 2
+    assert main(["export", str(DESIGN_PATH), "--fixed-format", "Q2.23", "-o", str(tmp_path / "q")]) == 0
+    assert (tmp_path / "q" / "coefficients_fixed.json").is_file()
     assert main(["export", str(tmp_path / "missing.json"), "-o", str(out)]) == 2

@@ -25,7 +25,7 @@ def add_arguments(p) -> None:
     p.add_argument("--format", dest="formats", action="append", default=None,
                    metavar="|".join(FORMATS + ("all",)),
                    help="format(s) to write, comma-separated or repeated (default json; json is "
-                        "always written)")
+                        "always written; fixed-point options add 'fixed')")
     p.add_argument("--method", choices=METHODS, default=None,
                    help="discretisation method for every loop (default tustin_prewarp at the loop UGF)")
     p.add_argument("--fixed-format", metavar="Qm.n|float32", default=None,
@@ -50,8 +50,13 @@ def run(args) -> int:
         raise ExportError("--word-bits and --frac-bits go together")
     if args.fixed_format and args.word_bits is not None:
         raise ExportError("give either --fixed-format or --word-bits/--frac-bits, not both")
+    formats = list(args.formats or ["json"])
+    fixed_opts = (args.fixed_format, args.word_bits, args.max_dev_db, args.max_dev_deg,
+                  args.min_pole_margin)
+    if any(v is not None for v in fixed_opts) or args.form != "df2t":
+        formats.append("fixed")  # fixed-point options imply the fixed tables
     res = write_coefficients(
-        args.design, args.out, args.formats or ["json"], method=args.method,
+        args.design, args.out, formats, method=args.method,
         fixed_format=args.fixed_format, word_bits=args.word_bits, frac_bits=args.frac_bits,
         form=args.form, max_dev_db=args.max_dev_db, max_dev_deg=args.max_dev_deg,
         min_pole_margin=args.min_pole_margin,
