@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataQualityWarning, MeasurementFormatError
+from ..io._raw import row_ranges
 from ..response import FrequencyResponse
 
 NAME = "inspect"
@@ -44,12 +45,6 @@ def _fmt_hz(f: float) -> str:
     return f"{f * 1e6:.6g} uHz"
 
 
-def _ranges(rows: list[int]) -> str:
-    from ..io._raw import _ranges as r
-
-    return r(rows)
-
-
 def _stats(name: str, a: np.ndarray) -> str:
     return (f"{name}: min {np.min(a):.4g}, median {np.median(a):.4g}, max {np.max(a):.4g}")
 
@@ -69,7 +64,7 @@ def report(resp: FrequencyResponse) -> list[str]:
     if not dropped:
         lines.append("  dropped:   none")
     for d in dropped:
-        lines.append(f"  dropped:   {d['count']} row(s) (data rows {_ranges(d['rows'])}): {d['reason']}")
+        lines.append(f"  dropped:   {d['count']} row(s) (data rows {row_ranges(d['rows'])}): {d['reason']}")
     q = []
     if resp.coherence is not None:
         q.append(_stats("coherence", resp.coherence))

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from ..errors import DataQualityWarning, MeasurementFormatError
 from ..response import Source
 
-__all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "MAX_BYTES"]
+__all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "row_ranges", "MAX_BYTES"]
 
 #: Refuse anything larger than this: a swept-sine export holds at most a few thousand rows.
 MAX_BYTES = 64 * 1024 * 1024
@@ -173,7 +173,7 @@ def parse_table(
     return np.array(out, dtype=float)
 
 
-def _ranges(rows: list[int]) -> str:
+def row_ranges(rows: list[int]) -> str:
     """'1-97, 101' style summary of sorted 1-based row numbers."""
     parts: list[str] = []
     start = prev = None
@@ -214,7 +214,7 @@ class Drops:
         """One warning per reason, naming the count, the rows and why."""
         for d in self._items:
             warnings.warn(
-                f"{self.name}: dropped {d['count']} row(s) (data rows {_ranges(d['rows'])}): "
+                f"{self.name}: dropped {d['count']} row(s) (data rows {row_ranges(d['rows'])}): "
                 f"{d['reason']}",
                 DataQualityWarning,
                 stacklevel=4,
