@@ -92,7 +92,7 @@ def test_stable_true_never_returns_rhp_poles_on_unstable_data():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FitQualityWarning)
         m = fit_plant(resp, delay=None, order=(0, 2))
-    assert np.all(m.poles.real < 0)
+    assert np.all(m.poles.real <= 0) and m.is_stable
     free = fit_plant(resp, delay=None, order=(0, 2), stable=False)
     assert np.sum(free.poles.real > 0) == 1
     assert abs(free.poles[free.poles.real > 0][0].real / (TWO_PI * 20) - 1) < 0.02

@@ -35,12 +35,12 @@ from .weights import Weights, data_weights
 
 __all__ = ["fit_plant", "MAX_POLES", "MAX_RELATIVE_DEGREE"]
 
-MAX_POLES = 12
+MAX_POLES = 10
 MAX_RELATIVE_DEGREE = 4
 #: Median per-point sigma above which the data are treated as noise (no model can be claimed).
 NOISE_SIGMA = 0.5
 #: Stop the automatic search after this many parameter counts without a BIC improvement.
-PATIENCE = 4
+PATIENCE = 3
 #: Linear starts refined by NLS per parameter count.
 N_REFINE = 2
 
@@ -54,6 +54,7 @@ class _Problem:
     stable: bool
     delay: DelaySpec
     n_obs: int
+    robust: bool = False
 
 
 def _complete_roots(roots: Sequence[complex], label: str) -> NDArray[np.complex128]:
@@ -166,11 +167,37 @@ class _Initialiser:
         return best
 
 
+def _warm_starts(init: _Initialiser, prev: list[Candidate], nz: int, np_: int) -> list[tuple]:
+    """Grow refined smaller models by the missing roots, placed where their residual peaks."""
+    p = init.prob
+    out = []
+    for c in prev:
+        r: NlsResult = c.result
+        dz, dp = nz - r.zeros.size, np_ - r.poles.size
+        if dz < 0 or dp < 0 or dz + dp > 2 or dz + dp == 0:
+            continue
+        res = log_residual(p.s, init.log_h, r.zeros, r.poles, r.k, r.tau) / p.sigma
+        mag = np.convolve(np.abs(res), np.ones(5) / 5, mode="same")
+        x = abs(p.s[int(np.argmax(mag))])
+
+        def grow(n: int) -> list[complex]:
+            if n == 2:
+                return [complex(-0.5 * x, x * np.sqrt(0.75)), complex(-0.5 * x, -x * np.sqrt(0.75))]
+            return [complex(-x, 0.0)] * n
+
+        zeros = np.concatenate([r.zeros, grow(dz)]) if dz else r.zeros
+        poles = np.concatenate([r.poles, grow(dp)]) if dp else r.poles
+        k = r.k * x ** (dp - dz)
+        rr = log_residual(p.s, init.log_h, zeros, poles, k, r.tau) / p.sigma
+        out.append((float(np.sum(rr.real**2 + rr.imag**2)), zeros, poles, k, r.tau))
+    return out
+
+
 def _fit_order(prob: _Problem, start) -> NlsResult:
     _, zeros, poles, k, tau = start
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     return refine(prob.s, prob.h, prob.sigma, zeros, poles, k, tau=tau, tau_bounds=bounds,
-                  stable=prob.stable)
+                  stable=prob.stable, robust=prob.robust)
 
 
 def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float, float | None]:
@@ -223,7 +250,7 @@ def fit_plant(
         Fit only this band (Hz).
     order : "auto" or (nz, np)
         Total numbers of zeros and poles (fixed roots included); ``"auto"`` selects the smallest
-        model that reaches the noise floor (at most 12 free poles).
+        model that reaches the noise floor (at most 10 free poles).
     delay : "auto", None, float or (lo, hi)
         ``"auto"`` estimates the pure delay jointly within [0, data-derived ceiling]; ``None`` or
         ``0`` fits none; a number fixes it (s); a pair bounds it (s).
@@ -276,7 +303,8 @@ def fit_plant(
     s = 1j * w / w0
     h = resp.h / _factor(s, fz / w0, fp / w0)
     dspec = parse_delay(delay, resp.f_hz, resp.phase_rad[-1] - resp.phase_rad[0])
-    prob = _Problem(s, h, wts.sigma, w0, stable, dspec, 2 * resp.n_points)
+    prob = _Problem(s, h, wts.sigma, w0, stable, dspec, 2 * resp.n_points,
+                    robust=False)
     init = _Initialiser(prob)
 
     from .order import whiteness_z
@@ -289,15 +317,18 @@ def fit_plant(
     for m in sorted(groups):
         if m + 2 >= prob.n_obs:
             break
-        starts = []
+        linear, warm = [], []
+        prev = sorted(cands, key=lambda c: c.chi2)[:2]
         for nz, np_ in groups[m]:
             try:
-                starts.append((init.initial(nz, np_), nz, np_))
+                linear.append((init.initial(nz, np_), nz, np_))
             except (FitError, np.linalg.LinAlgError, ValueError):
-                continue
-        # refine only the most promising linear starts of this size
-        starts.sort(key=lambda t: t[0][0])
-        for start, nz, np_ in starts[:N_REFINE]:
+                pass
+            warm += [(w, nz, np_) for w in _warm_starts(init, prev, nz, np_)]
+        # refine the most promising linear starts of this size and the best grown model
+        linear.sort(key=lambda t: t[0][0])
+        warm.sort(key=lambda t: t[0][0])
+        for start, nz, np_ in linear[:N_REFINE] + warm[:1]:
             try:
                 res = _fit_order(prob, start)
             except (np.linalg.LinAlgError, FloatingPointError, ValueError):
@@ -319,6 +350,8 @@ def fit_plant(
     if not cands:
         raise FitError(f"{resp._label()}: no candidate order could be fitted")
     chosen, reached = choose(cands)
+    prob, chosen, fz, fp = _simplify(prob, chosen, fz, fp)
+    reached = reached and chosen.passes
     if not wts.absolute and wts.kind != "estimated":
         reached = False
     return _build_model(resp, chosen, reached, cands, prob, wts, fz, fp, {
@@ -331,6 +364,41 @@ def fit_plant(
         "fixed_poles_rad_s": [[float(p.real), float(p.imag)] for p in fp],
         "fixed_zeros_rad_s": [[float(z.real), float(z.imag)] for z in fz],
     }, seed)
+
+
+#: Roots this far below the band (x |s| min) act as s = 0 in band; this far above, as constants.
+SNAP_RATIO = 1e-3
+
+
+def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
+    """Replace roots far below the band by roots at s = 0 and fold roots far above it into the
+    gain, then re-refine; kept only if chi-square does not grow by more than 0.1 %."""
+    from .order import whiteness_z
+
+    res: NlsResult = chosen.result
+    x_lo, x_hi = np.abs(prob.s).min(), np.abs(prob.s).max()
+    lz, hz = np.abs(res.zeros) < SNAP_RATIO * x_lo, np.abs(res.zeros) > x_hi / SNAP_RATIO
+    lp, hp = np.abs(res.poles) < SNAP_RATIO * x_lo, np.abs(res.poles) > x_hi / SNAP_RATIO
+    if not (lz.any() or hz.any() or lp.any() or hp.any()):
+        return prob, chosen, fz, fp
+    k = res.k * float(np.real(np.prod(-res.zeros[hz]) / np.prod(-res.poles[hp])))
+    h = prob.h / prob.s ** (int(lz.sum()) - int(lp.sum()))
+    prob2 = _Problem(prob.s, h, prob.sigma, prob.w0, prob.stable, prob.delay, prob.n_obs,
+                     prob.robust)
+    bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
+    try:
+        res2 = refine(prob2.s, prob2.h, prob2.sigma, res.zeros[~lz & ~hz], res.poles[~lp & ~hp], k,
+                      tau=res.tau, tau_bounds=bounds, stable=prob.stable, robust=prob.robust)
+    except (np.linalg.LinAlgError, ValueError):
+        return prob, chosen, fz, fp
+    if not res2.chi2 <= chosen.chi2 * 1.001 + 1e-9:
+        return prob, chosen, fz, fp
+    fz2 = np.concatenate([fz, np.zeros(int(lz.sum()), complex)])
+    fp2 = np.concatenate([fp, np.zeros(int(lp.sum()), complex)])
+    n_par = res2.structure.n_params
+    cand = Candidate(res2.zeros.size + fz2.size, res2.poles.size + fp2.size, n_par, res2.chi2,
+                     prob.n_obs - n_par, whiteness_z(res2.residual), res2)
+    return prob2, cand, fz2, fp2
 
 
 def _build_model(resp, chosen: Candidate, reached: bool, cands, prob: _Problem, wts: Weights,
@@ -388,7 +456,7 @@ def _build_model(resp, chosen: Candidate, reached: bool, cands, prob: _Problem, 
         ),
         f_hz=resp.f_hz.copy(),
         residual=r,
-        sigma=prob.sigma.copy(),
+        sigma=res.sigma.copy(),
     )
     return PlantModel(
         zeros=zeros,

@@ -33,6 +33,8 @@ __all__ = ["Structure", "NlsResult", "refine", "log_residual"]
 
 #: Bound of exponent arguments (normalised units: roots within e^+-40 of the band centre).
 _EXP_LIM = 40.0
+#: Huber threshold of the robust passes (normalised residual modulus).
+HUBER_C = 3.0
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,7 @@ class NlsResult:
     structure: Structure
     success: bool
     nfev: int
+    sigma: NDArray[np.float64]
 
 
 def _pack(zeros, poles, k, tau, st: Structure) -> NDArray:
@@ -156,7 +159,8 @@ def refine(
     tau: float = 0.0,
     tau_bounds: tuple[float, float] | None = None,
     stable: bool = True,
-    max_nfev: int = 200,
+    max_nfev: int = 100,
+    robust: bool = False,
 ) -> NlsResult:
     """Refine a zpk + delay model by weighted output-error NLS.
 
@@ -173,6 +177,10 @@ def refine(
         Bounds of the normalised delay; ``None`` keeps ``tau`` fixed.
     stable : bool
         Keep every free pole in the open left half-plane.
+    robust : bool
+        Huber-type iteratively reweighted passes: points whose normalised residual modulus
+        exceeds ``HUBER_C`` get their sigma scaled up to it (outliers such as mains lines in data
+        without quality figures).  ``NlsResult.sigma`` holds the final sigma.
     """
     rz, cz = split_real_complex(zeros)
     rp, cp = split_real_complex(poles)
@@ -183,7 +191,8 @@ def refine(
     zeros0, poles0 = _roots(rz.astype(complex), cz, rp.astype(complex), cp)
     sign = 1.0 if k >= 0 else -1.0
     log_h = np.log(h)
-    inv_sig = 1.0 / np.asarray(sigma, dtype=float)
+    sigma = np.asarray(sigma, dtype=float)
+    inv_sig = 1.0 / sigma
 
     def model(x):
         zr, zc, pr, pc, g, t = _unpack(x, st)
@@ -226,6 +235,14 @@ def refine(
     # unconstrained optimum leaves the delay bounds.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         sol = _solve(fun, jac, x0, lo, hi, st.fit_delay, max_nfev)
+        for _ in range(3 if robust else 0):
+            n = s.size
+            mod = np.hypot(sol.fun[:n], sol.fun[n:]) * sigma * inv_sig  # |r| in units of sigma
+            scale = np.maximum(1.0, mod / HUBER_C)
+            if np.all(scale == 1.0):
+                break
+            inv_sig = inv_sig / scale
+            sol = _solve(fun, jac, sol.x, lo, hi, st.fit_delay, max_nfev)
     zr, zc, pr, pc, g, t = model(sol.x)
     ze, po = _roots(zr, zc, pr, pc)
     return NlsResult(
@@ -240,6 +257,7 @@ def refine(
         structure=st,
         success=bool(sol.success),
         nfev=int(sol.nfev),
+        sigma=1.0 / inv_sig,
     )
 
 

@@ -4,10 +4,11 @@ A candidate "reaches the noise floor" when
 
 * chi2 / dof <= 1 + ``z`` * sqrt(2 / dof) (the chi-square upper tail at ~``z`` sigma), and
 * the residual signs along frequency pass a Wald-Wolfowitz runs test (z-score > -``z``) for
-  both the log-magnitude and the phase parts: systematic misfit shows up as long runs.
+  both the log-magnitude and the phase parts: systematic misfit shows up as long runs
+  (waived when chi2 / dof < 0.5: structure that far below the stated sigma is not resolvable).
 
 The smallest model (fewest real parameters) that passes both is preferred; if none passes, the
-one with the lowest BIC = chi2 + p ln(n) is returned and the caller warns with its chi2.
+one with the lowest BIC = n ln(chi2/n) + p ln(n) is returned and the caller warns with its chi2.
 """
 
 from __future__ import annotations
@@ -72,11 +73,17 @@ class Candidate:
     @property
     def passes(self) -> bool:
         """Reaches the noise floor (chi-square and whiteness)."""
-        return self.chi2_dof <= chi2_threshold(self.dof) and self.white_z > -Z_ACCEPT
+        white = self.white_z > -Z_ACCEPT or self.chi2_dof < 0.5
+        return self.chi2_dof <= chi2_threshold(self.dof) and white
 
     def bic(self) -> float:
-        """BIC of this candidate."""
-        return bic(self.chi2, self.n_params, self.dof + self.n_params)
+        """BIC with the noise scale taken from the residual itself (n ln(chi2/n) + p ln n).
+
+        Used only to rank models that do not reach the noise floor: there the misfit, not the
+        stated sigma, is the effective noise, and a known-sigma BIC would reward overfitting.
+        """
+        n = self.dof + self.n_params
+        return n * np.log(max(self.chi2, 1e-300) / n) + self.n_params * np.log(n)
 
 
 def choose(cands: list[Candidate]) -> tuple[Candidate, bool]:

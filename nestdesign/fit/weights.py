@@ -10,7 +10,8 @@ in nepers and phase in radians), i.e. of the relative error of ``h`` per quadrat
   ``sqrt(nv / 2)``;
 * nothing known: the noise floor is *estimated* from the data themselves -- the second
   difference of ``log h`` along the (log-spaced) grid, whose variance is ``6 sigma^2`` for white
-  noise on a smooth response; a median absolute deviation keeps resonances from inflating it.
+  noise on a smooth response; medians in a sliding window keep resonances from inflating it
+  and follow noise that changes across the band.
 """
 
 from __future__ import annotations
@@ -23,11 +24,15 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import FitError
 from ..response import FrequencyResponse
 
-__all__ = ["Weights", "data_weights", "estimate_noise_sigma", "SIGMA_FLOOR"]
+__all__ = ["Weights", "data_weights", "estimate_noise_sigma", "estimate_local_sigma", "SIGMA_FLOOR", "ESTIMATED_FLOOR"]
 
 #: Smallest relative error ever assumed (0.01 dB / 0.06 deg): below it instrument calibration,
 #: not noise, dominates, and chi-square would be meaningless.
 SIGMA_FLOOR = 1e-3
+
+#: Floor of an *estimated* noise level: the SR785 channel match (+-0.02 dB, +-0.5 deg) makes
+#: smaller random-error claims from the data's own scatter meaningless.
+ESTIMATED_FLOOR = 3e-3
 
 _KINDS = ("auto", "coherence", "variance", "normalized_variance", "estimated", "uniform")
 
@@ -46,17 +51,41 @@ class Weights:
     absolute: bool
 
 
-def estimate_noise_sigma(h: ArrayLike) -> float:
-    """Robust per-quadrature noise level of ``log h`` from second differences (see module doc)."""
+def _second_differences(h: ArrayLike) -> NDArray[np.float64]:
     lh = np.log(np.asarray(h, dtype=complex))
-    if lh.size < 5:
-        return SIGMA_FLOOR
     d1 = np.diff(lh)
     d1 = d1.real + 1j * np.angle(np.exp(1j * d1.imag))
     d2 = np.diff(d1)
-    parts = np.concatenate([d2.real, d2.imag])
+    return np.concatenate([d2.real, d2.imag])
+
+
+def estimate_noise_sigma(h: ArrayLike) -> float:
+    """Robust per-quadrature noise level of ``log h`` from second differences (see module doc)."""
+    if np.size(h) < 5:
+        return ESTIMATED_FLOOR
+    parts = _second_differences(h)
     mad = np.median(np.abs(parts - np.median(parts)))
-    return max(1.4826 * mad / np.sqrt(6.0), SIGMA_FLOOR)
+    return max(1.4826 * mad / np.sqrt(6.0), ESTIMATED_FLOOR)
+
+
+def estimate_local_sigma(h: ArrayLike, window: int | None = None) -> NDArray[np.float64]:
+    """Per-point noise level: the robust second-difference estimate in a sliding window.
+
+    Swept-sine noise is rarely uniform across decades (low-frequency bins are noisier), so the
+    scale is estimated locally: ``1.4826 * median|d2| / sqrt(6)`` over ``window`` neighbours
+    (default max(17, n/4)), floored at :data:`ESTIMATED_FLOOR`.
+    """
+    n = int(np.size(h))
+    if n < 12:
+        return np.full(n, estimate_noise_sigma(h))
+    parts = _second_differences(h)
+    m = n - 2
+    a = 0.5 * (np.abs(parts[:m]) + np.abs(parts[m:]))
+    half = max(8, n // 8) if window is None else max(1, window // 2)
+    loc = np.array([np.median(a[max(0, i - half) : i + half + 1]) for i in range(m)])
+    loc = np.concatenate([[loc[0]], loc, [loc[-1]]])
+    # median|x| of a normal variable is 0.6745 sigma; d2 has variance 6 sigma^2
+    return np.maximum(loc / 0.6745 / np.sqrt(6.0), ESTIMATED_FLOOR)
 
 
 def data_weights(resp: FrequencyResponse, weights: str | ArrayLike = "auto") -> Weights:
@@ -115,7 +144,7 @@ def data_weights(resp: FrequencyResponse, weights: str | ArrayLike = "auto") -> 
         g2 = np.clip(resp.coherence, 1e-12, 1.0)
         sig = np.sqrt((1.0 - g2) / (2.0 * resp.averages * g2))
     elif kind == "estimated":
-        return Weights(np.full(n, estimate_noise_sigma(resp.h)), "estimated", False)
+        return Weights(estimate_local_sigma(resp.h), "estimated", False)
     else:
         return Weights(np.full(n, 0.1), "uniform", False)
     return Weights(np.maximum(sig, SIGMA_FLOOR), kind, True)

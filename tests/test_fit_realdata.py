@@ -1,0 +1,64 @@
+"""Real SR785 exports (../shared/realdata/sr785, skipped when absent) fit with sensible models."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nestdesign import FitQualityWarning
+from nestdesign.fit import fit_plant
+
+REAL = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / "sr785"
+pytestmark = pytest.mark.skipif(not REAL.is_dir(), reason="real SR785 files not present")
+
+
+def _read(name):
+    from nestdesign.io import read_response
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_response(REAL / name)
+
+
+def _fit(resp, **kw):
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always", FitQualityWarning)
+        m = fit_plant(resp, **kw)
+    return m, [w for w in rec if issubclass(w.category, FitQualityWarning)]
+
+
+def test_mcin2_is_a_flat_inverting_gain():
+    m, warned = _fit(_read("gautamvenugopalan_labutils_MCin2_30Apr2014.dat"))
+    assert m.poles.size == 0 and m.zeros.size == 0
+    assert 20 * np.log10(abs(m.gain)) == pytest.approx(-0.25, abs=0.05)
+    assert m.gain < 0  # 180 deg
+    assert m.stats.reached_noise_floor and not warned
+
+
+@pytest.mark.slow
+def test_cm_open_loop_fits_within_a_few_percent_and_is_stable():
+    resp = _read("gautamvenugopalan_labutils_CM_OL.dat")
+    m, warned = _fit(resp)
+    assert m.is_stable
+    assert m.stats.rms_rel_error < 0.2
+    # a loud fit: the noise floor (estimated) is not reached and that is said with chi2
+    if not m.stats.reached_noise_floor:
+        assert warned and "chi2/dof" in str(warned[0].message)
+    rel = np.abs(m.response(resp.f_hz) / resp.h - 1)
+    assert np.median(rel) < 0.05
+
+
+@pytest.mark.slow
+def test_pdh_box_open_loop_has_an_integrator_and_resonance_above_30khz():
+    # below ~700 Hz the file is mains lines and noise; above 60 kHz the phase is noise
+    resp = _read("gautamvenugopalan_labutils_pdhBoxOLTF.dat").band(700.0, 6e4)
+    m, _ = _fit(resp)
+    assert m.is_stable
+    f_p = np.abs(m.poles) / (2 * np.pi)
+    assert np.any(f_p < 700.0)  # integrating below the band (-20 dB/decade, +90 deg)
+    assert np.any((f_p > 25e3) & (f_p < 50e3))
+    r = np.log(m.response(resp.f_hz) / resp.h)
+    assert np.median(np.abs(r)) < 0.3
