@@ -233,11 +233,15 @@ def refine_crossings(
     u = np.log(f)
     change, exact = _bracket_roots(f, v)
     out = [float(f[i]) for i in exact]
+    def g(x: float) -> float:
+        return func(float(np.exp(x)))
+
     for i in change:
+        uc = u[i] + (u[i + 1] - u[i]) * v[i] / (v[i] - v[i + 1])
         if func is not None:
-            uc = brentq(lambda x: func(float(np.exp(x))), u[i], u[i + 1], xtol=xtol, rtol=4 * np.finfo(float).eps)
-        else:
-            uc = u[i] + (u[i + 1] - u[i]) * v[i] / (v[i] - v[i + 1])
+            ga, gb = g(u[i]), g(u[i + 1])
+            if ga * gb < 0:  # else a value ~0 at a bracket end: keep the interpolated root
+                uc = brentq(g, u[i], u[i + 1], xtol=xtol, rtol=4 * np.finfo(float).eps)
         out.append(float(np.exp(uc)))
     out = sorted(out)
     if accept is not None:

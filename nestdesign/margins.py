@@ -387,7 +387,9 @@ def _grid_verdict(lp: _Loop, n_int: int, P: int, discrete: bool, notes: list[str
             f"the phase at the grid start {f[0]:.6g} Hz is {mismatch:.0f} deg off the "
             f"{n_int}-integrator asymptote: encirclement count unreliable"
         )
-    wind, max_step = winding(contour)
+    wind, _ = winding(contour)
+    g = 1.0 + h
+    max_step = float(np.max(np.abs(np.angle(g[1:] / g[:-1]))))  # the joins are exact segments
     if max_step > MAX_STEP_RAD:
         notes.append(
             f"1 + L turns by {math.degrees(max_step):.0f} deg between two grid points: the grid is "

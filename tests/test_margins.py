@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -617,3 +618,120 @@ def test_discrete_zero_at_nyquist_is_moved():
     assert m.ugf_hz == pytest.approx(20.0, rel=0.01)
     # closed loop: z^2 - z + kT/2 (z + 1) = 0
     assert max(abs(np.roots([1.0, -1.0 + k * T / 2, k * T / 2]))) < 1
+
+
+# --------------------------------------------------------------------------- real SR785 data
+
+REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / "sr785"
+
+
+def test_real_sr785_open_loop_matches_python_control_frd():
+    """A measured open loop (SR785, 100 points, 30 Hz - 100 kHz): raw-grid margins vs python-control."""
+    control = pytest.importorskip("control")
+    path = REALDATA / "gautamvenugopalan_labutils_CM_OL.dat"
+    if not path.exists():
+        pytest.skip("real SR785 data not available")
+    from nestdesign.io import read_response
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the reader reports the dropped wrap row
+        r = read_response(path)
+    m = compute_margins(r.f_hz, r.h, integrators="auto")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gm, pm, sm, wpc, wgc, wms = control.stability_margins(
+            control.frd(r.h, TWO_PI * r.f_hz), returnall=True)
+    assert len(m.crossovers_hz) == len(wgc) == 1
+    # python-control interpolates with splines, nestdesign linearly in (ln f, ln|L|, phase):
+    # on a 100-point sweep they agree to 0.05 % in UGF and 0.1 deg in PM
+    assert m.ugf_hz == pytest.approx(wgc[0] / TWO_PI, rel=5e-4)
+    assert m.phase_margin_deg == pytest.approx(pm[0], abs=0.1)
+    # the modulus margin on raw data is the grid minimum of |1 + L|
+    assert m.modulus_margin == np.min(np.abs(1 + r.h))
+    assert m.modulus_margin == pytest.approx(np.min(sm), rel=2e-3)
+    assert m.integrators == 2 and m.stable is True and m.encirclements == 0
+
+
+# --------------------------------------------------------------------------- randomised verdicts
+
+
+def _random_continuous_loop(rng):
+    n_int = int(rng.integers(0, 3))
+    poles, P = [], 0
+    for _ in range(int(rng.integers(1, 5))):
+        w = 10 ** rng.uniform(-1, 2)
+        sign = -1 if rng.random() < 0.88 else 1
+        if rng.random() < 0.4:
+            z = rng.uniform(0.02, 0.9)
+            poles += [w * (sign * z + 1j * math.sqrt(1 - z * z)),
+                      w * (sign * z - 1j * math.sqrt(1 - z * z))]
+            P += 2 if sign > 0 else 0
+        else:
+            poles.append(sign * w)
+            P += 1 if sign > 0 else 0
+    zeros = [(-1 if rng.random() < 0.8 else 1) * 10 ** rng.uniform(-1, 2)
+             for _ in range(int(rng.integers(0, len(poles) + n_int)))]
+    k = 10 ** rng.uniform(-2, 3) * (1 if rng.random() < 0.9 else -1)
+    return Zpk(zeros, poles + [0.0] * n_int, k), n_int, P
+
+
+def test_random_continuous_loops_grid_verdict_matches_characteristic_roots():
+    """Nyquist count (integrators, RHP open-loop poles, negative gains) vs numpy.roots."""
+    from nestdesign.grid import feature_frequencies
+
+    rng = np.random.default_rng(20261214)
+    checked = n_unstable = 0
+    for _ in range(80):
+        model, n_int, P = _random_continuous_loop(rng)
+        char = np.polyadd(np.real(np.poly(model.poles)), model.k * np.real(np.poly(model.zeros)))
+        rmax = float(np.max(np.roots(char).real))
+        if abs(rmax) < 1e-6:
+            continue
+        f = loop_grid(1e-4, 1e5, features_hz=feature_frequencies(model))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", MarginWarning)  # and no reliability warning either
+            m = compute_margins(f, model.response(f), L_func=model.response, integrators=n_int,
+                                open_loop_rhp_poles=P)
+        assert m.stable is (rmax < 0)
+        n_rhp = int(np.sum(np.roots(char).real > 0))
+        assert P - m.encirclements == n_rhp
+        checked += 1
+        n_unstable += rmax > 0
+    assert checked > 70 and 10 < n_unstable < checked - 10
+
+
+def test_random_discrete_loops_grid_verdict_matches_characteristic_roots():
+    rng = np.random.default_rng(7)
+    fs = 1000.0
+    checked = n_unstable = 0
+    for _ in range(80):
+        n_int = int(rng.integers(0, 3))
+        poles, P = [], 0
+        for _ in range(int(rng.integers(1, 4))):
+            r = rng.uniform(0.2, 1.0) if rng.random() < 0.9 else rng.uniform(1.05, 1.5)
+            th = rng.uniform(0.01, math.pi - 0.01)
+            if rng.random() < 0.5:
+                poles += [r * np.exp(1j * th), r * np.exp(-1j * th)]
+                P += 2 if r > 1 else 0
+            else:
+                poles.append(r * (1 if rng.random() < 0.7 else -1))
+                P += 1 if r > 1 else 0
+        zeros = list(rng.uniform(-1.5, 1.5, int(rng.integers(0, len(poles) + n_int + 1))))
+        d = int(rng.integers(0, 3))
+        k = 10 ** rng.uniform(-3, 1) * (1 if rng.random() < 0.9 else -1)
+        model = DiscreteZpk(zeros, poles + [1.0] * n_int, k, fs, d)
+        den = np.real(np.poly(np.concatenate([model.poles_z, np.zeros(d)])))
+        rts = np.roots(np.polyadd(den, k * np.real(np.poly(model.zeros_z))))
+        if abs(np.max(np.abs(rts)) - 1) < 1e-6:
+            continue
+        f = loop_grid(1e-3, None, nyquist_hz=fs / 2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", MarginWarning)
+            m = compute_margins(f, model.response(f), L_func=model.response, integrators=n_int,
+                                open_loop_rhp_poles=P, discrete_fs_hz=fs)
+        stable = bool(np.max(np.abs(rts)) < 1)
+        assert m.stable is stable
+        assert P - m.encirclements == int(np.sum(np.abs(rts) > 1))
+        checked += 1
+        n_unstable += not stable
+    assert checked > 70 and 10 < n_unstable < checked - 10
