@@ -10,7 +10,7 @@ For every loop ``axis.loop`` of a spec:
 * goals are evaluated on the designated margins (:func:`nestdesign.requirements.check_goals`).
 
 The pointing-error ASD budget propagates each requirement source through its closed-loop path
-(``[S.dws, S.aocs]`` for attitude jitter, ``[T.dws]`` for DWS noise, ...), sums in quadrature,
+(``through: [S.dws, S.aocs]`` for attitude jitter, ``[T.dws]`` for DWS noise, ...), sums in quadrature,
 compares with the mask ``level * NSF(f)`` on its band (worst margin in dB and where) and integrates
 the band-limited rms of the paper's eq. (3).
 """
@@ -277,7 +277,7 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
             continue
         asd = asd_function(src.asd, system.spec.base_dir())(f)
         gain = np.ones(f.shape, complex)
-        for factor in src.path:
+        for factor in src.through:
             if isinstance(factor, str):
                 gain = gain * system.closed_loop_factor(axis, factor, f, view="sampled")
             else:
@@ -319,7 +319,11 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             la = analyze_loop(system, lname, raw=raw)
-        la.warnings.extend(str(w.message) for w in caught if str(w.message) not in la.warnings)
+        for w in caught:
+            msg = str(w.message)
+            msg = msg if msg.startswith(lname) else f"{lname}: {msg}"
+            if msg not in la.warnings:
+                la.warnings.append(msg)
         loops[lname] = la
         all_warnings.extend(la.warnings)
     pointing = {}

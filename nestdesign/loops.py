@@ -237,9 +237,11 @@ class NestedSystem:
             if m.value is not None:
                 self._mats[name] = np.array(m.value, dtype=float)
             else:
-                from .plant import load_matrix
+                from .plant import load_coupling_matrix
 
-                self._mats[name] = np.asarray(load_matrix(str(self.spec.resolve_path(m.path))).matrix, dtype=float)
+                self._mats[name] = np.asarray(
+                    load_coupling_matrix(str(self.spec.resolve_path(m.path))).matrix, dtype=float
+                )
         return self._mats[name]
 
     @cached_property
@@ -338,7 +340,11 @@ class NestedSystem:
             return z.response(f)
         if t == "closed_loop":
             a = lname.partition(".")[0]
-            inner = self.loop_response(f"{a}.{b.loop}", f, view=view, source=source)
+            inner_name = f"{a}.{b.loop}"
+            # an inner loop enters the raw view of an outer loop through its model when it has one:
+            # its measurements cover its own band, not the outer loop's
+            inner_source = "model" if self.has_model_view(inner_name) else source
+            inner = self.loop_response(inner_name, f, view=view, source=inner_source)
             return inner.T if b.function == "T" else inner.S
         if t in ("lowpass", "lead_lag", "notch", "integrator"):
             return block_zpk(t, dict(b.params or {})).response(f)
@@ -380,7 +386,7 @@ class NestedSystem:
                 out.append(b.path)
             elif b.type == "model" and b.measurement:
                 out.append(b.measurement)
-            elif b.type == "closed_loop":
+            elif b.type == "closed_loop" and not self.has_model_view(f"{a}.{b.loop}"):
                 out.extend(self.raw_paths(f"{a}.{b.loop}"))
         return out
 

@@ -350,24 +350,24 @@ class AsdSpec(_Model):
 class Source(_Model):
     """A disturbance or noise source and the closed-loop path it takes to the pointing error.
 
-    ``path`` lists factors ``S.<loop>`` / ``T.<loop>`` (and numbers) multiplied together, e.g.
+    ``through`` lists factors ``S.<loop>`` / ``T.<loop>`` (and numbers) multiplied together, e.g.
     ``[S.dws, S.aocs]`` for attitude jitter, ``[T.dws]`` for DWS sensor noise.  Factors of a loop
     that an axis does not have evaluate to ``S = 1``, ``T = 0`` (the loop is open).
     """
 
     asd: AsdSpec
-    path: tuple[str | float, ...]
+    through: tuple[str | float, ...]
     axes: tuple[str, ...] | None = None
     description: str = ""
 
-    @field_validator("path")
+    @field_validator("through")
     @classmethod
-    def _path(cls, v: tuple) -> tuple:
+    def _through(cls, v: tuple) -> tuple:
         for item in v:
             if isinstance(item, str):
                 fn, _, loop = item.partition(".")
                 if fn not in ("S", "T") or loop not in LOOP_ORDER:
-                    raise ValueError(f"path factor {item!r}: expected S.<loop> or T.<loop> with loop in {LOOP_ORDER}")
+                    raise ValueError(f"factor {item!r}: expected S.<loop> or T.<loop> with loop in {LOOP_ORDER}")
         return v
 
 

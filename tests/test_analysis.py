@@ -81,8 +81,8 @@ def test_pointing_budget_propagates_sources_and_mask():
                 "mask": {"level_rad_rthz": 1e-7, "f_c_hz": 3e-3, "band_hz": [2e-3, 0.1]},
                 "rms_band_hz": [3e-3, 0.05],
                 "sources": {
-                    "jitter": {"asd": {"model": "white", "level": 1e-5}, "path": ["S.aocs"]},
-                    "noise": {"asd": {"model": "white", "level": 2e-8}, "path": ["T.aocs", 2.0]},
+                    "jitter": {"asd": {"model": "white", "level": 1e-5}, "through": ["S.aocs"]},
+                    "noise": {"asd": {"model": "white", "level": 2e-8}, "through": ["T.aocs", 2.0]},
                 },
             }
         }
