@@ -54,10 +54,11 @@ def mutated(draw):
         if op == "truncate":
             buf = buf[: draw(st.integers(0, len(buf)))]
         elif op == "token":
-            toks = lines[i].split(b" ")
+            sep = b"," if b"," in lines[i] else (b"\t" if b"\t" in lines[i] else b" ")
+            toks = lines[i].split(sep)
             j = draw(st.integers(0, max(len(toks) - 1, 0)))
             toks[j] = draw(st.sampled_from(JUNK))
-            lines[i] = b" ".join(toks)
+            lines[i] = sep.join(toks)
             buf = b"\n".join(lines)
         elif op == "shuffle":
             perm = draw(st.permutations(range(len(lines))))

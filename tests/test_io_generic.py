@@ -91,3 +91,11 @@ def test_semicolon_and_magnitude_names():
     text = "freq;abs;deg\n" + "\n".join(f"{f:.17g};{abs(h):.17g};{np.angle(h, deg=True):.17g}" for f, h in zip(F, H))
     r = read_raw(RawFile("s.csv", text.encode()))
     np.testing.assert_allclose(r.h, H, rtol=1e-12)
+
+
+def test_low_coherence_warns():
+    from nestdesign import DataQualityWarning
+
+    text = "freq_hz,re,im,coherence\n1,1,0,0.9\n2,1,0,0.3\n3,1,0,0.95\n"
+    with pytest.warns(DataQualityWarning, match=r"c\.csv: 1 of 3 points have coherence < 0\.5 \(lowest 0\.3 at 2 Hz\)"):
+        read_raw(RawFile("c.csv", text.encode()))

@@ -163,3 +163,22 @@ def test_display_views_that_are_not_a_response_refused():
     text = format_srmeasure(F, H).replace('"Log Magnitude" "Phase"', '"Log Magnitude" "Log Magnitude"')
     with pytest.raises(MeasurementFormatError, match="do not form a complex response"):
         read_raw(RawFile("magmag.txt", text.encode()))
+
+
+def test_units_from_data_header_when_view_lines_missing():
+    text = format_srmeasure(F, H)
+    text = "\n".join(ln for ln in text.splitlines() if not ln.startswith(("# View", "# Unit"))) + "\n"
+    r = read_raw(RawFile("noview.txt", text.encode()))
+    assert r.metadata["columns"] == ["freq", "mag_db", "phase_deg"]
+    np.testing.assert_allclose(r.h, H, rtol=5 * RTOL)
+
+
+def test_low_normalized_variance_warns_with_count_and_worst_point():
+    par = (DATA / "tf5.par").read_bytes()
+    rows = (DATA / "tf5.dat").read_text().splitlines()
+    toks = rows[4].split()
+    toks[3] = "+2.0000000e-001"
+    rows[4] = " ".join(toks)
+    raw = RawFile("tf5.dat", ("\n".join(rows) + "\n").encode(), {"tf5.par": par})
+    with pytest.warns(DataQualityWarning, match=r"tf5\.dat: 1 of 21 points have SR785 normalized variance ch1.*lowest 0\.2 at 25\.1189 Hz"):
+        read_raw(raw)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from ..errors import DataQualityWarning, MeasurementFormatError
 from ..response import Source
 
-__all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "row_ranges", "MAX_BYTES"]
+__all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "row_ranges", "warn_low_quality", "MAX_BYTES"]
 
 #: Refuse anything larger than this: a swept-sine export holds at most a few thousand rows.
 MAX_BYTES = 64 * 1024 * 1024
@@ -244,3 +244,20 @@ def parse_freq_hz(text: str) -> float | None:
             return None
     v = value * scale
     return v if np.isfinite(v) else None
+
+
+def warn_low_quality(name: str, label: str, values: NDArray, f_hz: NDArray, threshold: float) -> None:
+    """Warn (DataQualityWarning) when some points of a 'higher is better' figure fall below ``threshold``.
+
+    The message names how many points, the worst value and where it is.
+    """
+    v = np.asarray(values, dtype=float)
+    low = v < threshold
+    if np.any(low):
+        k = int(np.argmin(v))
+        warnings.warn(
+            f"{name}: {int(low.sum())} of {v.size} points have {label} < {threshold:g} "
+            f"(lowest {v[k]:.4g} at {float(np.asarray(f_hz)[k]):.6g} Hz)",
+            DataQualityWarning,
+            stacklevel=4,
+        )

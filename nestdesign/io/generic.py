@@ -49,7 +49,7 @@ import re
 import numpy as np
 
 from ..response import FrequencyResponse
-from ._raw import RawFile, parse_table
+from ._raw import RawFile, parse_table, warn_low_quality
 
 __all__ = ["read_generic", "sniff_generic", "COLUMN_ALIASES"]
 
@@ -62,6 +62,8 @@ COLUMN_ALIASES = {
     "coherence": "coherence", "coh": "coherence", "variance": "variance",
     "normalized_variance": "normalized_variance",
 }
+#: Coherence values below this are warned about (legal but suspect).
+LOW_COHERENCE = 0.5
 _RESPONSE = ("re", "im", "mag_db", "mag", "phase_deg", "phase_rad")
 _SCHEMA = "nestdesign-frequency-response"
 
@@ -208,6 +210,8 @@ def read_generic(raw: RawFile, *, channel: str | None = None) -> FrequencyRespon
     if f.size > 1 and np.all(np.diff(f) < 0):
         order = order[::-1]
         meta["sweep_direction"] = "down"
+    if arrays["coherence"] is not None:
+        warn_low_quality(raw.name, "coherence", arrays["coherence"], f, LOW_COHERENCE)
     return FrequencyResponse(
         f_hz=f[order],
         h=h[order],

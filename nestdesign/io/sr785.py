@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..response import FrequencyResponse
-from ._raw import Drops, RawFile, parse_freq_hz, parse_table
+from ._raw import Drops, RawFile, parse_freq_hz, parse_table, warn_low_quality
 
 __all__ = [
     "read_srmeasure",
@@ -72,6 +72,8 @@ NV_MEANING = (
     "SR785 swept-sine Normalized Variance per channel: a signal-to-noise indicator, near 1 = high "
     "SNR, near 0 = poor (SR785 manual p. 4-34); not a relative variance"
 )
+#: Normalized-variance values below this (poor SNR per the SR785 manual) are warned about.
+LOW_NV = 0.5
 #: Minimum run length of bit-identical consecutive rows treated as held bins.
 HELD_MIN_RUN = 3
 
@@ -244,6 +246,8 @@ def _response(
     if nv:
         metadata["normalized_variance_meaning"] = NV_MEANING
     drops.warn()
+    for k, c in enumerate(nv, start=1):
+        warn_low_quality(raw.name, f"SR785 normalized variance ch{k} (SNR indicator)", c, t[:, 0], LOW_NV)
     return FrequencyResponse(
         f_hz=t[:, 0],
         h=h,
