@@ -148,11 +148,18 @@ class AnalysisResult:
     params: dict[str, float]
     warnings: list[str]
     date: str
+    pointing_is_goal: bool = False
+
+    @property
+    def pointing_met(self) -> bool:
+        """Every axis's pointing-error ASD below the mask on its band."""
+        return all(pb.meets_mask for pb in self.pointing.values())
 
     @property
     def all_goals_met(self) -> bool:
         """Every loop goal met and (when the pointing requirement is a goal) the mask met."""
-        return all(la.goals_met for la in self.loops.values())
+        ok = all(la.goals_met for la in self.loops.values())
+        return ok and (self.pointing_met or not self.pointing_is_goal)
 
     def to_dict(self) -> dict[str, Any]:
         """The ``analyze --json`` document."""
@@ -165,6 +172,8 @@ class AnalysisResult:
             "params": dict(self.params),
             "loops": {k: v.to_dict() for k, v in self.loops.items()},
             "pointing": {k: v.to_dict() for k, v in self.pointing.items()},
+            "pointing_is_goal": self.pointing_is_goal,
+            "pointing_met": self.pointing_met,
             "all_goals_met": self.all_goals_met,
             "warnings": list(self.warnings),
         }
@@ -335,4 +344,5 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
         spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
         params=dict(params or {}), warnings=all_warnings,
         date=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        pointing_is_goal=bool(spec.requirements.pointing and spec.requirements.pointing.goal),
     )
