@@ -51,7 +51,9 @@ def check_grid(f_hz: ArrayLike, name: str = "f_hz") -> NDArray[np.float64]:
     """
     f = np.asarray(f_hz, dtype=float)
     if f.ndim != 1 or f.size < 2:
-        raise AnalysisError(f"{name}: expected a 1-D grid of at least 2 frequencies, got shape {f.shape}")
+        raise AnalysisError(
+            f"{name}: expected a 1-D grid of at least 2 frequencies, got shape {f.shape}"
+        )
     bad = np.flatnonzero(~np.isfinite(f) | (f <= 0))
     if bad.size:
         i = int(bad[0])
@@ -60,7 +62,8 @@ def check_grid(f_hz: ArrayLike, name: str = "f_hz") -> NDArray[np.float64]:
     if step.size:
         i = int(step[0])
         raise AnalysisError(
-            f"{name}[{i + 1}] = {float(f[i + 1])!r} <= {name}[{i}] = {float(f[i])!r}: frequencies must be strictly increasing"
+            f"{name}[{i + 1}] = {float(f[i + 1])!r} <= {name}[{i}] = {float(f[i])!r}: "
+            "frequencies must be strictly increasing"
         )
     return f
 
@@ -73,7 +76,9 @@ def _parse_features(features_hz: Iterable) -> list[tuple[float, float]]:
         else:
             vals = list(item)
             if len(vals) != 2:
-                raise AnalysisError(f"features_hz[{i}] = {item!r}: expected a frequency or (f_hz, q)")
+                raise AnalysisError(
+                    f"features_hz[{i}] = {item!r}: expected a frequency or (f_hz, q)"
+                )
             f0, q = float(vals[0]), float(vals[1])
         if not (np.isfinite(f0) and f0 > 0):
             raise AnalysisError(f"features_hz[{i}] = {f0!r}: expected a finite frequency > 0 Hz")
@@ -153,7 +158,9 @@ def loop_grid(
         top = float(f_max_hz)
     lo = float(f_min_hz)
     if not (np.isfinite(lo) and lo > 0 and np.isfinite(top) and top > lo):
-        raise AnalysisError(f"grid bounds f_min_hz = {f_min_hz!r}, top = {top!r}: expected 0 < f_min < top")
+        raise AnalysisError(
+            f"grid bounds f_min_hz = {f_min_hz!r}, top = {top!r}: expected 0 < f_min < top"
+        )
     if int(points_per_decade) < 2:
         raise AnalysisError(f"points_per_decade = {points_per_decade!r}: expected an integer >= 2")
     n_clu = DEFAULT_CLUSTER_POINTS if refine is None else int(refine)

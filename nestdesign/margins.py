@@ -102,6 +102,8 @@ MARGIN_KEYS = (
 END_GAIN_WARN = 0.1
 #: relative tolerance on "the discrete grid reaches Nyquist"
 NYQUIST_RTOL = 1e-3
+#: |Im L| / |L| at Nyquist below which L counts as real there
+NYQUIST_REAL_TOL = 0.01
 #: a grid step over which 1 + L turns by more than this (rad) makes the count unreliable
 MAX_STEP_RAD = 0.75 * math.pi
 #: |L| above which the delay still matters for the Padé order
@@ -320,7 +322,8 @@ def _phase_crossovers(lp: _Loop, nyq: float | None) -> tuple[list[float], list[f
     """Phase crossovers (Im L = 0, Re L < 0) and the gain margin (dB) at each.
 
     A discrete loop is real at Nyquist, where its contour crosses the real axis: a negative value
-    there is a phase crossover at ``fs/2``.
+    there (the model's, else the last grid value, within 0.01 rad of the axis) is a phase
+    crossover at ``fs/2``.
     """
     fpcs = list(refine_crossings(lp.scalar(lambda x: x.imag / abs(x)), lp.f,
                                  lp.h.imag / np.abs(lp.h), accept=lambda fq: lp.at(fq).real < 0))
@@ -332,7 +335,8 @@ def _phase_crossovers(lp: _Loop, nyq: float | None) -> tuple[list[float], list[f
                 v = _eval1(lp.model, nyq)
             if np.isfinite(v) and v != 0:
                 Ln = v
-        if Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
+        on_axis = abs(Ln.imag) <= NYQUIST_REAL_TOL * abs(Ln)  # not e.g. a Tustin zero at z = -1
+        if on_axis and Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
             fpcs.append(nyq)
             gms.append(float(-mag_to_db(abs(Ln))))
     return fpcs, gms

@@ -105,7 +105,7 @@ class DiscreteZpk:
 
 
 def winding(L_contour: ArrayLike) -> tuple[float, float]:
-    """Winding number (ccw) of ``1 + L`` around 0 along a closed polyline and its largest step (rad).
+    """Winding number (ccw) of ``1 + L`` around 0 along a closed polyline; its largest step (rad).
 
     Raises
     ------

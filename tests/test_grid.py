@@ -59,7 +59,8 @@ def test_loop_grid_feature_clusters():
     assert n_in >= 20
     # the cluster spans +-10 half-bandwidths and is densest at the centre
     inside = f[np.abs(f - f0) <= 10 * hb * (1 + 1e-9)]
-    assert inside.min() == pytest.approx(f0 - 10 * hb) and inside.max() == pytest.approx(f0 + 10 * hb)
+    assert inside.min() == pytest.approx(f0 - 10 * hb)
+    assert inside.max() == pytest.approx(f0 + 10 * hb)
     gaps = np.diff(inside)
     assert gaps[len(gaps) // 2] < gaps[0]
     # a bare frequency gets a broad cluster (Q = 20), a low-Q one stays positive
@@ -112,7 +113,8 @@ def test_refine_crossings_brent_and_interpolation():
     assert roots == pytest.approx(ref, rel=1e-12)
     assert np.max(np.abs(refine_crossings(None, f, vh) / ref - 1)) > 1e-6
     # accept filter and exact zeros on the grid
-    assert refine_crossings(h, f, vh, accept=lambda x: x > 10) == pytest.approx(ref[ref > 10], rel=1e-12)
+    above = refine_crossings(h, f, vh, accept=lambda x: x > 10)
+    assert above == pytest.approx(ref[ref > 10], rel=1e-12)
     z = np.array([1.0, 0.0, -1.0])
     assert refine_crossings(None, np.array([1.0, 2.0, 3.0]), z) == pytest.approx([2.0])
 

@@ -126,7 +126,9 @@ def test_integrator_plus_delay_unstable(use_rational):
 # --------------------------------------------------------------------------- 2nd order + integrator
 
 
-@pytest.mark.parametrize("K, zeta, wn, stable", [(20.0, 0.3, 100.0, True), (80.0, 0.3, 100.0, False)])
+@pytest.mark.parametrize(
+    "K, zeta, wn, stable", [(20.0, 0.3, 100.0, True), (80.0, 0.3, 100.0, False)]
+)
 def test_second_order_plus_integrator(K, zeta, wn, stable):
     num, den = [K * wn**2], [1, 2 * zeta * wn, wn**2, 0]
     L = tf_func(num, den)
@@ -135,7 +137,8 @@ def test_second_order_plus_integrator(K, zeta, wn, stable):
         warnings.simplefilter("error", MarginWarning)
         m = margins_of(L, f, integrators=1)
     # |L|^2 = 1: K^2 wn^4 = x ((wn^2 - x)^2 + 4 zeta^2 wn^2 x), x = omega^2
-    cubic = np.polymul([1, 0], np.polyadd(np.polymul([-1, wn**2], [-1, wn**2]), [4 * zeta**2 * wn**2, 0]))
+    quad = np.polyadd(np.polymul([-1, wn**2], [-1, wn**2]), [4 * zeta**2 * wn**2, 0])
+    cubic = np.polymul([1, 0], quad)
     cubic = np.polysub(cubic, [K**2 * wn**4])
     x = np.sort([r.real for r in np.roots(cubic) if abs(r.imag) < 1e-6 * abs(r) and r.real > 0])
     wc = np.sqrt(x)
@@ -162,7 +165,7 @@ def test_second_order_plus_integrator(K, zeta, wn, stable):
 
 
 def test_multiple_crossovers_collocated_resonance():
-    # L = k/s * (s^2/wz^2 + s/(Q wz) + 1) / (s^2/wp^2 + s/(Q wp) + 1): |L| rises above 1 again near wp
+    # L = k/s (s^2/wz^2 + s/(Q wz) + 1) / (s^2/wp^2 + s/(Q wp) + 1): |L| rises above 1 near wp
     k, wz, wp, Q = 100.0, 300.0, 400.0, 50.0
     nz = [1 / wz**2, 1 / (Q * wz), 1]
     dp = [1 / wp**2, 1 / (Q * wp), 1]
@@ -197,14 +200,15 @@ def test_multiple_crossovers_collocated_resonance():
     assert max(np.roots(np.polyadd(den, num)).real) < 0
     assert m.stable is True
     # delay margin: min over crossovers of PM / omega
-    assert m.delay_margin_s == pytest.approx(min(math.radians(p) % TWO_PI / w for p, w in zip(pm, wc)), rel=1e-8)
+    dm = min(math.radians(p) % TWO_PI / w for p, w in zip(pm, wc))
+    assert m.delay_margin_s == pytest.approx(dm, rel=1e-8)
 
 
 # --------------------------------------------------------------------------- conditionally stable
 
 
 def test_conditionally_stable_loop():
-    # L = K (1 + s)^2 / (s^3 (1 + s/100)^2): phase -270 at DC, above -180 between the phase crossovers
+    # L = K (1 + s)^2 / (s^3 (1 + s/100)^2): phase -270 at DC, above -180 between the crossovers
     K = 5.0
     num = np.polymul([K], [1, 2, 1])
     den = np.polymul([1, 0, 0, 0], np.polymul([1 / 100, 1], [1 / 100, 1]))
@@ -287,15 +291,15 @@ def test_grid_only_measured_data_matches_model():
     assert m_grid.phase_margin_deg == pytest.approx(m_model.phase_margin_deg, abs=0.01)
     assert m_grid.gain_margin_db == pytest.approx(m_model.gain_margin_db, abs=0.01)
     assert m_grid.modulus_margin == pytest.approx(m_model.modulus_margin, rel=1e-3)
-    assert m_grid.modulus_margin >= m_model.modulus_margin  # grid minimum can only be above the true one
+    assert m_grid.modulus_margin >= m_model.modulus_margin  # grid min is never below the truth
     assert m_grid.stable is True
 
 
-# --------------------------------------------------------------------------- discrete, sharp resonance
+# ------------------------------------------------------------------------ discrete, sharp resonance
 
 
 def _discrete_resonant_loop(fs=10_000.0, fr=4500.0, Q=500.0, c=0.02, ugf_rad_s=TWO_PI * 100):
-    """L(z) = K T/(z-1) * z^-1 * (1 + c (R(z) - 1)), R a unit-DC-gain Q = 500 resonance (poles mapped)."""
+    """L(z) = K T/(z-1) z^-1 (1 + c (R(z) - 1)), R: unit-DC-gain Q = 500 resonance."""
     T = 1 / fs
     wr = TWO_PI * fr
     p = wr * (-1 / (2 * Q) + 1j * math.sqrt(1 - 1 / (4 * Q * Q)))
@@ -392,7 +396,8 @@ def test_disk_margin_closed_form():
     assert m.disk_margin == pytest.approx(alpha, rel=1e-10)
     hi = 20 * math.log10((2 + alpha) / (2 - alpha))
     assert m.disk_gain_margin_db == pytest.approx((-hi, hi), rel=1e-9)
-    assert m.disk_phase_margin_deg == pytest.approx(math.degrees(2 * math.atan(alpha / 2)), rel=1e-9)
+    dpm = math.degrees(2 * math.atan(alpha / 2))
+    assert m.disk_phase_margin_deg == pytest.approx(dpm, rel=1e-9)
 
 
 def test_disk_margin_vs_python_control():
@@ -401,9 +406,10 @@ def test_disk_margin_vs_python_control():
     L = tf_func(num, den)
     f = loop_grid(1e-2, 1e4)
     m = margins_of(L, f, integrators=1)
-    dm, dgm, dpm = control.disk_margins(control.tf(num, den), TWO_PI * np.geomspace(1e-2, 1e4, 20_001))
+    w = TWO_PI * np.geomspace(1e-2, 1e4, 20_001)
+    dm, dgm, dpm = control.disk_margins(control.tf(num, den), w)
     assert m.disk_margin == pytest.approx(dm, rel=1e-5)
-    assert m.disk_margin <= dm * (1 + 1e-12)  # the refined maximum of |S - 1/2| is at least the grid's
+    assert m.disk_margin <= dm * (1 + 1e-12)  # the refined max of |S - 1/2| is >= the grid's
     assert m.disk_gain_margin_db[1] == pytest.approx(dgm, rel=1e-5)
     assert m.disk_phase_margin_deg == pytest.approx(dpm, rel=1e-5)
 
@@ -435,7 +441,8 @@ def test_nyquist_encirclements_circles():
     t = np.linspace(0, TWO_PI, 400, endpoint=False)
     assert nyquist_encirclements(-1 + 0.5 * np.exp(1j * t)) == 1
     assert nyquist_encirclements(-1 + 0.5 * np.exp(-1j * t)) == -1
-    assert nyquist_encirclements(-1 + 0.5 * np.exp(2j * np.linspace(0, TWO_PI, 800, endpoint=False))) == 2
+    t2 = np.linspace(0, TWO_PI, 800, endpoint=False)
+    assert nyquist_encirclements(-1 + 0.5 * np.exp(2j * t2)) == 2
     assert nyquist_encirclements(2 + 0.5 * np.exp(1j * t)) == 0
     with pytest.raises(AnalysisError, match="-1"):
         nyquist_encirclements(np.array([-1.0 + 0j, 1.0, 1j]))
@@ -551,7 +558,7 @@ def test_warnings():
         compute_margins(f, 1e3 / (1j * TWO_PI * f) ** 2 / (1 + 1j * f / 10) ** 2)
 
 
-# --------------------------------------------------------------------------- discrete rational models
+# ------------------------------------------------------------------------- discrete rational models
 
 
 def test_discrete_rational_poles_exact_delay():
@@ -626,7 +633,7 @@ REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / 
 
 
 def test_real_sr785_open_loop_matches_python_control_frd():
-    """A measured open loop (SR785, 100 points, 30 Hz - 100 kHz): raw-grid margins vs python-control."""
+    """Measured open loop (SR785, 100 points, 30 Hz-100 kHz): raw-grid margins vs python-control."""
     control = pytest.importorskip("control")
     path = REALDATA / "gautamvenugopalan_labutils_CM_OL.dat"
     if not path.exists():
@@ -735,3 +742,32 @@ def test_random_discrete_loops_grid_verdict_matches_characteristic_roots():
         checked += 1
         n_unstable += not stable
     assert checked > 70 and 10 < n_unstable < checked - 10
+
+
+def test_discrete_phase_crossover_at_nyquist_only_when_real_and_negative():
+    fs = 100.0
+    T = 1 / fs
+
+    def tustin(f):  # k T/2 (z + 1)/(z - 1): ~0 at Nyquist, phase -90 deg: no phase crossover
+        z = np.exp(1j * TWO_PI * np.asarray(f) * T)
+        return 0.5 * (z + 1) / (z - 1)
+
+    f = loop_grid(1e-2, None, nyquist_hz=fs / 2)
+    m = compute_margins(f, tustin(f), L_func=tustin, integrators=1, discrete_fs_hz=fs)
+    assert m.phase_crossovers_hz == () and m.gain_margin_db == math.inf
+
+    def delayed(f):  # 0.5 / (z - 1) / z: at Nyquist L = +0.25 (phase crossover elsewhere)
+        z = np.exp(1j * TWO_PI * np.asarray(f) * T)
+        return 0.5 / (z - 1) / z
+
+    m2 = compute_margins(f, delayed(f), L_func=delayed, integrators=1, discrete_fs_hz=fs)
+    # phase -90 - 1.5 w T = -180 at w T = pi/3; |L| = 0.5 / (2 sin(pi/6)) = 0.5
+    assert m2.phase_crossovers_hz == pytest.approx((fs / 6,), rel=1e-10)
+    assert m2.gain_margin_db == pytest.approx(20 * math.log10(2), abs=1e-9)
+    # the grid ending just below Nyquist, no model: the last value is taken as the Nyquist value
+    g = f.copy()
+    g[-1] = fs / 2 * (1 - 1e-4)
+    m3 = compute_margins(g, (lambda x: 0.5 / (np.exp(1j * TWO_PI * x * T) - 1))(g), integrators=1,
+                         discrete_fs_hz=fs)
+    assert m3.phase_crossovers_hz == (fs / 2,)
+    assert m3.gain_margin_db == pytest.approx(20 * math.log10(4), abs=1e-6)
