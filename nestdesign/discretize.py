@@ -290,7 +290,7 @@ def discretize(
 
 
 def hold_response(f_hz: ArrayLike, fs_hz: float, hold: str = "zoh") -> NDArray[np.complex128]:
-    """Frequency response of the output hold: ``(1 - exp(-jwT)) / (jwT)`` for ``"zoh"``, 1 for ``"none"``."""
+    """Response of the output hold: ``(1 - exp(-jwT)) / (jwT)`` for ``"zoh"``, 1 for ``"none"``."""
     f = np.asarray(f_hz, dtype=float)
     if hold == "none":
         return np.ones(f.shape, complex)

@@ -381,7 +381,8 @@ def render_csv(cs: CoefficientSet) -> str:
     ]
     for name, lc in cs.loops.items():
         for i, row in enumerate(lc.sos):
-            lines.append(",".join([name, str(i), repr(lc.fs_hz), lc.method] + [repr(float(v)) for v in row]))
+            cells = [name, str(i), repr(lc.fs_hz), lc.method] + [repr(float(v)) for v in row]
+            lines.append(",".join(cells))
     return "\n".join(lines) + "\n"
 
 
@@ -644,8 +645,10 @@ def parse_foton(text: str, source: str = "<foton file>") -> dict[str, dict[str, 
             continue
         tok = line.split()
         if len(tok) != 12:
-            raise ExportError(f"{source}:{ln}: expected a 12-token section line "
-                              f"(NAME idx STYPE nSOS RAMP TIMEOUT secname gain a1 a2 b1 b2), got {len(tok)}")
+            raise ExportError(
+                f"{source}:{ln}: expected a 12-token section line (NAME idx STYPE nSOS RAMP "
+                f"TIMEOUT secname gain a1 a2 b1 b2), got {len(tok)}"
+            )
         try:
             idx, nsos = int(tok[1]), int(tok[3])
             gain = float(tok[7])
@@ -813,7 +816,9 @@ def write_coefficients(
 
     texts["coefficients.json"] = render_json(cs)
     back = parse_json(texts["coefficients.json"])
-    round_trip["json"] = max(_check("json", n, lc.fs_hz, lc.sos, cs.loops[n]) for n, lc in back.loops.items())
+    round_trip["json"] = max(
+        _check("json", n, lc.fs_hz, lc.sos, cs.loops[n]) for n, lc in back.loops.items()
+    )
     for n, lc in back.loops.items():
         c0 = cs.loops[n].continuous
         if c0 is not None and lc.continuous is not None:
@@ -866,7 +871,9 @@ def write_coefficients(
         for n, (fs, table) in got["loops"].items():
             q = reports[n].quantized
             if not np.array_equal(table, q.table):
-                raise ExportError(f"round trip fixed: loop {n}: integer table does not rebuild the values")
+                raise ExportError(
+                    f"round trip fixed: loop {n}: integer table does not rebuild the values"
+                )
             f = _grid(fs)
             errs.append(_rel_err(form_response(table, got["form"], f, fs), q.response(f, fs)))
         round_trip["fixed"] = max(errs)

@@ -396,7 +396,8 @@ def check_quantised(
 
     Checks: response deviation (dB, deg) on ``f_hz`` (default 2000 log points from ``fs * 1e-6``
     to Nyquist; points where the reference is below 1e-9 of its peak, i.e. at deep zeros such as
-    z = -1 at Nyquist, are skipped), pole radius margin of the non-integrator poles, exactness of the integrators,
+    z = -1 at Nyquist, are skipped), pole radius margin of the non-integrator poles, exactness of
+    the integrators,
     and (when ``plant_h`` is given: callable, ``.response`` object or samples on ``f_hz``) the
     sampled-loop margins with the quantised controller.
 

@@ -50,7 +50,8 @@ def test_compiled_reference_filter_matches_sosfilt(tmp_path):
                     str(tmp_path / "main.c")], check=True, cwd=tmp_path, capture_output=True)
     n = 3001
     rng = np.random.default_rng(8)
-    x = rng.standard_normal(n) + np.sin(np.arange(n) * 0.01)  # noise plus a slow drift for the integrators
+    # noise plus a slow drift for the integrators
+    x = rng.standard_normal(n) + np.sin(np.arange(n) * 0.01)
     run = subprocess.run([str(exe), str(n)], input=x.astype("<f8").tobytes(), capture_output=True,
                          check=True)
     y = np.frombuffer(run.stdout, dtype="<f8").reshape(len(loops), n)

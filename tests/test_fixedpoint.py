@@ -34,7 +34,8 @@ def _lowpass_1hz_at_20khz():
 
 def _fixture(name):
     c = DESIGN["compensators"][name]
-    return Zpk.from_dict(c["zpk"]), discretize(Zpk.from_dict(c["zpk"]), c["fs_hz"], prewarp_hz=c["ugf_hz"]), c
+    z = Zpk.from_dict(c["zpk"])
+    return z, discretize(z, c["fs_hz"], prewarp_hz=c["ugf_hz"]), c
 
 
 def test_parse_format():
