@@ -46,6 +46,8 @@ __all__ = [
     "render_figures",
     "write_report",
     "report",
+    "check_out_dir",
+    "check_replaceable",
 ]
 
 REPORT_SCHEMA = "nestdesign-report"
@@ -221,13 +223,9 @@ def collect_inputs(source: str | Path, *, overrides: tuple[str, ...] | list[str]
     if design_path is not None:
         design = _read_json(design_path, "tuner's design.json")
         files["design"] = str(design_path)
-    else:
-        notes.append("tune: no design.json, so the compensators are the spec's values (no tuning section)")
     if coeff_path is not None:
         coefficients = _read_json(coeff_path, "exporter's coefficients.json")
         files["coefficients"] = str(coeff_path)
-    else:
-        notes.append("export: no coefficients.json; the discrete SOS shown are the ones the analysis used")
     return assemble_inputs(spec, analysis=analysis, design=design, coefficients=coefficients, files=files,
                            notes=notes, raw=raw)
 
@@ -243,6 +241,10 @@ def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coeffici
     from .analysis import analyze
 
     notes = list(notes or [])
+    if design is None:
+        notes.append("tune: no design.json, so the compensators are the spec's values (no tuning section)")
+    if coefficients is None:
+        notes.append("export: no coefficients.json; the discrete SOS shown are the ones the analysis used")
     files = dict(files or {})
     if "spec" not in files and spec.source_path:
         files["spec"] = spec.source_path
@@ -422,6 +424,7 @@ def write_report(inputs: ReportInputs, out_dir: str | Path) -> ReportResult:
     from .report_html import render_html
 
     out = Path(out_dir)
+    check_replaceable(out)
     pngs = render_figures(inputs)
     summary = build_summary(inputs, [f"figures/{n}" for n in pngs])
     html = render_html(inputs, summary, pngs)
@@ -434,9 +437,41 @@ def write_report(inputs: ReportInputs, out_dir: str | Path) -> ReportResult:
                         figures=[out / "figures" / n for n in pngs], notes=list(inputs.notes))
 
 
+def check_replaceable(out_dir: str | Path) -> None:
+    """Refuse to replace an existing folder that is neither empty nor a previous nestdesign report.
+
+    The report folder is replaced as a whole; this keeps ``-o .`` or ``-o plants`` from deleting
+    unrelated files.
+    """
+    out = Path(out_dir)
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise SpecError(f"-o {out_dir}: exists and is not a folder")
+    if not any(out.iterdir()):
+        return
+    summary = out / "summary.json"
+    try:
+        ok = json.loads(summary.read_text(encoding="utf-8")).get("schema") == REPORT_SCHEMA
+    except (OSError, ValueError, AttributeError):
+        ok = False
+    if not ok:
+        raise SpecError(f"-o {out_dir}: folder exists and is not a nestdesign report (no {summary.name} with "
+                        f"schema {REPORT_SCHEMA}); it would be replaced as a whole, so choose a new or empty folder")
+
+
+def check_out_dir(source: str | Path, out_dir: str | Path) -> None:
+    """Refuse a report folder that would replace its own input (the folder is replaced as a whole)."""
+    src = Path(source).resolve()
+    src_dir = src if src.is_dir() else src.parent
+    out = Path(out_dir).resolve()
+    if out == src_dir or out in src_dir.parents:
+        raise SpecError(f"-o {out_dir}: the report folder replaces its whole content and holds the input "
+                        f"{source}; choose another folder (e.g. reports/NAME)")
+
+
 def report(source: str | Path, out_dir: str | Path, *, overrides: tuple[str, ...] | list[str] = (),
            raw: bool = True) -> ReportResult:
     """Collect the results at ``source`` (OUTDIR, design.json or spec) and write the report to ``out_dir``."""
-    if Path(out_dir).resolve() == Path(source).resolve():
-        raise SpecError(f"-o {out_dir}: the report folder must differ from the input {source}")
+    check_out_dir(source, out_dir)
     return write_report(collect_inputs(source, overrides=overrides, raw=raw), out_dir)

@@ -11,12 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-import yaml  # noqa: E402
 
 from nestdesign import plot  # noqa: E402
 from nestdesign.analysis import analyze  # noqa: E402
 from nestdesign.cli import main  # noqa: E402
-from nestdesign.spec import load_spec_dict  # noqa: E402
+from nestdesign.spec import load_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NESTED = ROOT / "tests" / "data" / "h7_nested.yaml"
@@ -24,7 +23,7 @@ NESTED = ROOT / "tests" / "data" / "h7_nested.yaml"
 
 def load_nested():
     """The H7 test spec (a DWS-FSM loop inside an AOCS loop, with a pointing budget)."""
-    return load_spec_dict(yaml.safe_load(NESTED.read_text()), source_path=str(NESTED))
+    return load_spec(NESTED)
 
 
 @pytest.fixture(scope="module")

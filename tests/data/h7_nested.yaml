@@ -44,5 +44,5 @@ requirements:
     mask: {level_rad_rthz: 1.0e-7, f_c_hz: 3.0e-3, band_hz: [1.0e-3, 1.0]}
     rms_band_hz: [3.0e-3, 0.1]
     sources:
-      jitter: {asd: {model: grace_fo_jitter, a0: 1.0e-2}, path: [S.dws, S.aocs]}
-      dws_noise: {asd: {model: dws_noise, level: 5.0e-9, f_corner_hz: 1.0e-2}, path: [T.dws]}
+      jitter: {asd: {model: grace_fo_jitter, a0: 1.0e-2}, through: [S.dws, S.aocs]}
+      dws_noise: {asd: {model: dws_noise, level: 5.0e-9, f_corner_hz: 1.0e-2}, through: [T.dws]}
