@@ -191,11 +191,11 @@ def complementary(L: ArrayLike) -> NDArray[np.complex128]:
 def disk_margin_ranges(alpha: float) -> tuple[tuple[float, float], float]:
     """Disk gain margin (dB, low/high) and disk phase margin (deg) of a balanced disk margin.
 
-    The gain range is ``(2 -+ alpha)/(2 +- alpha)``, ``(-inf, inf)`` dB once ``alpha >= 2``; the
-    phase margin is ``2 atan(alpha/2)`` (Seiler, Packard & Gahinet 2020, skew 0).
+    The gain range is ``(2 -+ alpha)/(2 +- alpha)``, ``(-inf, inf)`` dB once ``alpha >= 2`` (to
+    1e-9); the phase margin is ``2 atan(alpha/2)`` (Seiler, Packard & Gahinet 2020, skew 0).
     """
     a = float(alpha)
-    if a >= 2.0:
+    if a >= 2.0 * (1.0 - 1e-9):  # rounding of alpha = 2 (e.g. L = k/s) must not read as 300 dB
         gm = (-math.inf, math.inf)
     else:
         hi = 20.0 * math.log10((2.0 + a) / (2.0 - a))

@@ -771,3 +771,28 @@ def test_discrete_phase_crossover_at_nyquist_only_when_real_and_negative():
                          discrete_fs_hz=fs)
     assert m3.phase_crossovers_hz == (fs / 2,)
     assert m3.gain_margin_db == pytest.approx(20 * math.log10(4), abs=1e-6)
+
+
+def test_pure_integrator_delay_margin_and_infinite_gm():
+    k = 7.0
+    L = tf_func([k], [1, 0])
+    m = margins_of(L, loop_grid(1e-3, 1e4), integrators=1)
+    assert m.phase_margin_deg == pytest.approx(90.0, abs=1e-9)
+    assert m.delay_margin_s == pytest.approx(math.pi / (2 * k), rel=1e-10)
+    assert m.gain_margin_db == math.inf and m.phase_crossovers_hz == ()
+    assert m.disk_margin == pytest.approx(2.0, rel=1e-9)  # |S - 1/2| = 1/2 on the whole axis
+    assert m.disk_gain_margin_db == (-math.inf, math.inf)
+
+
+@pytest.mark.parametrize("k_tau, stable", [(1.55, True), (1.59, False)])
+def test_delay_loop_near_the_stability_boundary(k_tau, stable):
+    # k/s e^{-s tau} is stable iff k tau < pi/2 = 1.5708: PM = +1.2 deg and -1.1 deg here
+    k = 20.0
+    model = Zpk([], [0.0], k, k_tau / k)
+    f = loop_grid(1e-3, 1e4)
+    m = compute_margins(f, model.response(f), rational=model, integrators=1)
+    assert m.stable is stable and m.encirclements == (0 if stable else -2)
+    assert m.phase_margin_deg == pytest.approx(90 - math.degrees(k_tau), abs=1e-8)
+    s0 = complex(lambertw(-k_tau, 0)) / (k_tau / k)  # rightmost exact root
+    assert (s0.real < 0) is stable
+    assert max(np.real(m.closed_loop_poles)) == pytest.approx(s0.real, abs=1e-3 * abs(s0))
