@@ -205,12 +205,11 @@ def load_design(design: Mapping | str | Path) -> tuple[dict, str, str]:
         where = f"{src}: compensators.{name}"
         if not isinstance(c, Mapping):
             raise ExportError(f"{where}: expected a mapping")
-        for key in ("fs_hz", "zpk"):
-            if key not in c:
-                raise ExportError(f"{where}.{key}: missing")
-        fs = c["fs_hz"]
-        if not isinstance(fs, (int, float)) or not np.isfinite(fs) or fs <= 0:
-            raise ExportError(f"{where}.fs_hz: expected a positive number, got {fs!r}")
+        if "zpk" not in c:
+            raise ExportError(f"{where}.zpk: missing")
+        fs = c.get("fs_hz")  # None: a continuous loop (no coefficients)
+        if fs is not None and (not isinstance(fs, (int, float)) or not np.isfinite(fs) or fs <= 0):
+            raise ExportError(f"{where}.fs_hz: expected a positive number or null, got {fs!r}")
         z = c["zpk"]
         if not isinstance(z, Mapping) or "k" not in z:
             raise ExportError(f"{where}.zpk: expected {{zeros_rad_s, poles_rad_s, k}}")
@@ -231,6 +230,12 @@ def _ugf(d: Mapping, name: str) -> float | None:
     return None if u is None else float(u)
 
 
+def _prewarp(d: Mapping, name: str) -> float | None:
+    """The compensator's own ``prewarp_hz`` (what the tuner analysed), else its UGF."""
+    pw = d["compensators"][name].get("prewarp_hz")
+    return float(pw) if pw is not None else _ugf(d, name)
+
+
 def _deviation(zpk: Zpk, sos: NDArray, fs: float) -> tuple[float, float]:
     f = np.geomspace(fs * 1e-5, fs / 20.0, 400)
     r = sos_response(sos, f, fs) / zpk.response(f)
@@ -242,13 +247,19 @@ def coefficients_from_design(
 ) -> CoefficientSet:
     """Discretise every compensator of a design at its own ``fs_hz``.
 
-    ``method`` (default ``"tustin_prewarp"``, or the compensator's own ``method`` key) applies to
-    every loop; the prewarp frequency is the loop's ``ugf_hz``.
+    ``method`` overrides every loop's; by default each compensator's own ``method`` key is used,
+    else ``"tustin_prewarp"``.  The prewarp frequency is the compensator's ``prewarp_hz`` when
+    given (the tuner records what it analysed), else the loop's ``ugf_hz``.  Compensators with
+    ``fs_hz: null`` (continuous loops) have no coefficients and are skipped.
     """
     d, src, sha = load_design(design)
     loops = {}
+    skipped = []
     for name, c in d["compensators"].items():
         where = f"{src}: compensators.{name}"
+        if c.get("fs_hz") is None:
+            skipped.append(name)
+            continue
         m = method or c.get("method", "tustin_prewarp")
         if m not in METHODS:
             raise ExportError(f"{where}: method {m!r}: expected one of {METHODS}")
@@ -256,11 +267,11 @@ def coefficients_from_design(
             zpk = Zpk.from_dict(c["zpk"])
         except (TypeError, ValueError) as exc:
             raise ExportError(f"{where}.zpk: {exc}") from None
-        ugf = _ugf(d, name)
-        if m == "tustin_prewarp" and ugf is None:
+        ugf, pw = _ugf(d, name), _prewarp(d, name)
+        if m == "tustin_prewarp" and pw is None:
             raise ExportError(f"{where}.ugf_hz: missing (needed to prewarp at the UGF)")
         try:
-            dc = discretize(zpk, c["fs_hz"], m, prewarp_hz=ugf if m == "tustin_prewarp" else None)
+            dc = discretize(zpk, c["fs_hz"], m, prewarp_hz=pw if m == "tustin_prewarp" else None)
         except ExportError as exc:
             raise ExportError(f"{where}: {exc}") from None
         dev_db, dev_deg = _deviation(zpk, dc.sos, dc.fs_hz)
@@ -269,6 +280,8 @@ def coefficients_from_design(
             name, dc.fs_hz, m, dc.prewarp_hz, dc.sos, zpk, ugf,
             None if delay is None else float(delay), dev_db, dev_deg,
         )
+    if not loops:
+        raise ExportError(f"{src}: compensators: no sampled loop (every fs_hz is null)")
     design_prov = dict(d.get("provenance") or {})
     prov = {
         "design": design_prov,
@@ -277,6 +290,7 @@ def coefficients_from_design(
         "nestdesign_version": __version__,
         "date": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat(),
         "seed": design_prov.get("seed"),
+        "continuous_loops_skipped": skipped,
     }
     return CoefficientSet(loops, prov)
 

@@ -180,7 +180,7 @@ def _bad(tmp_path, mutate):
 def test_bad_designs_name_the_key(tmp_path):
     cases = [
         (lambda d: d.update(schema="x"), "schema"),
-        (lambda d: d["compensators"]["h.dws"].pop("fs_hz"), r"compensators\.h\.dws\.fs_hz"),
+        (lambda d: d["compensators"]["h.dws"].pop("zpk"), r"compensators\.h\.dws\.zpk"),
         (lambda d: d["compensators"]["v.dws"].update(fs_hz=-1), r"v\.dws\.fs_hz"),
         (lambda d: d["compensators"]["h.aocs"]["zpk"].update(poles_rad_s=[1, 2]), "poles_rad_s"),
         (lambda d: (d["compensators"]["h.aocs"].pop("ugf_hz"), d["loops"].pop("h.aocs")), "ugf_hz"),
@@ -199,6 +199,26 @@ def test_bad_designs_name_the_key(tmp_path):
         write_coefficients(DESIGN, tmp_path / "o", colour="red")
     with pytest.raises(ExportError, match="only used by the 'fixed' format"):
         write_coefficients(DESIGN, tmp_path / "o", "csv", max_dev_db=0.1)
+
+
+def test_tuner_design_fields_prewarp_method_and_continuous_loops(tmp_path):
+    d = json.loads(DESIGN_PATH.read_text())
+    d["compensators"]["h.dws"]["prewarp_hz"] = 100.0  # what the tuner analysed
+    d["compensators"]["v.dws"]["method"] = "matched"
+    d["compensators"]["x.ass"] = {"fs_hz": None, "zpk": {"zeros_rad_s": [], "poles_rad_s": [[0, 0]],
+                                                        "k": 1.0}}
+    res = write_coefficients(d, tmp_path)
+    h = res.coefficients.loops["h.dws"]
+    assert h.prewarp_hz == 100.0 and h.ugf_hz == 112.77
+    c = Zpk.from_dict(d["compensators"]["h.dws"]["zpk"])
+    assert abs(h.response([100.0])[0] / c.response([100.0])[0] - 1) < 1e-9
+    assert res.coefficients.loops["v.dws"].method == "matched"
+    assert "x.ass" not in res.coefficients.loops
+    assert res.coefficients.provenance["continuous_loops_skipped"] == ["x.ass"]
+    for comp in d["compensators"].values():
+        comp["fs_hz"] = None
+    with pytest.raises(ExportError, match="no sampled loop"):
+        write_coefficients(d, tmp_path)
 
 
 def test_ugf_from_loops_section_when_compensator_lacks_it(tmp_path):
