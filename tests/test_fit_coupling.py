@@ -51,8 +51,11 @@ def test_polar_decomposition_of_a_known_rotation_and_gain():
 
 
 def test_non_flat_data_warn_with_the_number():
-    with pytest.warns(FitQualityWarning, match=r"\(0, 1\) is not flat"):
+    with pytest.warns(FitQualityWarning) as rec:
         fit_coupling_matrix(_elements(M2, slope=3.0))
+    msgs = [str(w.message) for w in rec]
+    assert any("(0, 1) is not flat" in m for m in msgs)
+    assert any("chi2/dof = " in m for m in msgs)
 
 
 def test_dict_without_quality_uses_scatter_and_bad_input_errors():

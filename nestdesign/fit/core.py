@@ -40,7 +40,7 @@ MAX_RELATIVE_DEGREE = 4
 #: Median per-point sigma above which the data are treated as noise (no model can be claimed).
 NOISE_SIGMA = 0.5
 #: Stop the automatic search after this many parameter counts without a BIC improvement.
-PATIENCE = 3
+PATIENCE = 4
 #: Linear starts refined by NLS per parameter count.
 N_REFINE = 2
 
@@ -168,25 +168,29 @@ class _Initialiser:
 
 
 def _warm_starts(init: _Initialiser, prev: list[Candidate], nz: int, np_: int) -> list[tuple]:
-    """Grow refined smaller models by the missing roots, placed where their residual peaks."""
+    """Grow refined smaller models by the missing roots, placed where their residual peaks:
+    one or two real roots, a complex pair, or a resonance/antiresonance doublet (a pole pair and
+    a zero pair, slightly detuned) -- the step a lightly damped mode needs, which one-root
+    growth can never take."""
     p = init.prob
     out = []
     for c in prev:
         r: NlsResult = c.result
         dz, dp = nz - r.zeros.size, np_ - r.poles.size
-        if dz < 0 or dp < 0 or dz + dp > 2 or dz + dp == 0:
+        if dz < 0 or dp < 0 or dz + dp == 0 or not (dz + dp <= 2 or (dz, dp) == (2, 2)):
             continue
         res = log_residual(p.s, init.log_h, r.zeros, r.poles, r.k, r.tau) / p.sigma
         mag = np.convolve(np.abs(res), np.ones(5) / 5, mode="same")
         x = abs(p.s[int(np.argmax(mag))])
 
-        def grow(n: int) -> list[complex]:
+        def grow(n: int, xx: float) -> list[complex]:
             if n == 2:
-                return [complex(-0.5 * x, x * np.sqrt(0.75)), complex(-0.5 * x, -x * np.sqrt(0.75))]
-            return [complex(-x, 0.0)] * n
+                re, im = -xx / 6.0, xx * np.sqrt(1 - 1 / 36.0)  # Q = 3
+                return [complex(re, im), complex(re, -im)]
+            return [complex(-xx, 0.0)] * n
 
-        zeros = np.concatenate([r.zeros, grow(dz)]) if dz else r.zeros
-        poles = np.concatenate([r.poles, grow(dp)]) if dp else r.poles
+        zeros = np.concatenate([r.zeros, grow(dz, x / 1.03)]) if dz else r.zeros
+        poles = np.concatenate([r.poles, grow(dp, x * 1.03)]) if dp else r.poles
         k = r.k * x ** (dp - dz)
         rr = log_residual(p.s, init.log_h, zeros, poles, k, r.tau) / p.sigma
         out.append((float(np.sum(rr.real**2 + rr.imag**2)), zeros, poles, k, r.tau))
