@@ -11,9 +11,12 @@ Quality figures are named for what they are:
 ``variance``
     absolute variance of ``h`` (|delta h|^2), when a tool exports it;
 ``normalized_variance``
-    the SR785 swept-sine "Normalized Variance" of the response (one column per channel is kept in
-    ``normalized_variance_channels``; ``normalized_variance`` is their sum, the relative variance
-    of the ratio to first order).
+    relative variance |delta h|^2 / |h|^2 per point, when a tool exports one;
+``normalized_variance_channels``
+    the SR785 swept-sine "Normalized Variance" columns, kept verbatim, one per channel.  The
+    instrument's figure is near 1 for a high signal-to-noise ratio and near 0 for a poor one
+    (SR785 manual, swept-sine measurements), so it is *not* a relative variance: it is shown by
+    ``inspect`` and plotted, but not used as a fit weight.
 
 CSV format written by :meth:`FrequencyResponse.save_csv` (and read back by
 :meth:`FrequencyResponse.load_csv` and by the generic reader)::
@@ -107,7 +110,8 @@ class FrequencyResponse:
     normalized_variance : array_like of float, optional
         Relative (normalized) variance of ``h`` per point (>= 0), e.g. the SR785 swept-sine figure.
     normalized_variance_channels : tuple of arrays, optional
-        The per-channel normalized variances a file held (kept verbatim).
+        The per-channel SR785 "Normalized Variance" columns a file held (kept verbatim; near 1 is
+        a good point).
     averages : int, optional
         Number of averages (or integration cycles) behind each point, when known.
     metadata : mapping, optional
@@ -153,16 +157,16 @@ class FrequencyResponse:
             fail(f"non-finite frequency at index {int(np.flatnonzero(~np.isfinite(f))[0])}")
         if np.any(f <= 0):
             i = int(np.flatnonzero(f <= 0)[0])
-            fail(f"frequency must be > 0 Hz, found {f[i]!r} at index {i}")
+            fail(f"frequency must be > 0 Hz, found {float(f[i])!r} at index {i}")
         if f.size > 1 and np.any(np.diff(f) <= 0):
             i = int(np.flatnonzero(np.diff(f) <= 0)[0])
             fail(
-                f"frequencies must be strictly increasing: {f[i]!r} Hz at index {i} is followed "
-                f"by {f[i + 1]!r} Hz"
+                f"frequencies must be strictly increasing: {float(f[i])!r} Hz at index {i} is followed "
+                f"by {float(f[i + 1])!r} Hz"
             )
         if not np.all(np.isfinite(h)):
             i = int(np.flatnonzero(~np.isfinite(h))[0])
-            fail(f"non-finite response {h[i]!r} at {f[i]!r} Hz (index {i})")
+            fail(f"non-finite response {complex(h[i])!r} at {float(f[i])!r} Hz (index {i})")
         object.__setattr__(self, "f_hz", _ro(f))
         object.__setattr__(self, "h", _ro(h))
 
@@ -179,7 +183,7 @@ class FrequencyResponse:
             if np.any(bad):
                 i = int(np.flatnonzero(bad)[0])
                 rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-                fail(f"{name} must be finite and in {rng}, found {a[i]!r} at {f[i]!r} Hz")
+                fail(f"{name} must be finite and in {rng}, found {float(a[i])!r} at {float(f[i])!r} Hz")
             return _ro(a)
 
         object.__setattr__(self, "coherence", quality("coherence", self.coherence, 0.0, 1.0))
