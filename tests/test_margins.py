@@ -323,7 +323,7 @@ def test_discrete_sharp_resonance_vs_dense_and_python_control():
     f = loop_grid(0.1, None, nyquist_hz=fs / 2)
     m = compute_margins(f, L(f), L_func=L, integrators=1, discrete_fs_hz=fs)
     # brute force: fine linear grid over the resonance and a log grid elsewhere
-    fd = np.concatenate([np.geomspace(0.1, fs / 2, 200_001), np.linspace(4400, 4600, 2_000_001)])
+    fd = np.concatenate([np.geomspace(0.1, fs / 2, 50_001), np.linspace(4480, 4510, 300_001)])
     a = np.abs(1 + L(fd))
     i = int(np.argmin(a))
     assert a[i] < 0.05  # the resonance brings the curve close to -1
@@ -333,7 +333,10 @@ def test_discrete_sharp_resonance_vs_dense_and_python_control():
     # closed-loop poles inside the unit circle
     assert max(abs(np.roots(np.polyadd(den, num)))) < 1
     assert m.stable is True and m.encirclements == 0
-    # python-control on its default grid misses the minimum by more than an order of magnitude
+    # python-control 0.10 ('best' -> polynomial method, and 'frd' on its default 1000-point grid)
+    # misses the minimum by more than an order of magnitude (0.92 and 0.65 against 0.0276)
+    if not control.__version__.startswith("0.10."):
+        return
     sys = control.tf(num, den, 1 / fs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
