@@ -44,6 +44,12 @@ None                   any             Nyquist grid (``stability_method = "nyqui
 
 A MarginWarning flags a disagreement between the two verdicts.  A discrete loop whose response
 is exactly 0 at Nyquist (Tustin zeros at ``z = -1``) is evaluated at ``fs/2 (1 - 1e-6)`` there.
+
+Limitations: open-loop poles on the imaginary axis (unit circle) other than ``s = 0`` (``z = 1``),
+e.g. an undamped resonant controller, are not indented -- pass ``rational`` for a verdict; a
+crossing that only touches ``|L| = 1`` or the -180 degree line between grid points is not seen;
+on raw data (no ``L_func``) extrema are grid values and crossings are interpolated linearly in
+``ln f`` (``ln|L|``, unwrapped phase).
 """
 
 from __future__ import annotations
