@@ -191,7 +191,7 @@ class CasadiSolver:
             for gname, mm in mm_floor:
                 add(f"{lname}:{gname}", ln1L2 - float(np.log(mm**2)))
             if not mm_floor or best_effort:
-                add(f"{lname}:stability_guard", ln1L2 - float(np.log(MM_GUARD**2)), relax=False)
+                add(f"{lname}:stability_guard", ln1L2 - float(np.log(MM_GUARD**2)), relax=best_effort)
             for i, b in enumerate(goals.s_bounds):
                 lim = 2.0 * (b.max_db - tight.get("s_bounds", 0.0)) / 20.0 * LN10
                 if b.f_hz is not None:

@@ -90,11 +90,15 @@ class _Stage:
 
         extra_t: dict[str, dict[str, float]] = {}
         extra_f: dict[str, list[float]] = {}
-        best: tuple[float, dict[str, float], Verification] | None = None
+        ver0 = verify_design(self.spec, params, self.loops, raw=self.raw)
+        if ver0.hard_met and best_effort:
+            return params, ver0, True
+        # the incoming design is the fallback: a stage never returns anything worse
+        best: tuple[float, dict[str, float], Verification] | None = (ver0.worst_violation(), params, ver0)
         z_seed: list[np.ndarray] | None = None
         for repair in range(self.max_repairs + 1):
             prob = compile_problem(self.spec, loops=self.loops, params=params, extra_freqs=extra_f,
-                                   tighten=self._tighten(extra_t))
+                                   tighten=self._tighten(extra_t), wide_crossover=best_effort)
             solver = CasadiSolver(prob, best_effort=best_effort, ipopt_options=self.ipopt_options)
             self.stats["build_s"] += solver.build_s
             self.stats["constraints"] = max(self.stats["constraints"], solver.n_constraints)
@@ -116,7 +120,7 @@ class _Stage:
             verdicts: dict[int, tuple[bool | None, float | None]] = {}
             winner = None
             for r in order:
-                if tried >= 3 and best is not None:
+                if tried >= 3:
                     break
                 cand = self._candidate(prob, params, r.z)
                 tried += 1
@@ -132,8 +136,9 @@ class _Stage:
                 self._record(r, repair, self._candidate(prob, params, r.z), ok, worst)
             if winner is not None:
                 return winner[0], winner[1], True
-            # repair: tighten failing goals and refine the grid around what verification found
-            if best is None:
+            # repair: tighten failing goals and refine the grid around what verification found (only
+            # useful when the optimiser believed a candidate feasible that the verification refuted)
+            if not feasible:
                 break
             _, cand, ver = best
             for lname, g in ver.failing():
@@ -145,9 +150,6 @@ class _Stage:
             for lname in self.loops:
                 extra_f[lname] = sorted(set(extra_f.get(lname, [])) | set(_critical_freqs(ver, lname)))
             z_seed = [prob.z_of(cand)] + ([prob.z_of(params)] if repair == 0 else [])
-        if best is None:
-            ver = verify_design(self.spec, params, self.loops, raw=self.raw)
-            return params, ver, ver.hard_met
         return best[1], best[2], False
 
     @staticmethod
@@ -283,10 +285,8 @@ def tune(
                 stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts), rng=rng,
                                backend=backend, raw=raw, max_repairs=0, ipopt_options=ipopt_options,
                                history=history, stats=stats, progress=progress)
-                cur = verify_design(spec, params, group, raw=raw).worst_violation()
                 new, ver, ok = stage.run(params, best_effort=True)
-                if ver.worst_violation() < cur:
-                    params.update(new)
+                params.update(new)
             group_ok[gname] = ok
     ver = verify_design(spec, params, None, raw=raw)
     from .diagnose import diagnose

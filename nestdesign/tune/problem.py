@@ -466,6 +466,7 @@ def compile_problem(
     extra_freqs: Mapping[str, Sequence[float]] | None = None,
     tighten: Mapping[str, Mapping[str, float]] | None = None,
     source: str = "model",
+    wide_crossover: bool = False,
 ) -> TuningProblem:
     """Compile ``spec`` into a :class:`TuningProblem`.
 
@@ -482,6 +483,9 @@ def compile_problem(
         Per loop, per goal name, an extra margin the constraints add (deg, dB or relative).
     source : {"model", "raw"}
         Plant data for the fixed parts.
+    wide_crossover : bool
+        Fit the crossover data over three times the UGF range each way (best-effort and soft UGF
+        goals let the crossover leave the range).
     """
     params = dict(params or {})
     all_tun = tunable_parameters(spec)
@@ -512,7 +516,13 @@ def compile_problem(
         ch = _chain_of(closures, lname)
         band = _ugf_band(system, lname)
         f = _tuning_grid(system, lname, band, (extra_freqs or {}).get(lname, ()))
-        xfit = crossover_fit(system, ch, band, source) if band is not None else None
+        xfit = None
+        if band is not None:
+            wide = wide_crossover or "ugf_hz" in spec.loop(lname).goals.soft
+            f_lo, f_hi = system.loop_band(lname)
+            fit_band = (max(band[0] / 3, f_lo * 1.03), min(band[1] * 3, f_hi * 0.97 if spec.loop(lname).fs_hz is None
+                                                           else 0.45 * spec.loop(lname).fs_hz)) if wide else band
+            xfit = crossover_fit(system, ch, fit_band, source)
         low = None
         if objective == "max_low_freq_gain" and lname in ob_loops:
             if spec.tuning.objective.band_hz is not None:
