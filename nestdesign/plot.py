@@ -461,16 +461,22 @@ def plot_pointing_comparison(nested, fsm_only=None, *, axes: Sequence | None = N
 
 
 def _history_records(history: Any) -> list[dict[str, Any]]:
-    """Normalise a tuning history (list of dicts or objects) to dicts with start/objective/trace/met."""
+    """Normalise a tuning history to dicts with x (solve index), objective, trace, met and label.
+
+    Accepts the tuner's ``StartRecord`` entries (``group``, ``start``, ``stage``, ``objective``,
+    ``verified``) and plain dicts with ``start``/``objective``/``met`` or ``status``/``trace``.
+    """
     out = []
     for i, rec in enumerate(history or []):
         d = rec if isinstance(rec, Mapping) else getattr(rec, "__dict__", {})
-        obj = d.get("objective")
-        trace = d.get("trace") or d.get("iterations") or d.get("objective_trace")
-        met = d.get("met")
+        trace = d.get("trace") or d.get("objective_trace")
+        met = d.get("met", d.get("verified"))
         if met is None and "status" in d:
             met = d["status"] == "met"
-        out.append({"start": d.get("start", i), "objective": obj, "trace": trace, "met": met})
+        label = " ".join(str(d[k]) for k in ("group", "stage") if d.get(k) not in (None, ""))
+        x = d.get("start", i) if not label else i
+        out.append({"x": x, "start": d.get("start", i), "objective": d.get("objective"), "trace": trace,
+                    "met": met, "label": label})
     return out
 
 
@@ -480,8 +486,9 @@ def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, titl
     Parameters
     ----------
     history : iterable of dict or objects
-        One record per start with ``objective`` (float), optionally ``start`` (index), ``met`` (bool)
-        or ``status``, and ``trace`` / ``iterations`` (objective per iteration).
+        One record per local solve with ``objective`` (float), optionally ``start`` (index), ``met`` /
+        ``verified`` (bool) or ``status``, ``group`` / ``stage`` (the tuner's ``StartRecord``) and
+        ``trace`` (objective per iteration).
     axes : sequence of Axes, optional
         One or two axes (per start; per iteration).
     title : str, optional
@@ -499,7 +506,7 @@ def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, titl
         axes = list(axs[0])
     fig = axes[0].figure
     ax = axes[0]
-    xs = [r["start"] for r in recs if r["objective"] is not None]
+    xs = [r["x"] for r in recs if r["objective"] is not None]
     ys = [float(r["objective"]) for r in recs if r["objective"] is not None]
     cols = [COLORS["goal"] if r["met"] else (COLORS["violated"] if r["met"] is False else COLORS["model"])
             for r in recs if r["objective"] is not None]
@@ -508,10 +515,19 @@ def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, titl
         best = int(np.argmin(ys))
         ax.scatter([xs[best]], [ys[best]], s=140, facecolors="none", edgecolors="k", zorder=4, label="best")
         ax.legend(fontsize=8)
-    ax.set_xlabel("start")
-    ax.set_ylabel("objective (lower is better)")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.ticklabel_format(axis="y", useOffset=False)
+    if ys and max(ys) - min(ys) <= 1e-9 * max(1.0, abs(max(ys))):
+        pad = 0.05 * max(abs(ys[0]), 1e-12)
+        ax.set_ylim(ys[0] - pad, ys[0] + pad)  # every start reached the same optimum
+    grouped = any(r["label"] for r in recs)
+    ax.set_xlabel("local solve (in run order)" if grouped else "start")
+    ax.set_ylabel("objective (as minimised by the solver)")
     ax.grid(True, alpha=0.3)
-    ax.set_title(title or "tuning: objective per start (green: goals met)")
+    ax.set_title(title or "tuning: objective per local solve\n(green: verified met, red: not met, blue: not checked)",
+                 fontsize=10)
     if traces and len(axes) > 1:
         for r in traces:
             axes[1].plot(np.arange(len(r["trace"])), r["trace"], lw=1.0, label=f"start {r['start']}")

@@ -285,7 +285,7 @@ def _versions() -> dict[str, str | None]:
 
 def _seed(inputs: ReportInputs) -> int | None:
     d = inputs.design or {}
-    for where in (d.get("provenance") or {}, d, d.get("tuning") or {}):
+    for where in (d.get("provenance") or {}, d.get("tuning") or {}):
         if isinstance(where, Mapping) and where.get("seed") is not None:
             return where["seed"]
     return inputs.spec.tuning.seed
@@ -329,12 +329,13 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
         "pointing": {k: v.to_dict() for k, v in a.pointing.items()},
         "pointing_fsm_only": {k: v.to_dict() for k, v in inputs.fsm_only.items()},
         "tuning": None if inputs.design is None else {
-            k: design.get(k) for k in ("status", "objective", "wall_time_s", "seed", "backend") if k in design
+            "status": design.get("status"),
+            **{k: (design.get("tuning") or {}).get(k) for k in ("objective", "wall_s", "seed", "backend", "starts")},
         },
         "stages": {"tune": inputs.design is not None, "export": inputs.coefficients is not None,
                    "analyze": True},
         "notes": list(inputs.notes),
-        "warnings": list(a.warnings),
+        "warnings": list(a.warnings) + [f"tuning: {w}" for w in (design.get("tuning") or {}).get("warnings") or []],
         "figures": list(figures or []),
         "provenance": {
             "nestdesign_version": __version__,
@@ -342,6 +343,8 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
             "analysis_date": a.date,
             "spec_sha256": inputs.spec.resolved_sha256,
             "seed": _seed(inputs),
+            "tuned_from": None if not design.get("provenance") else {
+                k: design["provenance"].get(k) for k in ("spec_path", "spec_sha256", "date", "nestdesign_version")},
             "versions": _versions(),
             "inputs": {role: {"path": p, "sha256": _sha256(p)} for role, p in inputs.files.items()},
         },
@@ -394,12 +397,12 @@ def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
 
 
 def tuning_history(design: Mapping[str, Any] | None) -> list:
-    """The per-start history stored in a design.json (``[]`` when absent)."""
+    """The per-start history stored in a design.json (``tuning.history``; ``[]`` when absent)."""
     if not design:
         return []
-    for where in (design, design.get("tuning") or {}, design.get("result") or {}):
+    for where in (design.get("tuning") or {}, design):
         if isinstance(where, Mapping):
-            h = where.get("history") or where.get("starts")
+            h = where.get("history")
             if isinstance(h, list) and h:
                 return h
     return []

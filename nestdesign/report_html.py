@@ -375,24 +375,36 @@ def _tuning_section(inputs, pngs: Mapping[str, bytes]) -> str:
     if d is None:
         return ('<section id="tuning"><h2>Tuning</h2><p class="note">No design.json: this report analyses the '
                 "spec's own compensator values (tuning not run).</p></section>")
-    rows = []
-    for key in ("status", "backend", "objective", "objective_value", "wall_time_s", "seed", "starts"):
-        if key in d and not isinstance(d[key], (dict, list)):
-            rows.append([escape(key), escape(str(d[key]))])
-    res = d.get("result") if isinstance(d.get("result"), Mapping) else {}
-    for key in ("status", "objective", "wall_time_s", "seed", "n_starts"):
-        if key in res and not isinstance(res[key], (dict, list)) and key not in d:
-            rows.append([escape(key), escape(str(res[key]))])
-    params = d.get("params") or res.get("params") or {}
+    t = d.get("tuning") if isinstance(d.get("tuning"), Mapping) else {}
+    obj = t.get("objective") if isinstance(t.get("objective"), Mapping) else {}
+    rows = [["status", f"<b>{escape(str(d.get('status', t.get('status', '-'))))}</b>"]]
+    if obj:
+        unit = obj.get("unit", "")
+        sense = {"max": "maximised", "min": "minimised"}.get(obj.get("sense"), obj.get("sense") or "")
+        rows.append(["objective", f"<code>{escape(str(obj.get('type', '')))}</code> ({escape(sense)}) = "
+                     f"{_num(obj.get('value'), '.6g')} {escape(str(unit or ''))}"])
+    for key, label in (("backend", "backend"), ("starts", "starts per stage"), ("seed", "seed"),
+                       ("wall_s", "wall time [s]")):
+        if t.get(key) is not None:
+            rows.append([label, _num(t[key], ".4g") if key == "wall_s" else escape(str(t[key]))])
+    if t.get("active_goals"):
+        rows.append(["active goals (within 2 % of the limit)", escape(", ".join(t["active_goals"]))])
+    solver = t.get("solver") if isinstance(t.get("solver"), Mapping) else {}
+    for key, v in solver.items():
+        if not isinstance(v, (dict, list)):
+            rows.append([f"solver: {escape(str(key))}", _num(v, ".4g") if isinstance(v, float) else escape(str(v))])
     parts = ['<section id="tuning"><h2>Tuning</h2>', _table(["item", "value"], rows)]
+    params = t.get("params") or {}
     if params:
         parts.append(_table(["tuned parameter", "value"],
                             [[f"<code>{escape(k)}</code>", _num(v, ".8g")] for k, v in params.items()],
                             num_cols=(1,)))
-    diag = d.get("diagnosis") or res.get("diagnosis")
-    if diag:
-        parts.append(f"<p><b>Diagnosis:</b> {escape(str(diag))}</p>")
-    parts.append(_img("tuning-history.png", pngs, "tuning history: objective per start and per iteration"))
+    diag = t.get("diagnosis")
+    if isinstance(diag, Mapping) and (diag.get("binding") or diag.get("reasons")):
+        reasons = "".join(f"<li>{escape(str(r))}</li>" for r in diag.get("reasons") or [])
+        parts.append(f"<p><b>Diagnosis</b> ({'proven' if diag.get('proven') else 'not proven'}): binding goals "
+                     f"{escape(', '.join(diag.get('binding') or []))}</p><ul>{reasons}</ul>")
+    parts.append(_img("tuning-history.png", pngs, "tuning history: objective of every local solve"))
     parts.append("</section>")
     return "".join(parts)
 
@@ -411,6 +423,11 @@ def _provenance_section(summary: Mapping[str, Any]) -> str:
     rows = [["spec", escape(summary["spec"]["name"])], ["spec sha256 (resolved)", f"<code>{escape(str(p['spec_sha256']))}</code>"],
             ["report date", escape(p["date"])], ["analysis date", escape(p["analysis_date"])],
             ["seed", escape(str(p["seed"]))]]
+    tf = p.get("tuned_from")
+    if tf:
+        rows.append(["tuned from spec", f"<code>{escape(str(tf.get('spec_path')))}</code><br><code>sha256 "
+                     f"{escape(str(tf.get('spec_sha256')))}</code><br>tuned {escape(str(tf.get('date')))} by nestdesign "
+                     f"{escape(str(tf.get('nestdesign_version')))}"])
     rows += [[f"version: {escape(k)}", escape(str(v))] for k, v in p["versions"].items() if v is not None]
     rows += [[f"input: {escape(role)}", f"<code>{escape(d['path'])}</code><br><code>sha256 {escape(str(d['sha256']))}</code>"]
              for role, d in p["inputs"].items()]

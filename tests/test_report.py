@@ -122,14 +122,18 @@ def _fake_outdir(tmp_path: Path) -> tuple[Path, dict]:
     la = analyze(spec).loops["h.dws"]
     z = la.compensator
     design = {
-        "schema": "nestdesign-design", "schema_version": 1, "status": "met", "objective": 1.25,
+        "schema": "nestdesign-design", "schema_version": 1, "status": "met",
         "compensators": {"h.dws": {"fs_hz": 19531.25, "ugf_hz": la.margins.ugf_hz, "computation_delay_samples": 0.5,
                                    "params": {"h.dws.gain.k": 700.0, "h.dws.lowpass.f_hz": 3000.0},
                                    "zpk": {"zeros_rad_s": [[r.real, r.imag] for r in z.zeros],
                                            "poles_rad_s": [[r.real, r.imag] for r in z.poles], "k": z.k}}},
         "loops": {"h.dws": la.to_dict()},
-        "history": [{"start": 0, "objective": 2.0, "met": False}, {"start": 1, "objective": 1.25, "met": True}],
-        "provenance": {"seed": 7},
+        "tuning": {"status": "met", "params": {"h.dws.gain.k": 700.0}, "seed": 7, "backend": "casadi",
+                   "objective": {"type": "max_low_freq_gain", "value": 8.25, "sense": "max", "unit": "1"},
+                   "history": [{"group": "h.dws", "start": 0, "stage": "joint", "objective": 2.0, "verified": False},
+                               {"group": "h.dws", "start": 1, "stage": "joint", "objective": 1.25, "verified": True}],
+                   "diagnosis": None, "warnings": ["start 0 did not converge"]},
+        "provenance": {"seed": 7, "spec_path": str(SINGLE), "spec_sha256": "ab" * 32},
     }
     (out / "design.json").write_text(json.dumps(design))
     write_coefficients(design, out)
@@ -147,6 +151,9 @@ def test_report_of_a_tuner_folder_uses_design_and_coefficients(tmp_path):
     doc = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert doc["stages"]["tune"] and doc["stages"]["export"] and doc["notes"] == []
     assert doc["provenance"]["seed"] == 7 and doc["tuning"]["status"] == "met"
+    assert doc["tuning"]["objective"]["value"] == 8.25 and doc["provenance"]["tuned_from"]["spec_sha256"] == "ab" * 32
+    assert "tuning: start 0 did not converge" in doc["warnings"]
+    assert "<code>max_low_freq_gain</code> (maximised) = 8.25" in html and "h.dws.gain.k" in html
     assert set(doc["provenance"]["inputs"]) == {"spec", "design", "coefficients"}
     # the design.json path works too
     inputs = rep.collect_inputs(src / "design.json")
