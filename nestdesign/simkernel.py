@@ -244,17 +244,28 @@ def build_closed_dws_loop(
     f = np.geomspace(1e-3, 0.45 * fs_hz, 57)
     lr = loop.open_loop(f)
     s_ref = (1.0 - offset_coupling * lr) / (1.0 + lr)
-    s_got = sos_response(sos_s, f, fs_hz)
-    err = np.max(np.abs(s_got - s_ref) / np.maximum(np.abs(s_ref), 1e-300))
+    err = 0.0
+    for sos, ref in ((sos_s, s_ref), (sos_t, -lr / (1.0 + lr))):
+        got = sos_response(sos, f, fs_hz)
+        err = max(err, float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-300))))
     if not err < 1e-7:
-        raise SimulationError(f"closing the DWS loop lost accuracy (relative S error {err:.3g})")
+        raise SimulationError(f"closing the DWS loop lost accuracy (relative S/T error {err:.3g})")
     loop.settle_samples()
     return loop
 
 
 def _to_sos(z: NDArray, p: NDArray, k: float) -> NDArray[np.float64]:
-    # scipy's builder: it pads the missing zeros at z = 0 (the many pure delays of these channels)
-    return signal.zpk2sos(z, p, k, pairing="nearest")
+    """SOS of ``k prod(z - z_i) / prod(z - p_j)`` (causal, relative degree ``r >= 0``).
+
+    ``scipy.signal.zpk2sos`` pads missing zeros at the origin, i.e. returns ``H z^r``; the ``r``
+    samples of delay are put back as pure-delay sections.
+    """
+    r = len(p) - len(z)
+    if r < 0:
+        raise SimulationError(f"non-causal channel: {len(z)} zeros > {len(p)} poles")
+    sos = signal.zpk2sos(z, p, k, pairing="nearest")
+    delays = [[0.0, 0.0, 1.0, 1.0, 0.0, 0.0]] * (r // 2) + [[0.0, 1.0, 0.0, 1.0, 0.0, 0.0]] * (r % 2)
+    return np.vstack([sos] + ([np.array(delays)] if delays else []))
 
 
 def cic_kernel(R: int, order: int) -> NDArray[np.float64]:

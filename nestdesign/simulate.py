@@ -578,18 +578,20 @@ def simulate(
             spectra[c][f"lps.{ax}"] = _spectrum(runs[c][ax].lps_part_m, out.fs_hz)
         loop = _loop(cfg)
         ugf = cfg.aocs_ugf_hz if cfg.aocs_ugf_hz is not None else _ugf(cfg, loop)
-        band = (3e-3, float(ugf))
-        std = {}
+        s0 = spectra[configs[0]][f"pointing.{ax}"]
+        band = (max(3e-3, float(s0.f_hz[0])), min(float(ugf), float(s0.f_hz[-1])))
+        std: dict[str, float | None] = {}
         for c in configs:
             s = spectra[c][f"pointing.{ax}"]
-            std[c] = band_limited_rms(s.f_hz, s.asd, band[0], band[1], method="powerlaw")
+            ok = band[0] < band[1]
+            std[c] = band_limited_rms(s.f_hz, s.asd, band[0], band[1], method="powerlaw") if ok else None
         both = config == "both"
         main = "nested" if "nested" in configs else "fsm-only"
         metrics[ax] = AxisMetrics(
             band,
             std.get("fsm-only"),
             std.get("nested"),
-            20 * math.log10(std["fsm-only"] / std["nested"]) if both else None,
+            20 * math.log10(std["fsm-only"] / std["nested"]) if both and std["nested"] else None,
             _min_ratio(spectra["fsm-only"][f"lps.{ax}"], spectra["nested"][f"lps.{ax}"], 6e-3) if both else None,
             _min_ratio(spectra["fsm-only"][f"lps.{ax}"], spectra["nested"][f"lps.{ax}"], 0.45e-3) if both else None,
             float(np.max(np.abs(runs[main][ax].saa_rad))),

@@ -181,6 +181,7 @@ def lpsd(
     overlap: float = 0.5,
     window: str = "hann",
     kaiser_beta: float = 14.0,
+    min_bin: float = 4.0,
 ) -> Spectrum:
     """PSD / ASD on a logarithmic frequency axis (LPSD, Tröbs & Heinzel 2006).
 
@@ -202,6 +203,11 @@ def lpsd(
         Segment overlap fraction ``xi`` in [0, 1).
     window : {"hann", "kaiser", "boxcar"}
         Window; ``kaiser_beta`` sets the Kaiser shape.
+    min_bin : float
+        Smallest fractional bin ``m_j = f_j / r_j`` allowed (the LTPDA ``b_min`` idea): where the
+        rule (18) would give ``m_j < min_bin``, the resolution is reduced to ``f_j / min_bin`` (not
+        below ``r_min``).  Bins within the window's main lobe of DC are biased by the mean
+        removal and, for steep (red) spectra, by leakage; 0 reproduces the paper's rule exactly.
 
     Returns
     -------
@@ -232,6 +238,8 @@ def lpsd(
     f = f_min * np.exp(j * g / (n_freq - 1))
     r_des = f * (np.exp(g / (n_freq - 1)) - 1.0)
     r2 = np.where(r_des >= r_avg, r_des, np.sqrt(r_avg * r_des))
+    if min_bin > 0:
+        r2 = np.minimum(r2, f / min_bin)
     r2 = np.where(r2 > r_min, r2, r_min)
     even = abs(overlap - 0.5) < 1e-12
     psd = np.empty(n_freq)

@@ -1,0 +1,273 @@
+"""Multirate simulation: engine exactness, per-sample reference, discretisation, frequency-domain consistency."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from nestdesign.errors import SimulationError
+from nestdesign.hexapod import HexapodModel, HexapodNonlinearity
+from nestdesign.jitter import JitterModel, JitterSeries, synthesize_jitter
+from nestdesign.simkernel import (
+    build_closed_dws_loop,
+    cic_decimate,
+    cic_kernel,
+    white_noise_fullrate,
+)
+from nestdesign.simulate import (
+    AxisSimConfig,
+    aocs_loop_response,
+    paper_axis_config,
+    parse_duration,
+    simulate,
+    simulate_axis,
+)
+from nestdesign.sos import sos_response
+from nestdesign.spectra import lpsd
+from nestdesign.zpk import Zpk
+
+FS_LOW = 80e6 / 2**15  # 2441.4 Hz, R = 1024 -> the AOCS rate 2.384 Hz
+
+
+def _white(level):
+    return lambda f: np.full(np.shape(f), level)
+
+
+@pytest.fixture(scope="module")
+def jit20():
+    return synthesize_jitter(JitterModel(), 1300.0, np.random.default_rng(7))
+
+
+def test_event_engine_matches_fullrate_engine_with_nonlinearity(jit20):
+    cfg = paper_axis_config("h", fs_dws_hz=FS_LOW, dws_offset_coupling=2e-3)
+    cfg = cfg.with_noise(_white(3e-9), _white(3e-9))
+    assert not cfg.hexapod.is_linear
+    a = simulate_axis(cfg, jit20, 1200.0, engine="events", noise="fullrate", rng=np.random.default_rng(5))
+    b = simulate_axis(cfg, jit20, 1200.0, engine="fullrate", noise="fullrate", rng=np.random.default_rng(5))
+    scale = np.max(np.abs(jit20.angle_rad))
+    for name in ("pointing", "phi_m", "saa", "hexapod", "jitter", "hexapod_target"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape
+        assert np.max(np.abs(x - y)) <= 1e-12 * scale, name
+    # the pointing error itself (nrad) agrees to 1e-10 of its own size
+    assert np.max(np.abs(a.pointing - b.pointing)) <= 1e-10 * np.max(np.abs(b.pointing))
+    # the nonlinearity acted: targets sit on the 2.5 urad grid and the SAA was reduced
+    q = a.hexapod_target / 2.5e-6
+    assert np.allclose(q, np.round(q), atol=1e-6)
+    assert np.max(np.abs(a.saa)) < 0.5 * np.max(np.abs(a.jitter))
+
+
+def _per_sample_reference(cfg: AxisSimConfig, jitter: JitterSeries, K: int, nd, na):
+    """Sample-by-sample loop built from the blocks (controller, delay, plant), not from S/T."""
+    fs, R = cfg.fs_dws_hz, cfg.decimation
+    T = 1.0 / fs
+    pz = cfg.ass_closed_loop
+    d = int(round(pz.delay_s * fs))
+    num, den = signal.zpk2tf(pz.zeros, pz.poles, pz.k)
+    Ad, Bd, Cd, _, _ = signal.cont2discrete(signal.tf2ss(num, den), T, method="zoh")
+    xp = np.zeros(Ad.shape[0])
+    cb = signal.sos2tf(cfg.dws_controller_sos)
+    cz = np.zeros(max(len(cb[0]), len(cb[1])) - 1)
+    ubc = [0.0] * cfg.computation_delay_samples  # computation delay on v
+    ubd = [0.0] * d  # plant (inner loop) delay on its input
+    h = cic_kernel(R, cfg.cic_order)
+    hist = np.zeros(h.size)
+    rho_j = math.exp(-1 / (fs * cfg.jitter_hexapod.tau_m_s))
+    rho_h = math.exp(-1 / (fs * cfg.hexapod.tau_m_s))
+    dh = int(round(cfg.hexapod.delay_s * fs))
+    ev = {int(round((i * jitter.update_s + cfg.jitter_hexapod.delay_s) * fs)): jitter.angle_rad[i]
+          for i in range(1, jitter.angle_rad.size)}
+    th_j = th_h = tgt_j = tgt_h = 0.0
+    pending = {}
+    ctrl_a = signal.sos2tf(cfg.aocs_controller_sos)
+    az = np.zeros(len(ctrl_a[1]) - 1)
+    nl = HexapodNonlinearity(cfg.hexapod, R / fs)
+    eps_k, saa_hist, saa_k = np.zeros(K), np.zeros(h.size), np.zeros(K)
+    eps_hist = np.zeros(h.size)
+    for n in range((K - 1) * R + 1):
+        if n > 0:  # lag updates with the targets in force at n-1
+            th_j = rho_j * th_j + (1 - rho_j) * tgt_j
+            th_h = rho_h * th_h + (1 - rho_h) * tgt_h
+        tgt_j = ev.get(n, tgt_j)
+        tgt_h = pending.pop(n, tgt_h)
+        alpha = th_j - th_h
+        y = float((Cd @ xp)[0])  # plant output (strictly proper)
+        eps = alpha - y
+        e = (1 + cfg.dws_offset_coupling) * alpha - y + nd[n]
+        v, cz = signal.lfilter(cb[0], cb[1], [e], zi=cz)
+        ubc.append(float(v[0]))
+        ubd.append(ubc.pop(0) - na[n])
+        xp = Ad @ xp + Bd[:, 0] * ubd.pop(0)
+        phi = alpha - eps + na[n]
+        hist = np.roll(hist, -1); hist[-1] = phi
+        eps_hist = np.roll(eps_hist, -1); eps_hist[-1] = eps
+        saa_hist = np.roll(saa_hist, -1); saa_hist[-1] = alpha
+        if n % R == 0:
+            k = n // R
+            yk = cfg.g_meas * float(np.dot(h[::-1], hist))
+            eps_k[k] = float(np.dot(h[::-1], eps_hist))
+            saa_k[k] = float(np.dot(h[::-1], saa_hist))
+            c, az = signal.lfilter(ctrl_a[0], ctrl_a[1], [yk], zi=az)
+            pending[n + dh] = nl.step(float(c[0]))
+    return eps_k, saa_k
+
+
+def test_fullrate_engine_matches_per_sample_block_diagram():
+    fs = 2000.0
+    cfg = paper_axis_config("v", fs_dws_hz=fs)
+    ass = Zpk([], [-2 * np.pi * 232.0], 2 * np.pi * 232.0, 1.0e-3)  # 2 whole samples of delay
+    cfg = replace(cfg, ass_closed_loop=ass, decimation=839, dws_offset_coupling=1e-3,
+                  aocs_controller_sos=paper_axis_config("v", fs_dws_hz=fs).aocs_controller_sos)
+    jit = synthesize_jitter(JitterModel(), 80.0, np.random.default_rng(3))
+    K = 60
+    rng = np.random.default_rng(9)
+    nd, na = white_noise_fullrate(3e-9, 6e-9, fs, (K - 1) * cfg.decimation + 1, rng)
+    eps_ref, saa_ref = _per_sample_reference(cfg, jit, K, nd, na)
+    out = simulate_axis(cfg.with_noise(_white(3e-9), _white(6e-9 * abs(cfg.m_fsm_from_hex))), jit,
+                        K / cfg.fs_aocs_hz, engine="fullrate", noise="fullrate", rng=np.random.default_rng(9))
+    assert out.pointing.size == K
+    assert np.max(np.abs(out.saa - saa_ref)) <= 1e-12 * np.max(np.abs(jit.angle_rad))
+    assert np.max(np.abs(out.pointing - eps_ref)) <= 1e-9 * np.max(np.abs(eps_ref))
+
+
+def test_fractional_delay_zoh_plant_matches_continuous_model():
+    fs = 10_000.0
+    ass = paper_axis_config("h", fs_dws_hz=fs).ass_closed_loop  # 274 us: 2.74 samples
+    loop = build_closed_dws_loop(ass, np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]]) + [[1e-9, 0, 0, 0, 0, 0]], fs, 0)
+    # with a negligible controller, L = C P: compare P(z) from the loop factors to the continuous model
+    f = np.array([1.0, 10.0, 50.0, 100.0])
+    p_disc = loop.open_loop(f) / 1e-9
+    hold = np.exp(-1j * np.pi * f / fs) * np.sinc(f / fs)  # ZOH equivalent of the sampled input
+    p_cont = ass.response(f) * hold
+    assert np.allclose(p_disc, p_cont, rtol=2e-3)
+    assert abs(p_disc[0] / p_cont[0] - 1) < 1e-5  # ZOH aliasing terms ~ 1e-6
+
+
+def test_closed_loop_margins_match_the_paper_loop():
+    cfg = paper_axis_config("h", fs_dws_hz=80e6 / 2**12)
+    loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1)
+    f = np.linspace(80, 150, 20001)
+    mag = np.abs(loop.open_loop(f))
+    fc = f[np.argmin(np.abs(mag - 1))]
+    assert fc == pytest.approx(112.77, rel=0.01)  # the sheet's 125 us split keeps the UGF
+    pm = 180 + np.degrees(np.angle(loop.open_loop(np.array([fc]))[0]))
+    assert pm == pytest.approx(65.77, abs=1.5)
+
+
+def test_cic_decimate_against_direct_convolution():
+    rng = np.random.default_rng(0)
+    R, N, K = 16, 3, 40
+    x = rng.standard_normal((K - 1) * R + 1)
+    h = cic_kernel(R, N)
+    assert h.sum() == pytest.approx(1.0)
+    full = np.convolve(x, h)
+    assert np.allclose(cic_decimate(x, h, R, K), full[: (K - 1) * R + 1 : R], rtol=1e-13, atol=1e-15)
+
+
+def _aocs_prediction(cfg, f, asd_j):
+    """Predicted SAA ASD at the output: CIC * 1 Hz ZOH * jitter lag * ASD_J / |1 + L_aocs|."""
+    fs, R, N = cfg.fs_dws_hz, cfg.decimation, cfg.cic_order
+    x = np.pi * f / fs
+    hcic = np.abs(np.sin(R * x) / (R * np.sin(x))) ** N
+    jl = np.abs(np.sinc(f * cfg.jitter_update_s)) / np.abs(1 + 2j * np.pi * f * cfg.jitter_hexapod.tau_m_s)
+    return hcic * jl * asd_j(f) / np.abs(1 + aocs_loop_response(cfg, f))
+
+
+def _zcheck(spec, pred, sel, zmax=5.0, mean_tol=0.05):
+    r = spec.psd[sel] / pred[sel] ** 2
+    z = (r - 1) / spec.relative_sigma()[sel]
+    assert np.max(np.abs(z)) < zmax, (np.max(np.abs(z)), spec.f_hz[sel][np.argmax(np.abs(z))])
+    assert abs(np.mean(r) - 1) < mean_tol
+
+
+def test_linear_case_matches_frequency_domain_budget():
+    cfg = paper_axis_config("h", fs_dws_hz=FS_LOW, nonlinear=False, noise=False, dws_offset_coupling=1e-3)
+    jm = JitterModel().without_events()
+    dur = 6 * 3600.0
+    js = synthesize_jitter(jm, dur + 5, np.random.default_rng(21))
+    out = simulate_axis(cfg, js, dur, nested=True, noise="off")
+    fo = out.fs_hz
+    s_saa = lpsd(out.saa - out.saa.mean(), fo, n_freq=80)
+    s_eps = lpsd(out.pointing - out.pointing.mean(), fo, n_freq=80)
+    f = s_saa.f_hz
+    pred_saa = _aocs_prediction(cfg, f, jm.asd)
+    loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1, 1e-3)
+    pred_eps = pred_saa * np.abs(sos_response(loop.Sa, f, cfg.fs_dws_hz))
+    sel = (f > 1e-3) & (f < 0.15) & (s_saa.n_averages >= 10)  # aliasing of the sampled loop neglected
+    assert sel.sum() > 25
+    _zcheck(s_saa, pred_saa, sel)
+    _zcheck(s_eps, pred_eps, sel)
+    # the AOCS suppresses the SAA below its UGF (|S_aocs| ~ 0.085 at 6 mHz)
+    i6 = np.argmin(np.abs(f - 6e-3))
+    fsm_only = simulate_axis(cfg, js, dur, nested=False, noise="off")
+    s0 = lpsd(fsm_only.saa - fsm_only.saa.mean(), fo, n_freq=80)
+    assert s_saa.asd[i6] / s0.asd[i6] == pytest.approx(0.085, rel=0.25)
+
+
+def test_noise_synthesis_matches_budget_and_fullrate_noise():
+    cfg = paper_axis_config("v", fs_dws_hz=FS_LOW, nonlinear=False)
+    loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1)
+    zero = JitterSeries(np.arange(20000.0), np.zeros(20000), 1.0, "zero")
+    dur = 4 * 3600.0
+    m = abs(cfg.m_fsm_from_hex)
+    for noise, c in (("synth", cfg), ("fullrate", cfg.with_noise(_white(3e-9), _white(3e-9)))):
+        out = simulate_axis(c, zero, dur, nested=False, noise=noise, rng=np.random.default_rng(2))
+        s = lpsd(out.pointing, out.fs_hz, n_freq=60)
+        f = s.f_hz
+        x = np.pi * f / c.fs_dws_hz
+        hc = np.abs(np.sin(c.decimation * x) / (c.decimation * np.sin(x))) ** c.cic_order
+        pd = c.dws_noise_asd(f) ** 2
+        pa = (c.ass_noise_asd(f) / m) ** 2
+        pred = hc * np.sqrt(np.abs(sos_response(loop.Tn, f, c.fs_dws_hz)) ** 2 * pd
+                            + np.abs(sos_response(loop.SP, f, c.fs_dws_hz)) ** 2 * pa)
+        sel = (f > 5e-3) & (f < 0.6) & (s.n_averages >= 10)  # LPSD leakage bias on the 1/f^2 part below
+        _zcheck(s, pred, sel)
+
+
+def test_simulate_both_reproduces_the_papers_qualitative_results():
+    r = simulate("paper", duration_s="6h", config="both", seed=3, inner_rate_hz=FS_LOW)
+    js = r.to_json_dict()
+    assert set(js["axes"]) == {"h", "v"} and js["seed"] == 3 and js["schema"] == "nestdesign.simulation"
+    for ax in ("h", "v"):
+        m = js["axes"][ax]
+        assert m["pointing_std_nested_rad"] < m["pointing_std_fsm_only_rad"]
+        assert m["pointing_improvement_db"] > 0
+        assert m["ttl_suppression_below_6mhz"] >= 10
+        assert m["ttl_suppression_below_0p45mhz"] >= 100
+        assert 5e-6 < m["saa_peak_rad"] < 80e-6
+    assert js["ttl_total"]["ttl_suppression_below_6mhz"] >= 10
+    # fsm-only SAA follows the jitter; both configs saw the same jitter
+    for ax in ("h", "v"):
+        a, b = r.runs["fsm-only"][ax], r.runs["nested"][ax]
+        assert np.array_equal(a.jitter_rad, b.jitter_rad)
+        assert np.allclose(a.saa_rad, a.jitter_rad, atol=1e-15)
+    lps = r.lps_m["nested"]
+    ttl = r.provenance["ttl"]
+    ah, av = r.runs["nested"]["h"].saa_rad, r.runs["nested"]["v"].saa_rad
+    assert np.allclose(lps, ttl["a1_m_per_rad"] * ah + ttl["a2_m_per_rad2"] * ah**2
+                       + ttl["b1_m_per_rad"] * av + ttl["b2_m_per_rad2"] * av**2)
+
+
+def test_seed_determinism_and_errors():
+    a = simulate("paper", duration_s=600, config="nested", seed=4, inner_rate_hz=FS_LOW)
+    b = simulate("paper", duration_s=600, config="nested", seed=4, inner_rate_hz=FS_LOW)
+    c = simulate("paper", duration_s=600, config="nested", seed=5, inner_rate_hz=FS_LOW)
+    assert np.array_equal(a.runs["nested"]["h"].pointing_rad, b.runs["nested"]["h"].pointing_rad)
+    assert not np.array_equal(a.runs["nested"]["h"].pointing_rad, c.runs["nested"]["h"].pointing_rad)
+    with pytest.raises(SimulationError, match="config"):
+        simulate("paper", duration_s=600, config="nest")
+    with pytest.raises(SimulationError, match="duration"):
+        parse_duration("3 fortnights")
+    assert parse_duration("24h") == 86400 and parse_duration("90min") == 5400 and parse_duration(12) == 12
+    with pytest.raises(SimulationError, match="white"):
+        simulate_axis(paper_axis_config("h", fs_dws_hz=FS_LOW), synthesize_jitter(JitterModel(), 700, np.random.default_rng(0)),
+                      600, noise="fullrate")
+    with pytest.raises(SimulationError, match="unstable"):
+        cfg = paper_axis_config("h", fs_dws_hz=FS_LOW)
+        build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos * [[40, 40, 40, 1, 1, 1]], FS_LOW, 1)
+    with pytest.raises(SimulationError, match="tau_m_s"):
+        HexapodModel(0.0)
