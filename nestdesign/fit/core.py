@@ -42,7 +42,13 @@ NOISE_SIGMA = 0.5
 #: Stop the automatic search after this many parameter counts without a BIC improvement.
 PATIENCE = 4
 #: Linear starts refined by NLS per parameter count.
-N_REFINE = 2
+N_REFINE = 1
+#: Orders (free poles) for which the whole delay grid is scanned.
+GRID_ORDERS = MAX_POLES
+#: Solver tolerance while screening orders; the chosen model is polished to 1e-10.
+SEARCH_TOL = 1e-5
+#: Points used by the vector-fitting pole relocation (the numerator and NLS use all).
+VF_MAX_POINTS = 300
 
 
 @dataclass(frozen=True)
@@ -130,13 +136,19 @@ class _Initialiser:
         self.wt = 1.0 / (np.abs(prob.h) * prob.sigma)
         self.log_h = np.log(prob.h)
         self.hint: float | None = None
+        self.grid_best: float | None = None
+        n = prob.s.size
+        # pole relocation on at most VF_MAX_POINTS points (evenly in index, ends kept)
+        self.sub = np.unique(np.linspace(0, n - 1, min(n, VF_MAX_POINTS)).round().astype(int))
 
     def _poles(self, n: int, tau: float, n_iter: int) -> NDArray:
         key = (n, float(tau), n_iter)
         if key not in self.cache:
             p = self.prob
-            hd = p.h * np.exp(p.s * tau)
-            self.cache[key] = vectfit_poles(p.s, hd, self.wt, n, stable=p.stable, n_iter=n_iter)
+            idx = self.sub
+            hd = p.h[idx] * np.exp(p.s[idx] * tau)
+            self.cache[key] = vectfit_poles(p.s[idx], hd, self.wt[idx], n, stable=p.stable,
+                                            n_iter=n_iter)
         return self.cache[key]
 
     def _model(self, nz: int, poles: NDArray, tau: float):
@@ -148,14 +160,25 @@ class _Initialiser:
         return float(np.sum(r.real**2 + r.imag**2)), zeros, poles, k, tau
 
     def initial(self, nz: int, np_: int):
-        """Best linear model (chi2, zeros, poles, k, tau) of this order, normalised units."""
+        """Best linear model (chi2, zeros, poles, k, tau) of this order, normalised units.
+
+        The full delay grid is scanned only while no refined model exists yet (``hint`` is
+        None) or for the first orders; afterwards the refined delay of the best model so far and
+        the grid's earlier winner are the candidates (the NLS moves the delay jointly anyway).
+        """
+        grid = self.hint is None or np_ <= GRID_ORDERS
         coarse = None
-        for tau in self.taus:
-            m = self._model(nz, self._poles(np_, tau, 6), tau)
-            if m is not None and (coarse is None or m[0] < coarse[0]):
-                coarse = m
-        finals = [] if coarse is None else [coarse[4]]
-        if self.hint is not None and not self.prob.delay.fixed:
+        if grid:
+            for tau in self.taus:
+                m = self._model(nz, self._poles(np_, tau, 5), tau)
+                if m is not None and (coarse is None or m[0] < coarse[0]):
+                    coarse = m
+            if coarse is not None and np_ > 0:
+                self.grid_best = coarse[4]
+            finals = [] if coarse is None else [coarse[4]]
+        else:
+            finals = [self.grid_best if self.grid_best is not None else self.taus[0]]
+        if self.hint is not None and not self.prob.delay.fixed and self.hint not in finals:
             finals.append(self.hint)
         best = coarse
         for tau in finals:
@@ -201,7 +224,7 @@ def _fit_order(prob: _Problem, start) -> NlsResult:
     _, zeros, poles, k, tau = start
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     return refine(prob.s, prob.h, prob.sigma, zeros, poles, k, tau=tau, tau_bounds=bounds,
-                  stable=prob.stable, robust=prob.robust)
+                  stable=prob.stable, robust=prob.robust, tol=SEARCH_TOL)
 
 
 def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float, float | None]:
@@ -374,6 +397,25 @@ def fit_plant(
 SNAP_RATIO = 1e-3
 
 
+def _polish(prob: _Problem, chosen: Candidate) -> Candidate:
+    """Re-converge the chosen model at a tight tolerance."""
+    from .order import whiteness_z
+
+    r: NlsResult = chosen.result
+    bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
+    try:
+        r2 = refine(prob.s, prob.h, prob.sigma, r.zeros, r.poles, r.k, tau=r.tau,
+                    tau_bounds=bounds, stable=prob.stable, robust=prob.robust, tol=1e-10,
+                    max_nfev=400)
+    except (np.linalg.LinAlgError, ValueError):
+        return chosen
+    if not r2.chi2 <= chosen.chi2:
+        return chosen
+    n_par = r2.structure.n_params
+    return Candidate(chosen.nz, chosen.np_, n_par, r2.chi2, prob.n_obs - n_par,
+                     whiteness_z(r2.residual), r2)
+
+
 def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
     """Replace roots far below the band by roots at s = 0 and fold roots far above it into the
     gain, then re-refine; kept only if chi-square does not grow by more than 0.1 %."""
@@ -384,7 +426,7 @@ def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
     lz, hz = np.abs(res.zeros) < SNAP_RATIO * x_lo, np.abs(res.zeros) > x_hi / SNAP_RATIO
     lp, hp = np.abs(res.poles) < SNAP_RATIO * x_lo, np.abs(res.poles) > x_hi / SNAP_RATIO
     if not (lz.any() or hz.any() or lp.any() or hp.any()):
-        return prob, chosen, fz, fp
+        return prob, _polish(prob, chosen), fz, fp
     k = res.k * float(np.real(np.prod(-res.zeros[hz]) / np.prod(-res.poles[hp])))
     h = prob.h / prob.s ** (int(lz.sum()) - int(lp.sum()))
     prob2 = _Problem(prob.s, h, prob.sigma, prob.w0, prob.stable, prob.delay, prob.n_obs,
@@ -392,11 +434,12 @@ def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     try:
         res2 = refine(prob2.s, prob2.h, prob2.sigma, res.zeros[~lz & ~hz], res.poles[~lp & ~hp], k,
-                      tau=res.tau, tau_bounds=bounds, stable=prob.stable, robust=prob.robust)
+                      tau=res.tau, tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
+                      tol=1e-10, max_nfev=400)
     except (np.linalg.LinAlgError, ValueError):
         return prob, chosen, fz, fp
     if not res2.chi2 <= chosen.chi2 * 1.001 + 1e-9:
-        return prob, chosen, fz, fp
+        return prob, _polish(prob, chosen), fz, fp
     fz2 = np.concatenate([fz, np.zeros(int(lz.sum()), complex)])
     fp2 = np.concatenate([fp, np.zeros(int(lp.sum()), complex)])
     n_par = res2.structure.n_params

@@ -137,15 +137,26 @@ def _roots(zr, zc, pr, pc):
     return zeros, poles
 
 
+def _wrap(x: NDArray) -> NDArray:
+    return (x + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def log_residual(s: NDArray, log_h: NDArray, zeros, poles, k: float, tau: float) -> NDArray:
-    """Complex ``log(H_model) - log(H_data)`` with the imaginary part wrapped into (-pi, pi]."""
-    L = np.full(s.shape, np.log(complex(k)), dtype=complex) - s * tau
-    for z in zeros:
-        L += np.log(s - z)
-    for p in poles:
-        L -= np.log(s - p)
-    r = L - log_h
-    return r.real + 1j * (np.angle(np.exp(1j * r.imag)))
+    """Complex ``log(H_model) - log(H_data)`` with the imaginary part wrapped into [-pi, pi).
+
+    The model is evaluated as a product of first-order factors and one logarithm per point
+    (factors stay within ~1e+-4 in normalised units, so the product cannot overflow for any
+    order this package fits); the wrap makes the branch irrelevant.
+    """
+    z = np.asarray(zeros, dtype=complex)
+    p = np.asarray(poles, dtype=complex)
+    ratio = np.full(s.shape, complex(k))
+    if z.size:
+        ratio = ratio * np.prod(s[:, None] - z[None, :], axis=1)
+    if p.size:
+        ratio = ratio / np.prod(s[:, None] - p[None, :], axis=1)
+    L = np.log(ratio) - s * tau - log_h
+    return L.real + 1j * _wrap(L.imag)
 
 
 def refine(
@@ -161,6 +172,7 @@ def refine(
     stable: bool = True,
     max_nfev: int = 100,
     robust: bool = False,
+    tol: float = 1e-9,
 ) -> NlsResult:
     """Refine a zpk + delay model by weighted output-error NLS.
 
@@ -177,6 +189,8 @@ def refine(
         Bounds of the normalised delay; ``None`` keeps ``tau`` fixed.
     stable : bool
         Keep every free pole in the open left half-plane.
+    tol : float
+        ``xtol`` = ``ftol`` = ``gtol`` of the solver (loose values screen candidate orders).
     robust : bool
         Huber-type iteratively reweighted passes: points whose normalised residual modulus
         exceeds ``HUBER_C`` get their sigma scaled up to it (outliers such as mains lines in data
@@ -206,23 +220,29 @@ def refine(
 
     def jac(x):
         zr, zc, pr, pc, g, t = model(x)
-        cols = []
-        for z in zr:
-            cols.append(-1.0 / (s - z))
-        for z in zc:
-            u, v = 1.0 / (s - z), 1.0 / (s - np.conj(z))
-            cols.append(-(u + v))
-            cols.append(-(1j * u - 1j * v) * z.imag)
-        for p in pr:
-            cols.append((p.real if st.stable else 1.0) / (s - p))
-        for p in pc:
-            u, v = 1.0 / (s - p), 1.0 / (s - np.conj(p))
-            cols.append((u + v) * (p.real if st.stable else 1.0))
-            cols.append((1j * u - 1j * v) * p.imag)
-        cols.append(np.ones_like(s))
+        blocks = []
+        if zr.size:
+            blocks.append(-1.0 / (s[:, None] - zr[None, :]))
+        if zc.size:
+            u, v = 1.0 / (s[:, None] - zc[None, :]), 1.0 / (s[:, None] - np.conj(zc)[None, :])
+            blk = np.empty((s.size, 2 * zc.size), dtype=complex)
+            blk[:, 0::2] = -(u + v)
+            blk[:, 1::2] = -1j * (u - v) * zc.imag[None, :]
+            blocks.append(blk)
+        if pr.size:
+            d = pr.real if st.stable else np.ones(pr.size)
+            blocks.append(d[None, :] / (s[:, None] - pr[None, :]))
+        if pc.size:
+            u, v = 1.0 / (s[:, None] - pc[None, :]), 1.0 / (s[:, None] - np.conj(pc)[None, :])
+            d = pc.real if st.stable else np.ones(pc.size)
+            blk = np.empty((s.size, 2 * pc.size), dtype=complex)
+            blk[:, 0::2] = (u + v) * d[None, :]
+            blk[:, 1::2] = 1j * (u - v) * pc.imag[None, :]
+            blocks.append(blk)
+        blocks.append(np.ones((s.size, 1), dtype=complex))
         if st.fit_delay:
-            cols.append(-s)
-        J = np.column_stack(cols) * inv_sig[:, None]
+            blocks.append(-s[:, None])
+        J = np.concatenate(blocks, axis=1) * inv_sig[:, None]
         return np.concatenate([J.real, J.imag], axis=0)
 
     x0 = _pack(zeros0, poles0, k, tau, st)
@@ -234,7 +254,7 @@ def refine(
     # Levenberg-Marquardt (MINPACK) first; the bounded trust-region solver only when the
     # unconstrained optimum leaves the delay bounds.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        sol = _solve(fun, jac, x0, lo, hi, st.fit_delay, max_nfev)
+        sol = _solve(fun, jac, x0, lo, hi, st.fit_delay, max_nfev, tol)
         for _ in range(3 if robust else 0):
             n = s.size
             mod = np.hypot(sol.fun[:n], sol.fun[n:]) * sigma * inv_sig  # |r| in units of sigma
@@ -242,7 +262,7 @@ def refine(
             if np.all(scale == 1.0):
                 break
             inv_sig = inv_sig / scale
-            sol = _solve(fun, jac, sol.x, lo, hi, st.fit_delay, max_nfev)
+            sol = _solve(fun, jac, sol.x, lo, hi, st.fit_delay, max_nfev, tol)
     zr, zc, pr, pc, g, t = model(sol.x)
     ze, po = _roots(zr, zc, pr, pc)
     return NlsResult(
@@ -261,10 +281,10 @@ def refine(
     )
 
 
-def _solve(fun, jac, x0, lo, hi, bounded_delay: bool, max_nfev: int):
+def _solve(fun, jac, x0, lo, hi, bounded_delay: bool, max_nfev: int, tol: float):
     sol = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", max_nfev=max_nfev,
-                        xtol=1e-9, ftol=1e-9, gtol=1e-9)
+                        xtol=tol, ftol=tol, gtol=tol)
     if bounded_delay and not lo[-1] <= sol.x[-1] <= hi[-1]:
         sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
-                            max_nfev=max_nfev, xtol=1e-9, ftol=1e-9, gtol=1e-9)
+                            max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
     return sol
