@@ -549,6 +549,14 @@ def simulate(
         raise SimulationError(f"config={config!r}: expected 'nested', 'fsm-only' or 'both'")
     dur = parse_duration(duration_s)
     cfgs = _as_configs(spec_or_config, inner_rate_hz)
+    spec_info: dict[str, Any] = {}
+    if not (isinstance(spec_or_config, (AxisSimConfig, Mapping)) or spec_or_config == "paper"):
+        from .simspec import jitter_from_spec, load_any_spec, ttl_from_spec
+
+        spec_obj = load_any_spec(spec_or_config)
+        jitter = jitter if jitter is not None else jitter_from_spec(spec_obj)
+        ttl = ttl or ttl_from_spec(spec_obj)
+        spec_info = {"spec": spec_obj.source_path, "spec_sha256": spec_obj.resolved_sha256}
     if not nonlinear:
         cfgs = {a: c.linear() for a, c in cfgs.items()}
     ttl = ttl or TtlCoefficients()
@@ -619,5 +627,6 @@ def simulate(
         "nonlinear": bool(nonlinear),
         "ttl": vars(ttl).copy(),
         "axes": desc,
+        **spec_info,
     }
     return SimulationResult(seed, dur, configs, runs, lps, metrics, spectra, ttl_total, prov)

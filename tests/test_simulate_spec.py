@@ -1,0 +1,97 @@
+"""AxisSimConfig.from_spec: a spec with literal plant blocks maps onto the paper's simulation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nestdesign.errors import SimulationError
+from nestdesign.simulate import AxisSimConfig, paper_axis_config, simulate
+from nestdesign.spec import load_spec_dict
+
+FS = 80e6 / 2**15
+FO = 80e6 / 2**25
+
+
+def _spec(hexapod_poles=None):
+    wb = 838.0
+    hexa = hexapod_poles or [0.205628]  # 1 / (2 pi 0.774 s)
+    dws = {
+        "fs_hz": FS,
+        "computation_delay_samples": 1.5,
+        "plant": [{"type": "zpk", "poles_hz": [{"f_hz": wb, "q": 1 / (2 * 0.52)}], "k": (2 * np.pi * wb) ** 2,
+                   "delay_s": 274e-6}],
+        "compensator": [{"type": "gain", "k": 703.5}, {"type": "integrator"}],
+        "discretization": {"method": "tustin"},
+    }
+    aocs = {
+        "fs_hz": FO,
+        "plant": [
+            {"type": "matrix", "name": "m2", "inverse": True},
+            {"type": "zpk", "poles_hz": hexa, "k": 2 * np.pi * hexa[0], "delay_s": 0.1},
+            {"type": "matrix", "name": "m2"},
+            {"type": "closed_loop", "loop": "dws"},
+            {"type": "decimator", "kind": "cic", "order": 4, "fs_hz": FO},
+        ],
+        "compensator": [{"type": "gain", "k": 0.4456}, {"type": "integrator"}],
+        "discretization": {"method": "tustin"},
+        "goals": {"ugf_hz": {"target": 0.067, "tolerance": 0.01}},
+    }
+    return load_spec_dict({
+        "schema": "nestdesign-spec",
+        "schema_version": 1,
+        "axes": {"h": {"dws": dws, "aocs": aocs}},
+        "matrices": {"m2": {"value": [[-0.4997]]}},
+        "requirements": {"pointing": {
+            "mask": {"level_rad_rthz": 1e-7, "band_hz": [2e-3, 0.1]},
+            "sources": {
+                "dws_noise": {"asd": {"model": "dws_noise", "level": 3e-9, "f_corner_hz": 0.02}, "through": ["T.dws"]},
+                "ass_noise": {"asd": {"model": "ass_noise", "level": 3e-9, "f_corner_hz": 1.0}, "through": ["T.dws"]},
+            },
+        }},
+        "simulation": {"duration_s": 3600, "hexapod": {"quantum_rad": 2.5e-6, "backlash_rad": 1e-5,
+                                                         "rate_limit_rad_s": 1e-2}},
+    })
+
+
+def test_from_spec_matches_the_paper_config():
+    spec = _spec()
+    cfg = AxisSimConfig.from_spec(spec, "h")
+    ref = paper_axis_config("h", fs_dws_hz=FS)
+    assert cfg.decimation == ref.decimation == 1024
+    assert cfg.computation_delay_samples == 1
+    # 274 us + half a sample of computation delay moved onto the plant input
+    assert cfg.ass_closed_loop.delay_s == pytest.approx(274e-6 + 0.5 / FS)
+    assert cfg.m_fsm_from_hex == pytest.approx(-0.4997) and cfg.g_meas == pytest.approx(1.0)
+    assert cfg.hexapod.tau_m_s == pytest.approx(0.774, rel=1e-5) and cfg.hexapod.delay_s == 0.1
+    assert cfg.hexapod.quantum_rad == 2.5e-6 and cfg.cic_order == 4
+    assert np.allclose(cfg.dws_controller_sos, ref.dws_controller_sos)
+    assert np.allclose(cfg.aocs_controller_sos, ref.aocs_controller_sos)
+    f = np.array([1e-3, 0.1, 10.0])
+    assert np.allclose(cfg.dws_noise_asd(f), ref.dws_noise_asd(f))
+    assert cfg.aocs_ugf_hz == pytest.approx(0.067, rel=1e-3)
+    r = simulate(spec, duration_s=1800, config="both", seed=1)
+    m = r.to_json_dict()["axes"]["h"]
+    assert m["pointing_std_nested_rad"] > 0 and m["saa_peak_rad"] < 100e-6
+    assert r.provenance["spec_sha256"] == spec.resolved_sha256
+
+
+def test_from_spec_rejects_a_hexapod_that_is_not_a_lag():
+    with pytest.raises(SimulationError, match="first-order lag"):
+        AxisSimConfig.from_spec(_spec([0.2, 0.3]), "h")
+    with pytest.raises(SimulationError, match="no axis"):
+        AxisSimConfig.from_spec(_spec(), "v")
+
+
+SHIPPED = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested.yaml"
+
+
+def test_shipped_spec_builds_when_its_plants_exist():
+    if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
+        pytest.skip("fitted plant files not present yet")
+    cfgs = {a: AxisSimConfig.from_spec(str(SHIPPED), a, inner_rate_hz=FS) for a in ("h", "v")}
+    for a, c in cfgs.items():
+        assert c.decimation == 1024
+        assert abs(c.g_meas - 1.0) < 0.05
