@@ -1,0 +1,75 @@
+"""``nestdesign simulate SPEC``: multirate time-domain verification with jitter, noise and TTL."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ._common import add_spec_arguments, fmt, write_json
+
+NAME = "simulate"
+HELP = "time-domain simulation of the nested loops (jitter, noise, hexapod nonlinearity, TTL)"
+DESCRIPTION = (
+    "Simulate every axis of SPEC (DWS-FSM loop at its controller rate, CIC decimation, AOCS and "
+    "hexapod with nonlinearity, GRACE-FO-like jitter) and write OUT/simulation.json and figures. "
+    "SPEC may be 'paper' for the paper's loops on the physics-sheet plants."
+)
+
+
+def add_arguments(p) -> None:
+    add_spec_arguments(p)
+    p.add_argument("--duration", default=None, help="length, e.g. 24h, 90min, 600s (default: the spec's)")
+    p.add_argument("--config", choices=["nested", "fsm-only", "both"], default="both",
+                   help="loops to run; 'both' runs FSM-only and nested on the same jitter and noise")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: the spec's)")
+    p.add_argument("--inner-rate", type=float, default=None, metavar="HZ",
+                   help="override the DWS loop rate (controllers re-discretised)")
+    p.add_argument("--engine", choices=["events", "fullrate"], default="events",
+                   help="exact event superposition (fast) or every inner sample (verification)")
+    p.add_argument("--noise", choices=["synth", "fullrate", "off"], default="synth",
+                   help="sensor noise synthesised at the output rate, full-rate white, or off")
+    p.add_argument("--linear", action="store_true", help="switch the hexapod nonlinearity off")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("-o", "--out", required=True, metavar="OUT", help="output folder")
+
+
+def run(args) -> int:
+    from ..simulate import parse_duration, simulate
+
+    if args.spec == "paper":
+        spec = "paper"
+        duration = args.duration or "24h"
+        seed = 0 if args.seed is None else args.seed
+        mask = (100e-9, 3e-3)
+        if args.overrides:
+            from ..errors import SimulationError
+
+            raise SimulationError("--set needs a spec file, not 'paper'")
+    else:
+        from ._common import load_spec_from_args
+
+        spec = load_spec_from_args(args)
+        duration = args.duration or spec.simulation.duration_s
+        seed = spec.simulation.seed if args.seed is None else args.seed
+        pt = spec.requirements.pointing
+        mask = (pt.mask.level_rad_rthz, pt.mask.f_c_hz) if pt is not None else (100e-9, 3e-3)
+    t0 = time.perf_counter()
+    res = simulate(spec, duration_s=parse_duration(duration), config=args.config, seed=seed,
+                   engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear)
+    elapsed = time.perf_counter() - t0
+    out = Path(args.out)
+    doc = res.to_json_dict()
+    doc["provenance"]["elapsed_s"] = round(elapsed, 3)
+    write_json(out / "simulation.json", doc)
+    if not args.no_figures:
+        from ..plot_sim import save_figures
+
+        save_figures(res, out, mask_level_rad_rthz=mask[0], f_c_hz=mask[1])
+    for ax, m in doc["axes"].items():
+        print(f"{ax}: pointing std fsm-only {fmt(m['pointing_std_fsm_only_rad'], '.3e')} rad, nested "
+              f"{fmt(m['pointing_std_nested_rad'], '.3e')} rad, improvement "
+              f"{fmt(m['pointing_improvement_db'], '.2f')} dB; TTL suppression <6 mHz "
+              f"{fmt(m['ttl_suppression_below_6mhz'], '.3g')}x, <0.45 mHz {fmt(m['ttl_suppression_below_0p45mhz'], '.3g')}x; "
+              f"SAA peak {fmt(m['saa_peak_rad'] * 1e6, '.3g')} urad")
+    print(f"wrote {out / 'simulation.json'} ({elapsed:.1f} s)")
+    return 0
