@@ -61,6 +61,17 @@ class _Problem:
     delay: DelaySpec
     n_obs: int
     robust: bool = False
+    q_max: float = np.inf
+
+
+#: Quality-factor cap of free complex poles: at least Q_MAX_MIN, else 4 / (median log spacing)
+#: -- a resonance much narrower than the sampling is unidentifiable and would only fit noise.
+Q_MAX_MIN = 50.0
+
+
+def _q_max(f_hz: NDArray) -> float:
+    d = float(np.median(np.diff(np.log(f_hz)))) if f_hz.size > 1 else 1.0
+    return max(Q_MAX_MIN, 4.0 / max(d, 1e-12))
 
 
 def _complete_roots(roots: Sequence[complex], label: str) -> NDArray[np.complex128]:
@@ -224,7 +235,7 @@ def _fit_order(prob: _Problem, start) -> NlsResult:
     _, zeros, poles, k, tau = start
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     return refine(prob.s, prob.h, prob.sigma, zeros, poles, k, tau=tau, tau_bounds=bounds,
-                  stable=prob.stable, robust=prob.robust, tol=SEARCH_TOL)
+                  stable=prob.stable, robust=prob.robust, tol=SEARCH_TOL, q_max=prob.q_max)
 
 
 def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float, float | None]:
@@ -245,8 +256,14 @@ def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float,
     for p in res.poles[: st.n_real_poles]:
         ps.append(complex((abs(p.real) if st.stable else 1.0) * sd[i], 0.0))
         i += 1
+    c = 0.5 / st.q_max
     for p in res.poles[st.n_real_poles :: 2]:
-        v = complex((abs(p.real) if st.stable else 1.0) * sd[i], abs(p.imag) * sd[i + 1])
+        if st.stable:  # re = -(e^a + c im), im = e^b
+            g = np.array([-(abs(p.real) - c * abs(p.imag)), -c * abs(p.imag)])
+            s_re = float(np.sqrt(max(g @ cov[i : i + 2, i : i + 2] @ g, 0.0)))
+        else:
+            s_re = sd[i]
+        v = complex(s_re, abs(p.imag) * sd[i + 1])
         ps += [v, v]
         i += 2
     k_sig = abs(res.k) * sd[i]
@@ -331,7 +348,7 @@ def fit_plant(
     h = resp.h / _factor(s, fz / w0, fp / w0)
     dspec = parse_delay(delay, resp.f_hz, resp.phase_rad[-1] - resp.phase_rad[0])
     prob = _Problem(s, h, wts.sigma, w0, stable, dspec, 2 * resp.n_points,
-                    robust=False)
+                    robust=False, q_max=_q_max(resp.f_hz))
     init = _Initialiser(prob)
 
     from .order import whiteness_z
@@ -406,7 +423,7 @@ def _polish(prob: _Problem, chosen: Candidate) -> Candidate:
     try:
         r2 = refine(prob.s, prob.h, prob.sigma, r.zeros, r.poles, r.k, tau=r.tau,
                     tau_bounds=bounds, stable=prob.stable, robust=prob.robust, tol=1e-10,
-                    max_nfev=400)
+                    max_nfev=400, q_max=prob.q_max)
     except (np.linalg.LinAlgError, ValueError):
         return chosen
     if not r2.chi2 <= chosen.chi2:
@@ -430,12 +447,12 @@ def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
     k = res.k * float(np.real(np.prod(-res.zeros[hz]) / np.prod(-res.poles[hp])))
     h = prob.h / prob.s ** (int(lz.sum()) - int(lp.sum()))
     prob2 = _Problem(prob.s, h, prob.sigma, prob.w0, prob.stable, prob.delay, prob.n_obs,
-                     prob.robust)
+                     prob.robust, prob.q_max)
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     try:
         res2 = refine(prob2.s, prob2.h, prob2.sigma, res.zeros[~lz & ~hz], res.poles[~lp & ~hp], k,
                       tau=res.tau, tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
-                      tol=1e-10, max_nfev=400)
+                      tol=1e-10, max_nfev=400, q_max=prob.q_max)
     except (np.linalg.LinAlgError, ValueError):
         return prob, chosen, fz, fp
     if not res2.chi2 <= chosen.chi2 * 1.001 + 1e-9:
@@ -446,6 +463,16 @@ def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
     cand = Candidate(res2.zeros.size + fz2.size, res2.poles.size + fp2.size, n_par, res2.chi2,
                      prob.n_obs - n_par, whiteness_z(res2.residual), res2)
     return prob2, cand, fz2, fp2
+
+
+def _best_per_order(cands: list[Candidate]) -> list[Candidate]:
+    """One candidate per (nz, np): the lowest chi2, in the order first tried."""
+    best: dict[tuple[int, int], Candidate] = {}
+    for c in cands:
+        key = (c.nz, c.np_)
+        if key not in best or c.chi2 < best[key].chi2:
+            best[key] = c
+    return list(best.values())
 
 
 def _build_model(resp, chosen: Candidate, reached: bool, cands, prob: _Problem, wts: Weights,
@@ -499,7 +526,7 @@ def _build_model(resp, chosen: Candidate, reached: bool, cands, prob: _Problem, 
             {"nz": c.nz, "np": c.np_, "chi2_dof": round(float(c.chi2_dof), 6),
              "whiteness_z": round(float(c.white_z), 3), "bic": round(float(c.bic()), 3),
              "passes": bool(c.passes)}
-            for c in cands
+            for c in _best_per_order(cands)
         ),
         f_hz=resp.f_hz.copy(),
         residual=r,

@@ -47,6 +47,7 @@ class Structure:
     n_pair_poles: int
     fit_delay: bool
     stable: bool
+    q_max: float = np.inf  # stable complex poles: Q <= q_max (re = -(e^u + im / (2 q_max)))
 
     @property
     def n_params(self) -> int:
@@ -101,8 +102,12 @@ def _pack(zeros, poles, k, tau, st: Structure) -> NDArray:
         x += [z.real, np.log(z.imag)]
     for p in rp:
         x.append(np.log(max(-p, 1e-12)) if st.stable else p)
+    c = 0.5 / st.q_max
     for p in cp:
-        x += [np.log(max(-p.real, 1e-12)) if st.stable else p.real, np.log(p.imag)]
+        if st.stable:
+            x += [np.log(max(-p.real - c * p.imag, 1e-6 * p.imag, 1e-12)), np.log(p.imag)]
+        else:
+            x += [p.real, np.log(p.imag)]
     x.append(np.log(abs(k)))
     if st.fit_delay:
         x.append(tau)
@@ -124,7 +129,8 @@ def _unpack(x: NDArray, st: Structure):
     i += st.n_real_poles
     a = x[i : i + 2 * st.n_pair_poles : 2]
     b = x[i + 1 : i + 2 * st.n_pair_poles : 2]
-    pc = (-_exp(a) if st.stable else a) + 1j * _exp(b)
+    im = _exp(b)
+    pc = (-(_exp(a) + (0.5 / st.q_max) * im) if st.stable else a) + 1j * im
     i += 2 * st.n_pair_poles
     g = x[i]
     tau = x[i + 1] if st.fit_delay else None
@@ -173,6 +179,7 @@ def refine(
     max_nfev: int = 100,
     robust: bool = False,
     tol: float = 1e-9,
+    q_max: float | None = None,
 ) -> NlsResult:
     """Refine a zpk + delay model by weighted output-error NLS.
 
@@ -189,6 +196,9 @@ def refine(
         Bounds of the normalised delay; ``None`` keeps ``tau`` fixed.
     stable : bool
         Keep every free pole in the open left half-plane.
+    q_max : float, optional
+        Upper bound on the quality factor of free complex poles (stable fits): a resonance
+        narrower than the frequency sampling cannot be identified and only fits noise.
     tol : float
         ``xtol`` = ``ftol`` = ``gtol`` of the solver (loose values screen candidate orders).
     robust : bool
@@ -201,7 +211,8 @@ def refine(
     if stable:
         rp = np.minimum(rp, -1e-9)
         cp = np.where(cp.real >= 0, -np.abs(cp.real) - 1e-9 * np.abs(cp), cp.real) + 1j * cp.imag
-    st = Structure(rz.size, cz.size, rp.size, cp.size, tau_bounds is not None, stable)
+    st = Structure(rz.size, cz.size, rp.size, cp.size, tau_bounds is not None, stable,
+                   float(q_max) if q_max else np.inf)
     zeros0, poles0 = _roots(rz.astype(complex), cz, rp.astype(complex), cp)
     sign = 1.0 if k >= 0 else -1.0
     log_h = np.log(h)
@@ -236,8 +247,14 @@ def refine(
             u, v = 1.0 / (s[:, None] - pc[None, :]), 1.0 / (s[:, None] - np.conj(pc)[None, :])
             d = pc.real if st.stable else np.ones(pc.size)
             blk = np.empty((s.size, 2 * pc.size), dtype=complex)
-            blk[:, 0::2] = (u + v) * d[None, :]
-            blk[:, 1::2] = 1j * (u - v) * pc.imag[None, :]
+            if st.stable:  # re = -(e^a + c im): d re/da = re + c im, d re/db = -c im
+                c = 0.5 / st.q_max
+                d = pc.real + c * pc.imag
+                blk[:, 0::2] = (u + v) * d[None, :]
+                blk[:, 1::2] = (1j * (u - v) - c * (u + v)) * pc.imag[None, :]
+            else:
+                blk[:, 0::2] = (u + v) * d[None, :]
+                blk[:, 1::2] = 1j * (u - v) * pc.imag[None, :]
             blocks.append(blk)
         blocks.append(np.ones((s.size, 1), dtype=complex))
         if st.fit_delay:

@@ -1,0 +1,43 @@
+# nestdesign fitted plant model
+schema: nestdesign-plant
+schema_version: 1
+name: hexapod_v
+gain: 2.318918264436491
+delay_s: 0.09944732734736458
+gain_sigma: 0.002392847834869936
+delay_sigma_s: 0.0002737712096918729
+zeros: []
+poles:
+- {f_hz: 0.36911039395574746, q: 0.5, re_rad_s: -2.3191890040300214, im_rad_s: 0.0, sigma_re_rad_s: 0.002556033354818607,
+  sigma_im_rad_s: 0.0}
+band_hz: [0.001, 1.0]
+stats:
+  n_points: 100
+  n_params: 3
+  chi2: 116.38291233212887
+  dof: 197
+  chi2_dof: 0.5907762047316186
+  weights: estimated
+  absolute_weights: false
+  reached_noise_floor: true
+  whiteness_z: 0.23806681156249798
+  rms_rel_error: 0.0038098883992423636
+  max_rel_error: 0.010155612343835817
+  orders_tried:
+  - {nz: 0, np: 0, chi2_dof: 1742.821803, whiteness_z: -9.828, bic: 1501.239, passes: false}
+  - {nz: 0, np: 1, chi2_dof: 0.590776, whiteness_z: 0.238, bic: -92.391, passes: true}
+provenance:
+  tool: nestdesign
+  version: 0.1.0
+  date: '2026-12-14T01:20:59+00:00'
+  source: {path: plants/hexapod_v.txt, sha256: 1fff068c085f6b051f708740f1bdaf381ecdcafa3829d6c5914a0c743f9b27d7}
+  settings:
+    band_hz: null
+    order: auto
+    delay: auto
+    weights: auto
+    stable: true
+    relative_degree: null
+    fixed_poles_rad_s: []
+    fixed_zeros_rad_s: []
+  seed: 0
