@@ -28,6 +28,7 @@ replaced by it).  A loop whose chain has a measurement-only block exists only in
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -50,6 +51,7 @@ __all__ = [
     "TunableParam",
     "hold_and_delay",
     "decimator_response",
+    "loops_of_axis",
 ]
 
 
@@ -121,22 +123,13 @@ def _value(v: Any) -> Any:
 
 # ------------------------------------------------------------------------------------ blocks
 def hold_and_delay(f_hz: NDArray, fs_hz: float | None, delay_samples: float, hold: str) -> NDArray:
-    """``ZOH(f) * exp(-j w n / fs)``; ones when ``fs_hz`` is None."""
+    """``hold(f) * exp(-j w n / fs)`` of a sampled controller; ones when ``fs_hz`` is None."""
+    from .discretize import hold_response
+
     f = np.asarray(f_hz, dtype=float)
     if fs_hz is None:
         return np.ones(f.shape, complex)
-    s = 1j * TWO_PI * f
-    out = np.exp(-s * delay_samples / fs_hz)
-    if hold == "zoh":
-        out = out * zoh_response(f, fs_hz)
-    return out
-
-
-def zoh_response(f_hz: NDArray, fs_hz: float) -> NDArray:
-    """Zero-order hold ``(1 - exp(-sT)) / (sT)`` = ``sinc(f T) exp(-s T/2)``."""
-    f = np.asarray(f_hz, dtype=float)
-    T = 1.0 / fs_hz
-    return np.sinc(f * T) * np.exp(-1j * np.pi * f * T)
+    return hold_response(f, fs_hz, hold) * np.exp(-1j * TWO_PI * f * delay_samples / fs_hz)
 
 
 def decimator_response(f_hz: NDArray, fs_hz: float, order: int = 1, input_fs_hz: float | None = None) -> NDArray:
@@ -200,6 +193,7 @@ class NestedSystem:
     _plants: dict = field(default_factory=dict, init=False, repr=False)
     _meas: dict = field(default_factory=dict, init=False, repr=False)
     _mats: dict = field(default_factory=dict, init=False, repr=False)
+    _prewarp: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         known = {p.key for p in tunable_parameters(self.spec)}
@@ -269,16 +263,46 @@ class NestedSystem:
             z = z * block_zpk(btype, vals)
         return z
 
+    def ugf_goal_centre_hz(self, lname: str) -> float | None:
+        """Geometric centre of a loop's UGF goal (its target), or None."""
+        ugf = self.spec.loop(lname).goals.ugf_hz
+        if ugf is None:
+            return None
+        lo, hi = ugf.bounds()
+        return float(np.sqrt(lo * hi)) if np.isfinite(hi) and lo > 0 else (lo or None)
+
     def prewarp_hz(self, lname: str) -> float | None:
-        """Prewarp frequency: the spec's, else the centre of the UGF goal, else None."""
+        """Tustin prewarp frequency of a loop's controller.
+
+        The spec's ``discretization.prewarp_hz`` when given; otherwise the UGF of the loop's
+        continuous view (the crossover nearest the UGF goal), so the discrete controller is exact
+        at the loop's actual crossover; None when the loop has no crossover below Nyquist.
+        """
         loop = self.spec.loop(lname)
         if loop.discretization.prewarp_hz:
             return loop.discretization.prewarp_hz
-        ugf = loop.goals.ugf_hz
-        if ugf is not None:
-            lo, hi = ugf.bounds()
-            return float(np.sqrt(lo * hi)) if np.isfinite(hi) and lo > 0 else (lo or None)
-        return None
+        if lname not in self._prewarp:
+            self._prewarp[lname] = self._continuous_ugf(lname)
+        return self._prewarp[lname]
+
+    def _continuous_ugf(self, lname: str) -> float | None:
+        from .grid import loop_grid
+        from .margins import compute_margins
+
+        f_min, f_max = self.loop_band(lname)
+        f = loop_grid(f_min, f_max, points_per_decade=40)
+        if not self.has_model_view(lname):
+            return self.ugf_goal_centre_hz(lname)
+
+        def L_func(ff: NDArray) -> NDArray:
+            return self.loop_response(lname, np.atleast_1d(ff), view="continuous").L
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            m = compute_margins(f, L_func(f), L_func=L_func, ugf_hint_hz=self.ugf_goal_centre_hz(lname))
+        if m.ugf_hz is None or (self.spec.loop(lname).fs_hz and m.ugf_hz >= self.spec.loop(lname).fs_hz / 2):
+            return self.ugf_goal_centre_hz(lname)
+        return float(m.ugf_hz)
 
     def discrete_compensator(self, lname: str):
         """The loop's compensator discretised at its ``fs_hz`` (a ``DiscreteController``)."""
@@ -326,7 +350,9 @@ class NestedSystem:
         if t == "delay":
             return np.exp(-s * b.delay_s)
         if t == "zoh":
-            return zoh_response(f, b.fs_hz)
+            from .discretize import hold_response
+
+            return hold_response(f, b.fs_hz, "zoh")
         if t == "decimator":
             order = b.order or 1
             if b.kind == "average":

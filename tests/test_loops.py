@@ -7,7 +7,8 @@ import pytest
 import yaml
 from scipy import signal
 
-from nestdesign.loops import NestedSystem, decimator_response, tunable_parameters, zoh_response
+from nestdesign.discretize import hold_response
+from nestdesign.loops import NestedSystem, decimator_response, tunable_parameters
 from nestdesign.spec import load_spec, load_spec_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,7 +20,7 @@ def test_zoh_and_cic_match_definitions():
     f = np.geomspace(1e-4, fs / 2, 50)
     s = 1j * TWO_PI * f
     T = 1 / fs
-    np.testing.assert_allclose(zoh_response(f, fs), (1 - np.exp(-s * T)) / (s * T), rtol=1e-10)
+    np.testing.assert_allclose(hold_response(f, fs, "zoh"), (1 - np.exp(-s * T)) / (s * T), rtol=1e-10)
     # CIC order N with ratio R: the average of R samples, cascaded N times
     R, fin = 8, 8 * fs
     z = np.exp(s / fin)
@@ -37,8 +38,17 @@ def test_sampled_view_matches_scipy_tustin_prewarp():
     fs = 19531.25
     f = np.geomspace(1, fs / 2 * 0.999, 300)
     r = sysm.loop_response("h.dws", f, view="sampled")
-    # independent: bilinear with prewarp at the geometric centre of the UGF goal range
-    f0 = np.sqrt(90.0 * 115.0)
+    # independent: bilinear with prewarp at the continuous loop's UGF (found here by brentq)
+    from scipy.optimize import brentq
+
+    def lc(fq):
+        sq = 2j * np.pi * fq
+        wpq = 2 * np.pi * 3000.0
+        wbq = 2 * np.pi * 838.0
+        return abs(700.0 / sq * wpq / (sq + wpq) * 27723600.0 / (sq**2 + wbq / 0.9615 * sq + wbq**2)
+                   * np.sinc(fq / fs)) - 1
+
+    f0 = brentq(lc, 50, 200, xtol=1e-12)
     w0 = TWO_PI * f0
     fs_eff = w0 / (2 * np.tan(w0 / (2 * fs)))
     wp = TWO_PI * 3000.0
