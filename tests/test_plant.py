@@ -109,3 +109,20 @@ def test_coupling_matrix_yaml_round_trip(tmp_path):
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(doc))
     with pytest.raises(SpecError, match="matrix"):
         load_coupling_matrix(tmp_path / "bad.yaml")
+
+
+def test_shipped_example_plants_load_and_match_their_generating_models():
+    from pathlib import Path
+
+    from nestdesign import labmodels as lm
+
+    root = Path(__file__).resolve().parents[1] / "plants"
+    f = np.geomspace(1e-3, 1.0, 40)
+    for axis in ("h", "v"):
+        m = load_plant(root / f"hexapod_{axis}.yaml")
+        np.testing.assert_allclose(m.response(f), lm.hexapod_plant(axis, f), rtol=5e-3)
+    fd = np.geomspace(1.0, 2000.0, 40)
+    m = load_plant(root / "dws_fsm_h.yaml")
+    np.testing.assert_allclose(m.response(fd), lm.dws_plant("h", fd), rtol=1e-2)
+    cm = load_coupling_matrix(root / "matrix2_fsm_from_hex.yaml")
+    np.testing.assert_allclose(cm.matrix, lm.M_FSM_FROM_HEX, atol=5 * cm.sigma.max())
