@@ -20,9 +20,9 @@ description: GRACE-FO-like DWS-FSM loops nested in SAA-AOCS loops, both axes (pa
 
 matrices:
   m_dws:      # FSM frame -> QPR (DWS) frame, rad DWS per rad FSM, fitted from the 2x2 sweep (5-30 Hz)
-    path: ../plants/dws_coupling.yaml
+    path: ../plants/matrix1_dws.yaml
   matrix2:    # hexapod (bench attitude) -> FSM deflection, fitted from the 2x2 sweep (1-300 mHz)
-    path: ../plants/fsm_from_hex.yaml
+    path: ../plants/matrix2_fsm_from_hex.yaml
 
 axes:
   h:
