@@ -45,6 +45,7 @@ __all__ = [
     "build_summary",
     "render_figures",
     "write_report",
+    "write_report_files",
     "report",
     "check_out_dir",
     "check_replaceable",
@@ -86,6 +87,10 @@ class ReportInputs:
         What was skipped and why.
     files : dict
         Role -> path of every input file (hashed into the provenance).
+    path_base : Path or None
+        Paths inside this folder are shown relative to it (the pipeline's output folder).
+    stages : dict
+        Stage name -> ``{"status": "done"|"cached"|"skipped", "detail": str}`` in chain order.
     """
 
     spec: Any
@@ -97,6 +102,18 @@ class ReportInputs:
     measurements: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     files: dict[str, str] = field(default_factory=dict)
+    path_base: Path | None = None
+    stages: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def display_path(self, path: str | Path) -> str:
+        """A file path as shown in the report: relative to ``path_base`` when inside it."""
+        p = Path(path)
+        if self.path_base is not None:
+            try:
+                return p.resolve().relative_to(Path(self.path_base).resolve()).as_posix()
+            except ValueError:
+                pass
+        return str(p)
 
 
 @dataclass
@@ -232,18 +249,21 @@ def collect_inputs(source: str | Path, *, overrides: tuple[str, ...] | list[str]
 
 def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coefficients: dict | None = None,
                     files: Mapping[str, str] | None = None, notes: list[str] | None = None,
-                    raw: bool = True) -> ReportInputs:
+                    raw: bool = True, plants: Mapping[str, Any] | None = None,
+                    path_base: str | Path | None = None,
+                    stages: Mapping[str, Mapping[str, Any]] | None = None) -> ReportInputs:
     """:class:`ReportInputs` from an already loaded spec (and optionally its analysis and stage outputs).
 
     Analyses the spec when ``analysis`` is None, computes the FSM-only budgets and loads the fitted
-    plants (and their measurements) the spec names.
+    plants (and their measurements) the spec names; ``plants`` (spec path -> PlantModel) replaces
+    loaded models by in-memory ones (fits made in this run keep their residuals for the fit figure).
     """
     from .analysis import analyze
 
     notes = list(notes or [])
-    if design is None:
+    if stages is None and design is None:
         notes.append("tune: no design.json, so the compensators are the spec's values (no tuning section)")
-    if coefficients is None:
+    if stages is None and coefficients is None:
         notes.append("export: no coefficients.json; the discrete SOS shown are the ones the analysis used")
     files = dict(files or {})
     if "spec" not in files and spec.source_path:
@@ -255,12 +275,22 @@ def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coeffici
         for w in caught:
             if str(w.message) not in analysis.warnings:
                 analysis.warnings.append(str(w.message))
-    plants, meas = _load_plants(spec, notes)
-    for path in plants:
+    if stages is None:
+        stages = {
+            "tune": {"status": "done" if design is not None else "skipped",
+                     "detail": "design.json" if design is not None else "no design.json"},
+            "export": {"status": "done" if coefficients is not None else "skipped",
+                       "detail": "coefficients.json" if coefficients is not None else "no coefficients.json"},
+            "analyze": {"status": "done", "detail": "by the report"},
+        }
+    loaded, meas = _load_plants(spec, notes)
+    loaded.update(plants or {})
+    for path in loaded:
         files[f"plant {path}"] = str(spec.resolve_path(path))
     return ReportInputs(spec=spec, analysis=analysis, fsm_only=fsm_only_budgets(spec, analysis.params),
-                        design=design, coefficients=coefficients, plants=plants, measurements=meas,
-                        notes=notes, files=files)
+                        design=design, coefficients=coefficients, plants=loaded, measurements=meas,
+                        notes=notes, files=files, path_base=None if path_base is None else Path(path_base),
+                        stages={k: dict(v) for k, v in stages.items()})
 
 
 # ----------------------------------------------------------------------------- summary
@@ -321,7 +351,8 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
         "schema": REPORT_SCHEMA,
         "schema_version": REPORT_SCHEMA_VERSION,
         "spec": {"name": inputs.spec.name, "description": inputs.spec.description,
-                 "sha256": inputs.spec.resolved_sha256, "path": inputs.files.get("spec")},
+                 "sha256": inputs.spec.resolved_sha256,
+                 "path": None if "spec" not in inputs.files else inputs.display_path(inputs.files["spec"])},
         "verdict": "met" if not hard_fail and not soft_fail else ("hard goals met" if not hard_fail else "violated"),
         "all_goals_met": not hard_fail and not soft_fail,
         "goals": rows,
@@ -332,8 +363,7 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
             "status": design.get("status"),
             **{k: (design.get("tuning") or {}).get(k) for k in ("objective", "wall_s", "seed", "backend", "starts")},
         },
-        "stages": {"tune": inputs.design is not None, "export": inputs.coefficients is not None,
-                   "analyze": True},
+        "stages": {k: dict(v) for k, v in inputs.stages.items()},
         "notes": list(inputs.notes),
         "warnings": list(a.warnings) + [f"tuning: {w}" for w in (design.get("tuning") or {}).get("warnings") or []],
         "figures": list(figures or []),
@@ -346,7 +376,8 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
             "tuned_from": None if not design.get("provenance") else {
                 k: design["provenance"].get(k) for k in ("spec_path", "spec_sha256", "date", "nestdesign_version")},
             "versions": _versions(),
-            "inputs": {role: {"path": p, "sha256": _sha256(p)} for role, p in inputs.files.items()},
+            "inputs": {role: {"path": inputs.display_path(p), "sha256": _sha256(p)}
+                       for role, p in inputs.files.items()},
         },
     }
 
@@ -409,35 +440,47 @@ def tuning_history(design: Mapping[str, Any] | None) -> list:
 
 
 # ----------------------------------------------------------------------------- writing
+def write_report_files(inputs: ReportInputs, folder: str | Path) -> list[Path]:
+    """Render and write ``index.html``, ``summary.json`` and ``figures/*.png`` into an existing folder.
+
+    Not atomic by itself: :func:`write_report` and :mod:`nestdesign.pipeline` call it inside
+    :func:`~nestdesign.atomic.atomic_directory`.  Returns the figure paths.
+    """
+    from .commands._common import dumps_json
+    from .report_html import render_html
+
+    folder = Path(folder)
+    pngs = render_figures(inputs)
+    summary = build_summary(inputs, [f"figures/{n}" for n in pngs])
+    html = render_html(inputs, summary, pngs)
+    for name, data in pngs.items():
+        atomic_write_bytes(folder / "figures" / name, data)
+    atomic_write_text(folder / "summary.json", dumps_json(summary) + "\n")
+    atomic_write_text(folder / "index.html", html)
+    return [folder / "figures" / n for n in pngs]
+
+
 def write_report(inputs: ReportInputs, out_dir: str | Path) -> ReportResult:
     """Write ``index.html``, ``summary.json`` and ``figures/*.png`` into ``out_dir`` atomically.
 
     Parameters
     ----------
     inputs : ReportInputs
-        From :func:`collect_inputs`.
+        From :func:`collect_inputs` or :func:`assemble_inputs`.
     out_dir : str or Path
-        The report folder; replaced as a whole only when everything was written.
+        The report folder; replaced as a whole only when everything was written.  An existing
+        folder must be empty or a previous report (:func:`check_replaceable`).
 
     Returns
     -------
     ReportResult
     """
-    from .commands._common import dumps_json
-    from .report_html import render_html
-
     out = Path(out_dir)
     check_replaceable(out)
-    pngs = render_figures(inputs)
-    summary = build_summary(inputs, [f"figures/{n}" for n in pngs])
-    html = render_html(inputs, summary, pngs)
     with atomic_directory(out) as tmp:
-        for name, data in pngs.items():
-            atomic_write_bytes(tmp / "figures" / name, data)
-        atomic_write_text(tmp / "summary.json", dumps_json(summary) + "\n")
-        atomic_write_text(tmp / "index.html", html)
+        figs = write_report_files(inputs, tmp)
     return ReportResult(directory=out, index_html=out / "index.html", summary_json=out / "summary.json",
-                        figures=[out / "figures" / n for n in pngs], notes=list(inputs.notes))
+                        figures=[out / "figures" / p.name for p in figs], notes=list(inputs.notes))
 
 
 def check_replaceable(out_dir: str | Path) -> None:

@@ -453,7 +453,7 @@ def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -
         ("compensators", "Compensators"), ("tuning", "Tuning"), ("warnings", "Warnings"),
         ("provenance", "Provenance")))
     stages = summary["stages"]
-    stage_txt = " · ".join(f"{k} {'✓' if v else '— (skipped)'}" for k, v in stages.items())
+    stage_txt = " · ".join(f"{k} {'— (skipped)' if v.get('status') == 'skipped' else '✓'}" for k, v in stages.items())
     head = (f'<h1>{escape(title)}</h1><p class="meta">{escape(spec.description)}<br>'
             f"{escape(summary['provenance']['date'])} · nestdesign {escape(summary['provenance']['nestdesign_version'])}"
             f" · stages: {escape(stage_txt)}</p><nav>{nav}</nav>")

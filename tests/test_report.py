@@ -80,7 +80,8 @@ def test_summary_json_matches_the_analysis(nested_report):
     assert doc["loops"]["h.aocs"]["ugf_hz"] == pytest.approx(a.loops["h.aocs"].margins.ugf_hz, rel=1e-12)
     assert doc["pointing"]["h"]["worst_margin_db"] == pytest.approx(a.pointing["h"].worst_margin_db)
     assert doc["all_goals_met"] is True and doc["verdict"] == "met"
-    assert doc["stages"] == {"tune": False, "export": False, "analyze": True}
+    assert {k: v["status"] for k, v in doc["stages"].items()} == {"tune": "skipped", "export": "skipped",
+                                                                   "analyze": "done"}
     assert len(doc["notes"]) == 2
     prov = doc["provenance"]
     assert prov["spec_sha256"] == inputs.spec.resolved_sha256 and prov["seed"] == inputs.spec.tuning.seed
@@ -149,7 +150,7 @@ def test_report_of_a_tuner_folder_uses_design_and_coefficients(tmp_path):
         assert f"{float(row[1]):.12g}" in html
     assert "from coefficients.json (exported)" in html and "tuning-history.png" in html
     doc = json.loads((tmp_path / "r" / "summary.json").read_text())
-    assert doc["stages"]["tune"] and doc["stages"]["export"] and doc["notes"] == []
+    assert doc["stages"]["tune"]["status"] == doc["stages"]["export"]["status"] == "done" and doc["notes"] == []
     assert doc["provenance"]["seed"] == 7 and doc["tuning"]["status"] == "met"
     assert doc["tuning"]["objective"]["value"] == 8.25 and doc["provenance"]["tuned_from"]["spec_sha256"] == "ab" * 32
     assert "tuning: start 0 did not converge" in doc["warnings"]
