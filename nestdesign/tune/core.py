@@ -74,6 +74,10 @@ class _Stage:
         self.starts, self.rng, self.backend, self.raw = starts, rng, backend, raw
         self.max_repairs, self.ipopt_options = max_repairs, ipopt_options
         self.history, self.stats, self.progress = history, stats, progress
+        from ..loops import NestedSystem
+
+        system = NestedSystem(spec, {})
+        self.source = "model" if all(system.has_model_view(k) for k in loops) else "raw"
 
     def _tighten(self, extra: Mapping[str, Mapping[str, float]]) -> dict[str, dict[str, float]]:
         out = {}
@@ -98,7 +102,8 @@ class _Stage:
         z_seed: list[np.ndarray] | None = None
         for repair in range(self.max_repairs + 1):
             prob = compile_problem(self.spec, loops=self.loops, params=params, extra_freqs=extra_f,
-                                   tighten=self._tighten(extra_t), wide_crossover=best_effort)
+                                   tighten=self._tighten(extra_t), wide_crossover=best_effort,
+                                   source=self.source)
             solver = CasadiSolver(prob, best_effort=best_effort, ipopt_options=self.ipopt_options)
             self.stats["build_s"] += solver.build_s
             self.stats["constraints"] = max(self.stats["constraints"], solver.n_constraints)
@@ -250,8 +255,11 @@ def tune(
     from ..loops import NestedSystem
 
     system = NestedSystem(spec, {})
+    init_cvxpy = False
     if backend == "auto":
-        backend = "casadi" if all(system.has_model_view(k) for k in with_tunables) else "cvxpy"
+        # raw-only loops: the convex data-driven iteration first, then the casadi polish on the raw data
+        init_cvxpy = not all(system.has_model_view(k) for k in with_tunables)
+        backend = "casadi+cvxpy" if init_cvxpy else "casadi"
     params = {t.key: t.value for t in tun}
     history: list[StartRecord] = []
     stats: dict[str, Any] = {"backend": backend, "build_s": 0.0, "solve_s": 0.0, "iterations": 0,
@@ -262,14 +270,16 @@ def tune(
         n_stages = sum((len(g) + 1 if sequential and len(g) > 1 else 1) for g in groups)
         progress("tuning", 0, per_stage * n_stages)
     group_ok: dict[str, bool] = {}
-    if backend == "cvxpy":
+    if backend == "cvxpy" or init_cvxpy:
         from .cvxpy_backend import tune_groups_cvxpy
 
         params, group_ok = tune_groups_cvxpy(spec, groups, params, history=history, stats=stats, raw=raw,
                                              progress=progress)
-    else:
+    if backend != "cvxpy":
         for gi, group in enumerate(groups):
             gname = group[0].partition(".")[0]
+            if group_ok.get(gname):
+                continue  # the convex initialisation already verified every goal
             stages = ([[k] for k in group] + [group]) if sequential and len(group) > 1 else [group]
             ok = False
             for si, st in enumerate(stages):
@@ -299,7 +309,8 @@ def tune(
         diagnosis = diagnose(spec, params, ver)
         status = "infeasible" if diagnosis.proven or any(not np.isfinite(g.normalized) and g.goal == "stable"
                                                           for g in goals) else "best_effort"
-    full = compile_problem(spec, loops=with_tunables, params=params)
+    src = "model" if all(system.has_model_view(k) for k in with_tunables) else "raw"
+    full = compile_problem(spec, loops=with_tunables, params=params, source=src)
     j = float(full.objective_value(full.params(full.z_of(params))))
     objective = {"type": full.objective, "value": full.objective_display(j), "sense": full.objective_sense,
                  "loops": full.objective_loops,

@@ -417,6 +417,17 @@ def _tuning_grid(system: NestedSystem, lname: str, band: tuple[float, float] | N
     return f
 
 
+def _raw_grid(system: NestedSystem, lname: str) -> NDArray:
+    """The measured frequencies of a loop's raw view (up to Nyquist for sampled loops)."""
+    f = system.raw_grid(lname)
+    if f is None:
+        raise TuningError(f"{lname}: no measurement in the plant chain for the raw-data view")
+    fs = system.spec.loop(lname).fs_hz
+    if fs is not None:
+        f = f[f < fs / 2.0]
+    return np.asarray(f, float)
+
+
 def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[str, dict[str, Any]]:
     spec = system.spec
     req = spec.requirements.pointing
@@ -515,7 +526,10 @@ def compile_problem(
     for lname in loops:
         ch = _chain_of(closures, lname)
         band = _ugf_band(system, lname)
-        f = _tuning_grid(system, lname, band, (extra_freqs or {}).get(lname, ()))
+        if source == "raw":
+            f = _raw_grid(system, lname)
+        else:
+            f = _tuning_grid(system, lname, band, (extra_freqs or {}).get(lname, ()))
         xfit = None
         if band is not None:
             wide = wide_crossover or "ugf_hz" in spec.loop(lname).goals.soft
@@ -532,6 +546,11 @@ def compile_problem(
             else:
                 raise TuningError(f"{lname}: objective max_low_freq_gain needs tuning.objective.band_hz or a "
                                   "UGF goal (the default band is the decade below the UGF range)")
+            if source == "raw":
+                lb = (max(lb[0], f[0]), min(lb[1], f[-1]))
+                if not lb[0] < lb[1]:
+                    raise TuningError(f"{lname}: the objective band is outside the measured data "
+                                      f"{f[0]:.4g}-{f[-1]:.4g} Hz")
             low = freq_set(system, ch, np.geomspace(lb[0], lb[1], 24), source)
         plans[lname] = LoopPlan(lname, spec.loop(lname).fs_hz, freq_set(system, ch, f, source), band, xfit, low,
                                 spec.loop(lname).goals, dict((tighten or {}).get(lname, {})))
