@@ -1,0 +1,30 @@
+"""``nestdesign simulate``: output files, JSON keys, user errors."""
+
+from __future__ import annotations
+
+import json
+
+from nestdesign.cli import main
+
+
+def test_cli_writes_simulation_json_and_figures(tmp_path, capsys):
+    out = tmp_path / "sim"
+    rc = main(["simulate", "paper", "--duration", "2h", "--inner-rate", "2441.40625", "--seed", "7", "-o", str(out)])
+    assert rc == 0
+    doc = json.loads((out / "simulation.json").read_text())
+    assert doc["seed"] == 7 and doc["schema"] == "nestdesign.simulation" and doc["duration_s"] == 7200
+    keys = {"pointing_std_fsm_only_rad", "pointing_std_nested_rad", "pointing_improvement_db",
+            "ttl_suppression_below_6mhz", "ttl_suppression_below_0p45mhz", "saa_peak_rad"}
+    for ax in ("h", "v"):
+        assert keys <= set(doc["axes"][ax])
+        assert doc["axes"][ax]["pointing_std_nested_rad"] < doc["axes"][ax]["pointing_std_fsm_only_rad"]
+    assert len(doc["provenance"]["inputs_sha256"]) == 64
+    for name in ("attitude.png", "pointing_asd.png", "lps.png"):
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+    assert "improvement" in capsys.readouterr().out
+
+
+def test_cli_user_errors_exit_2(tmp_path, capsys):
+    assert main(["simulate", "paper", "--duration", "soon", "-o", str(tmp_path / "x")]) == 2
+    assert "duration" in capsys.readouterr().err
+    assert main(["simulate", str(tmp_path / "missing.yaml"), "-o", str(tmp_path / "y")]) == 2
