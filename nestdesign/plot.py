@@ -168,8 +168,9 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
         fr = np.asarray(loop.raw_f_hz)
         Lr = np.asarray(loop.raw_L)
         phr = _align_phase(_phase_deg(Lr), fr, ph, f)
-        ax_m.semilogx(fr, mag_to_db(Lr), ".", ms=3, color=COLORS["raw"], label="L on raw measured data")
-        ax_p.semilogx(fr, phr, ".", ms=3, color=COLORS["raw"], label="L on raw measured data")
+        for ax, y in ((ax_m, mag_to_db(Lr)), (ax_p, phr)):
+            ax.semilogx(fr, y, ".", ms=3.5, color=COLORS["raw"], alpha=0.45, zorder=1,
+                        label="L on raw measured data")
     ax_m.axhline(0.0, color="k", lw=0.7)
     ax_p.axhline(-180.0, color="k", lw=0.7)
     if loop.fs_hz is not None and loop.view == "sampled":
@@ -401,11 +402,16 @@ def plot_pointing_budget(budget, *, ax=None, title: str | None = None):
     else:
         fig = ax.figure
     f = np.asarray(budget.f_hz)
-    for name, asd in budget.contributions.items():
-        ax.loglog(f, asd, lw=1.1, label=name)
     rms = "" if budget.rms_rad is None else (
         f", rms {budget.rms_rad:.3g} rad on {format_hz(budget.rms_band_hz[0])}-{format_hz(budget.rms_band_hz[1])}")
-    ax.loglog(f, budget.total, color=COLORS["total"], lw=2.0, gid="total", label="total" + rms)
+    # the total underneath, half transparent, so a dominant contribution stays visible on top of it
+    ax.loglog(f, budget.total, color=COLORS["total"], lw=3.0, alpha=0.45, zorder=2, gid="total",
+              label="total" + rms)
+    for name, asd in budget.contributions.items():
+        if np.any(np.asarray(asd) > 0):
+            ax.loglog(f, asd, lw=1.2, zorder=3, label=name)
+        else:
+            ax.plot([], [], lw=1.2, label=f"{name} (zero: its path is open)")
     sel = (f >= budget.band_hz[0]) & (f <= budget.band_hz[1])
     ax.loglog(f[sel], np.asarray(budget.mask)[sel], color=COLORS["mask"], ls="--", lw=1.6, gid="mask",
               label="mask level × NSF(f)")
@@ -423,7 +429,7 @@ def plot_pointing_budget(budget, *, ax=None, title: str | None = None):
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("pointing error ASD [rad/√Hz]")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best")
     ax.set_title(title or f"axis {budget.axis}: pointing-error budget")
     fig.tight_layout()
     return fig
