@@ -49,6 +49,8 @@ GRID_ORDERS = MAX_POLES
 SEARCH_TOL = 1e-5
 #: Points used by the vector-fitting pole relocation (the numerator and NLS use all).
 VF_MAX_POINTS = 300
+#: Vector-fitting iterations (on half as many points) when scanning the delay grid.
+COARSE_ITER = 5
 
 
 @dataclass(frozen=True)
@@ -151,12 +153,14 @@ class _Initialiser:
         n = prob.s.size
         # pole relocation on at most VF_MAX_POINTS points (evenly in index, ends kept)
         self.sub = np.unique(np.linspace(0, n - 1, min(n, VF_MAX_POINTS)).round().astype(int))
+        self.sub_coarse = np.unique(
+            np.linspace(0, n - 1, min(n, VF_MAX_POINTS // 2)).round().astype(int))
 
     def _poles(self, n: int, tau: float, n_iter: int) -> NDArray:
         key = (n, float(tau), n_iter)
         if key not in self.cache:
             p = self.prob
-            idx = self.sub
+            idx = self.sub if n_iter > COARSE_ITER else self.sub_coarse
             hd = p.h[idx] * np.exp(p.s[idx] * tau)
             self.cache[key] = vectfit_poles(p.s[idx], hd, self.wt[idx], n, stable=p.stable,
                                             n_iter=n_iter)
@@ -181,7 +185,7 @@ class _Initialiser:
         coarse = None
         if grid:
             for tau in self.taus:
-                m = self._model(nz, self._poles(np_, tau, 5), tau)
+                m = self._model(nz, self._poles(np_, tau, COARSE_ITER), tau)
                 if m is not None and (coarse is None or m[0] < coarse[0]):
                     coarse = m
             if coarse is not None and np_ > 0:
