@@ -449,7 +449,7 @@ def synth_noise_outputs(
     K: int,
     rng: np.random.Generator,
     l_max: int = 32,
-    n_alias_grid: int = 8192,
+    n_alias_grid: int = 2048,
 ) -> tuple[NDArray, NDArray]:
     """Noise parts of (eps, phi_m) at the output rate, exact in distribution (folded PSD matrix).
 

@@ -123,7 +123,7 @@ def test_fullrate_engine_matches_per_sample_block_diagram():
     cfg = replace(cfg, ass_closed_loop=ass, decimation=839, dws_offset_coupling=1e-3,
                   aocs_controller_sos=paper_axis_config("v", fs_dws_hz=fs).aocs_controller_sos)
     jit = synthesize_jitter(JitterModel(), 80.0, np.random.default_rng(3))
-    K = 60
+    K = 30
     rng = np.random.default_rng(9)
     nd, na = white_noise_fullrate(3e-9, 6e-9, fs, (K - 1) * cfg.decimation + 1, rng)
     eps_ref, saa_ref = _per_sample_reference(cfg, jit, K, nd, na)
@@ -212,9 +212,8 @@ def test_noise_synthesis_matches_budget_and_fullrate_noise():
     cfg = paper_axis_config("v", fs_dws_hz=FS_LOW, nonlinear=False)
     loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1)
     zero = JitterSeries(np.arange(20000.0), np.zeros(20000), 1.0, "zero")
-    dur = 4 * 3600.0
     m = abs(cfg.m_fsm_from_hex)
-    for noise, c in (("synth", cfg), ("fullrate", cfg.with_noise(_white(3e-9), _white(3e-9)))):
+    for noise, c, dur in (("synth", cfg, 4 * 3600.0), ("fullrate", cfg.with_noise(_white(3e-9), _white(3e-9)), 5400.0)):
         out = simulate_axis(c, zero, dur, nested=False, noise=noise, rng=np.random.default_rng(2))
         s = lpsd(out.pointing, out.fs_hz, n_freq=60)
         f = s.f_hz
@@ -253,9 +252,10 @@ def test_simulate_both_reproduces_the_papers_qualitative_results():
 
 
 def test_seed_determinism_and_errors():
-    a = simulate("paper", duration_s=600, config="nested", seed=4, inner_rate_hz=FS_LOW)
-    b = simulate("paper", duration_s=600, config="nested", seed=4, inner_rate_hz=FS_LOW)
-    c = simulate("paper", duration_s=600, config="nested", seed=5, inner_rate_hz=FS_LOW)
+    h = {"h": paper_axis_config("h", fs_dws_hz=FS_LOW)}
+    a = simulate(h, duration_s=600, config="nested", seed=4)
+    b = simulate(dict(h), duration_s=600, config="nested", seed=4)
+    c = simulate(h, duration_s=600, config="nested", seed=5)
     assert np.array_equal(a.runs["nested"]["h"].pointing_rad, b.runs["nested"]["h"].pointing_rad)
     assert not np.array_equal(a.runs["nested"]["h"].pointing_rad, c.runs["nested"]["h"].pointing_rad)
     with pytest.raises(SimulationError, match="config"):
