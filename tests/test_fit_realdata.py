@@ -38,7 +38,6 @@ def test_mcin2_is_a_flat_inverting_gain():
     assert m.stats.reached_noise_floor and not warned
 
 
-@pytest.mark.slow
 def test_cm_open_loop_fits_within_a_few_percent_and_is_stable():
     resp = _read("gautamvenugopalan_labutils_CM_OL.dat")
     m, warned = _fit(resp)
@@ -51,7 +50,6 @@ def test_cm_open_loop_fits_within_a_few_percent_and_is_stable():
     assert np.median(rel) < 0.05
 
 
-@pytest.mark.slow
 def test_pdh_box_open_loop_has_an_integrator_and_resonance_above_30khz():
     # below ~700 Hz the file is mains lines and noise; above 60 kHz the phase is noise
     resp = _read("gautamvenugopalan_labutils_pdhBoxOLTF.dat").band(700.0, 6e4)
