@@ -140,3 +140,34 @@ def test_band_limits_the_fit_and_provenance_records_settings():
     assert m.provenance["seed"] == 11
     assert m.provenance["settings"]["band_hz"] == [2.0, 500.0]
     assert m.stats.n_points == int(np.sum((F >= 2) & (F <= 500)))
+
+
+def test_reported_uncertainties_are_calibrated_over_noise_draws():
+    # 1st-order lag + delay (the AOCS hexapod class): the pull (fit - truth) / sigma of pole and
+    # delay over independent noise draws must look like a unit normal
+    f = np.geomspace(1e-3, 1.0, 120)
+    p_true, tau = -1 / 0.774, 0.1
+    pulls = []
+    for seed in range(12):
+        resp, _ = synthetic([], [p_true], -p_true, f, delay_s=tau, seed=100 + seed, coherence=0.99)
+        m = fit_plant(resp, order=(0, 1))
+        pulls.append([(m.poles[0].real - p_true) / m.poles_sigma[0].real,
+                      (m.delay_s - tau) / m.delay_sigma_s])
+    pulls = np.array(pulls)
+    assert np.all(np.abs(pulls) < 4.5)
+    assert np.all(np.std(pulls, axis=0) < 1.6) and np.all(np.std(pulls, axis=0) > 0.5)
+
+
+def test_normalized_variance_weights_reach_the_floor():
+    poles = [-TWO_PI * 20.0] + pair(300.0, 10.0)
+    f = F
+    rng = np.random.default_rng(9)
+    from nestdesign.zpk import zpk_response
+
+    h = zpk_response([], poles, 1e7, f)
+    nv = np.full(f.size, 2e-4)  # E|dh/h|^2 -> 1e-2 per quadrature
+    noise = 1e-2 * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
+    m = fit_plant(FrequencyResponse(f, h * np.exp(noise), normalized_variance=nv), delay=None)
+    assert m.stats.weights == "normalized_variance" and m.stats.absolute
+    assert (m.zeros.size, m.poles.size) == (0, 3)
+    assert 0.7 < m.stats.chi2_dof < 1.3
