@@ -35,6 +35,7 @@ __all__ = [
     "plot_tuning_history",
     "loop_figures",
     "save_figure",
+    "png_bytes",
     "write_analysis_figures",
 ]
 
@@ -55,6 +56,8 @@ _LABEL_BOX = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha"
 
 #: default resolution of written PNG files
 DPI = 110
+#: palette size of written PNG files (see :func:`png_bytes`)
+PNG_COLORS = 192
 
 
 def format_hz(f: float | None, digits: int = 4) -> str:
@@ -556,16 +559,33 @@ def loop_figures(loop, *, goals=None) -> dict[str, Any]:
     }
 
 
-def save_figure(fig, path: str | Path, *, dpi: int = DPI, close: bool = True) -> Path:
-    """Write a figure as PNG atomically (and close it unless ``close=False``)."""
+def png_bytes(fig, *, dpi: int = DPI, close: bool = True, colors: int | None = PNG_COLORS) -> bytes:
+    """The figure as PNG bytes, reduced to an adaptive palette of ``colors`` (None: full RGBA).
+
+    Line figures have few distinct colours; the palette PNG is about a third of the size and looks
+    the same.  Closes the figure unless ``close=False``.
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
-    out = atomic_write_bytes(path, buf.getvalue())
     if close:
         import matplotlib.pyplot as plt
 
         plt.close(fig)
-    return out
+    if colors is None:
+        return buf.getvalue()
+    from PIL import Image
+
+    buf.seek(0)
+    img = Image.open(buf).convert("RGB").quantize(colors=colors, method=Image.Quantize.MEDIANCUT,
+                                                  dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    img.save(out, format="PNG", optimize=True)
+    return out.getvalue()
+
+
+def save_figure(fig, path: str | Path, *, dpi: int = DPI, close: bool = True) -> Path:
+    """Write a figure as PNG atomically (and close it unless ``close=False``)."""
+    return atomic_write_bytes(path, png_bytes(fig, dpi=dpi, close=close))
 
 
 def write_analysis_figures(result, directory: str | Path, *, spec=None,

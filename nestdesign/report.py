@@ -397,8 +397,6 @@ def _fit_figure(model, measurement):
 
 def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
     """Every figure of the report as PNG bytes, keyed by file name (ordered as shown)."""
-    import io
-
     from . import plot
 
     figs: dict[str, Any] = {}
@@ -416,15 +414,7 @@ def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
             fig = _fit_figure(model, meas)
             if fig is not None:
                 figs[f"plant.{Path(path).stem}.png"] = fig
-    out = {}
-    import matplotlib.pyplot as plt
-
-    for name, fig in figs.items():
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=plot.DPI)
-        plt.close(fig)
-        out[name] = buf.getvalue()
-    return out
+    return {name: plot.png_bytes(fig) for name, fig in figs.items()}
 
 
 def tuning_history(design: Mapping[str, Any] | None) -> list:

@@ -219,8 +219,14 @@ def test_write_analysis_figures_writes_pngs(nested, tmp_path):
     assert names == sorted(["h.dws.bode.png", "h.dws.nyquist.png", "h.dws.sensitivity.png", "h.aocs.bode.png",
                             "h.aocs.nyquist.png", "h.aocs.sensitivity.png", "pointing.h.png",
                             "tuning-history.png"])
+    from PIL import Image
+
     for p in paths:
-        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 5_000
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        with Image.open(p) as im:
+            assert im.size[0] >= 5.5 * 40 and len(im.getcolors(4096) or []) > 10  # a drawing, not a blank
+    with Image.open(tmp_path / "fig" / "h.dws.bode.png") as im:
+        assert im.size == (8 * 40, int(6.4 * 40))
     assert plt.get_fignums() == []  # all closed
 
 
