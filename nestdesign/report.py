@@ -106,11 +106,15 @@ class ReportInputs:
     stages: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def display_path(self, path: str | Path) -> str:
-        """A file path as shown in the report: relative to ``path_base`` when inside it."""
-        p = Path(path)
-        if self.path_base is not None:
+        """A file path as shown in the report: relative to ``path_base`` when inside it, else relative
+        to the working directory when inside it (reports made in a repository stay portable), else
+        absolute."""
+        p = Path(path).resolve()
+        for base in (self.path_base, Path.cwd()):
+            if base is None:
+                continue
             try:
-                return p.resolve().relative_to(Path(self.path_base).resolve()).as_posix()
+                return p.relative_to(Path(base).resolve()).as_posix()
             except ValueError:
                 pass
         return str(p)

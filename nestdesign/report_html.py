@@ -219,10 +219,10 @@ def _roots(roots) -> str:
 def _plant_block_text(inputs, b) -> str:
     t = b.type
     if t == "model":
-        return f"fitted model <code>{escape(b.path)}</code>" + (
-            f", raw data <code>{escape(b.measurement)}</code>" if b.measurement else "")
+        return f"fitted model <code>{escape(inputs.display_path(b.path))}</code>" + (
+            f", raw data <code>{escape(inputs.display_path(b.measurement))}</code>" if b.measurement else "")
     if t == "measurement":
-        return f"raw measurement <code>{escape(b.path)}</code>"
+        return f"raw measurement <code>{escape(inputs.display_path(b.path))}</code>"
     if t == "zpk":
         from .compensators import _roots_from_hz
 
@@ -265,7 +265,7 @@ def _plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
         for path, pm in inputs.plants.items():
             s = pm.stats
             frows.append([
-                f"<code>{escape(path)}</code>" + (f"<br>{escape(pm.name)}" if pm.name else ""),
+                f"<code>{escape(inputs.display_path(path))}</code>" + (f"<br>{escape(pm.name)}" if pm.name else ""),
                 _roots(pm.poles), _roots(pm.zeros), _num(pm.gain, ".6g"),
                 _num(pm.delay_s * 1e6, ".4g", " µs") + ("" if not pm.delay_sigma_s else f" ± {pm.delay_sigma_s * 1e6:.2g}"),
                 "-" if not pm.band_hz else f"{_hz(pm.band_hz[0])} – {_hz(pm.band_hz[1])}",
@@ -276,7 +276,8 @@ def _plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
         parts.append(_table(["model", "poles (Hz, Q)", "zeros (Hz, Q)", "gain k", "delay", "band",
                              "χ² / dof", "rms / max |ΔH/H|", "noise floor"], frows, num_cols=(3, 4)))
         for path in inputs.plants:
-            parts.append(_img(f"plant.{Path(path).stem}.png", pngs, f"{path}: measured data vs fit"))
+            parts.append(_img(f"plant.{Path(path).stem}.png", pngs,
+                              f"{inputs.display_path(path)}: measured data vs fit"))
     parts.append("</section>")
     return "".join(parts)
 
