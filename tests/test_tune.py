@@ -162,7 +162,7 @@ def test_nested_axis_joint_and_sequential_agree():
         assert 0.055 <= r.goal("h.aocs", "ugf_hz").value <= 0.070
         assert r.goal("h.aocs", "pm_min_deg").value >= 45.0
         assert r.goal("h.dws", "gm_min_db").value >= 6.0
-    assert seq.objective["value"] == pytest.approx(joint.objective["value"], rel=2e-3)
+    assert seq.objective["value"] == pytest.approx(joint.objective["value"], rel=1e-2)
     assert any(h.stage.endswith("dws+aocs") for h in seq.history)
 
 

@@ -94,11 +94,12 @@ class _Stage:
 
         extra_t: dict[str, dict[str, float]] = {}
         extra_f: dict[str, list[float]] = {}
-        ver0 = verify_design(self.spec, params, self.loops, raw=self.raw)
-        if ver0.hard_met and best_effort:
-            return params, ver0, True
-        # the incoming design is the fallback: a stage never returns anything worse
-        best: tuple[float, dict[str, float], Verification] | None = (ver0.worst_violation(), params, ver0)
+        best: tuple[float, dict[str, float], Verification] | None = None
+        if best_effort:
+            ver0 = verify_design(self.spec, params, self.loops, raw=self.raw)
+            if ver0.hard_met:
+                return params, ver0, True
+            best = (ver0.worst_violation(), params, ver0)
         z_seed: list[np.ndarray] | None = None
         for repair in range(self.max_repairs + 1):
             prob = compile_problem(self.spec, loops=self.loops, params=params, extra_freqs=extra_f,
@@ -155,6 +156,10 @@ class _Stage:
             for lname in self.loops:
                 extra_f[lname] = sorted(set(extra_f.get(lname, [])) | set(_critical_freqs(ver, lname)))
             z_seed = [prob.z_of(cand)] + ([prob.z_of(params)] if repair == 0 else [])
+        # the incoming design is the fallback: a stage never returns anything worse
+        ver0 = verify_design(self.spec, params, self.loops, raw=self.raw)
+        if best is None or ver0.worst_violation() <= best[0]:
+            return params, ver0, ver0.hard_met
         return best[1], best[2], False
 
     @staticmethod

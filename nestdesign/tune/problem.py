@@ -319,10 +319,25 @@ def _ctrl_w(system: NestedSystem, lname: str, f: NDArray) -> NDArray:
 
 
 def _fixed_part(system: NestedSystem, lname: str, f: NDArray, source: str) -> NDArray:
-    """Everything of the loop except the compensator and closed inner loops."""
+    """Everything of the loop except the compensator and closed inner loops.
+
+    For a stage coupled by non-diagonal matrices the loop broken at its own channel (other axes
+    closed at the current parameters, exact) is divided by its compensator and by the SISO closed
+    inner loops at the current parameters: exact there, the cross-axis coupling frozen elsewhere
+    (the verification analyses the coupled stage exactly).
+    """
     loop = system.spec.loop(lname)
     out = hold_and_delay(f, loop.fs_hz, loop.computation_delay_samples, loop.hold)
-    i = system.axis_names.index(lname.partition(".")[0])
+    a, _, stage = lname.partition(".")
+    if system._stage_is_coupled(stage):
+        lr = system.loop_response(lname, f, view="sampled", source=source)
+        out = out * lr.plant
+        for b in loop.plant:
+            if b.type == "closed_loop":
+                inner = system.loop_response(f"{a}.{b.loop}", f, view="sampled", source=source)
+                out = out / (inner.T if b.function == "T" else inner.S)
+        return out
+    i = system.axis_names.index(a)
     for k, b in enumerate(loop.plant):
         if b.type == "closed_loop":
             continue
@@ -445,7 +460,7 @@ def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[st
         for src in req.sources.values():
             if src.axes is not None and axis not in src.axes:
                 continue
-            sources.append((tuple(src.path), asd_function(src.asd, spec.base_dir())(f)))
+            sources.append((tuple(src.through), asd_function(src.asd, spec.base_dir())(f)))
         sel = (f >= band[0]) & (f <= band[1])
         w = np.zeros_like(f)
         fb = f[sel]
@@ -509,7 +524,9 @@ def compile_problem(
     for k in loops:
         if k not in names:
             raise TuningError(f"no loop {k!r} to tune (have {names})")
-    system = NestedSystem(spec, params)
+    from .verify import cached_system
+
+    system = cached_system(spec, params)
     variables = []
     for t in all_tun:
         if t.loop in loops:

@@ -10,6 +10,7 @@ where the loop is rational), on the fitted models and on the raw data when prese
 from __future__ import annotations
 
 import warnings
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -17,11 +18,11 @@ import numpy as np
 
 from ..analysis import LoopAnalysis, PointingBudget, analyze_loop, pointing_budget
 from ..errors import AnalysisError
-from ..loops import NestedSystem
+from ..loops import NestedSystem, tunable_parameters
 from ..requirements import GoalCheck
 from ..spec import Spec
 
-__all__ = ["Verification", "verify_design", "ACTIVE_TOL"]
+__all__ = ["Verification", "verify_design", "cached_system", "ACTIVE_TOL"]
 
 #: a verified goal whose normalised value is within this of 1 counts as active (binding)
 ACTIVE_TOL = 0.02
@@ -59,6 +60,52 @@ class Verification:
         return float(max(vals)) if vals else 0.0
 
 
+class _CachedSystem(NestedSystem):
+    """A :class:`NestedSystem` whose per-loop compensators are computed once (its params are fixed).
+
+    Pure memoisation: the analysis evaluates the same loop's controller thousands of times while
+    refining crossings; results are identical to the plain system's.
+    """
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._ccache: dict[tuple[str, str], object] = {}
+
+    def compensator(self, lname: str):  # noqa: D102 - same as NestedSystem.compensator
+        key = ("c", lname)
+        if key not in self._ccache:
+            self._ccache[key] = super().compensator(lname)
+        return self._ccache[key]
+
+    def discrete_compensator(self, lname: str):  # noqa: D102 - same as NestedSystem.discrete_compensator
+        key = ("d", lname)
+        if key not in self._ccache:
+            self._ccache[key] = super().discrete_compensator(lname)
+        return self._ccache[key]
+
+
+_SYSTEMS: "OrderedDict[tuple, _CachedSystem]" = OrderedDict()
+_MAX_SYSTEMS = 8
+
+
+def cached_system(spec: Spec, params: Mapping[str, float]) -> NestedSystem:
+    """A (memoised) system of ``spec`` at ``params``: stages and the verification share it.
+
+    Keyed by the spec object and the complete parameter values, so reuse never changes results.
+    """
+    full = {t.key: float(params.get(t.key, t.value)) for t in tunable_parameters(spec)}
+    key = (id(spec), spec.resolved_sha256, tuple(sorted(full.items())))
+    hit = _SYSTEMS.get(key)
+    if hit is not None and hit.spec is spec:
+        _SYSTEMS.move_to_end(key)
+        return hit
+    sys_ = _CachedSystem(spec, full)
+    _SYSTEMS[key] = sys_
+    while len(_SYSTEMS) > _MAX_SYSTEMS:
+        _SYSTEMS.popitem(last=False)
+    return sys_
+
+
 def _pointing_goal(pb: PointingBudget) -> GoalCheck:
     norm = float(10 ** (-pb.worst_margin_db / 20.0))
     return GoalCheck("pointing_mask", pb.worst_margin_db, 0.0, norm, norm <= 1.0, True)
@@ -79,7 +126,7 @@ def verify_design(spec: Spec, params: Mapping[str, float], loops: Sequence[str] 
     raw : bool
         Also analyse raw measured data where the spec has it.
     """
-    system = NestedSystem(spec, dict(params))
+    system = cached_system(spec, params)
     names = list(spec.loop_names() if loops is None else loops)
     out_loops: dict[str, LoopAnalysis] = {}
     goals: dict[str, list[GoalCheck]] = {}
