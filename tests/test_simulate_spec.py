@@ -95,3 +95,30 @@ def test_shipped_spec_builds_when_its_plants_exist():
     for a, c in cfgs.items():
         assert c.decimation == 1024
         assert abs(c.g_meas - 1.0) < 0.05
+
+
+def test_linear_simulation_matches_the_analysis_pointing_budget():
+    """Issue 7 item 4: simulated pointing ASD (nonlinearity off) vs nestdesign.analysis' budget."""
+    if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
+        pytest.skip("fitted plant files not present yet")
+    from nestdesign.analysis import pointing_budget
+    from nestdesign.loops import NestedSystem
+    from nestdesign.spec import load_spec
+    from nestdesign.spectra import lpsd
+
+    from nestdesign.simspec import jitter_from_spec
+
+    spec = load_spec(SHIPPED)
+    # like for like: the budget's jitter source is the broadband ASD only (no orbital lines or
+    # thruster events, which add ~6 % at 50 mHz through S_dws)
+    jm = jitter_from_spec(spec).without_events()
+    r = simulate(spec, duration_s="6h", config="nested", seed=2, nonlinear=False, jitter=jm)
+    run = r.runs["nested"]["h"]
+    s = lpsd(run.pointing_rad - run.pointing_rad.mean(), run.fs_hz, n_freq=60)
+    pb = pointing_budget(NestedSystem(spec), "h")
+    sel = (s.f_hz > 5e-3) & (s.f_hz < 0.1) & (s.n_averages >= 10)
+    assert sel.sum() > 15
+    pred = np.exp(np.interp(np.log(s.f_hz[sel]), np.log(pb.f_hz), np.log(pb.total)))
+    ratio = s.psd[sel] / pred**2
+    assert np.max(np.abs(ratio - 1) / s.relative_sigma()[sel]) < 5
+    assert abs(np.mean(ratio) - 1) < 0.06
