@@ -166,12 +166,15 @@ class _Initialiser:
                                             n_iter=n_iter)
         return self.cache[key]
 
-    def _model(self, nz: int, poles: NDArray, tau: float):
+    def _model(self, nz: int, poles: NDArray, tau: float, idx: NDArray | None = None):
+        """Numerator and chi2 for given poles and delay (on the points ``idx``, default all)."""
         p = self.prob
-        zeros, k = numerator_for_poles(p.s, p.h * np.exp(p.s * tau), self.wt, poles, nz)
+        sl = slice(None) if idx is None else idx
+        s, h, wt = p.s[sl], p.h[sl], self.wt[sl]
+        zeros, k = numerator_for_poles(s, h * np.exp(s * tau), wt, poles, nz)
         if k == 0 or not np.isfinite(k) or not np.all(np.isfinite(zeros)):
             return None
-        r = log_residual(p.s, self.log_h, zeros, poles, k, tau) / p.sigma
+        r = log_residual(s, self.log_h[sl], zeros, poles, k, tau) / p.sigma[sl]
         return float(np.sum(r.real**2 + r.imag**2)), zeros, poles, k, tau
 
     def initial(self, nz: int, np_: int):
@@ -185,7 +188,7 @@ class _Initialiser:
         coarse = None
         if grid:
             for tau in self.taus:
-                m = self._model(nz, self._poles(np_, tau, COARSE_ITER), tau)
+                m = self._model(nz, self._poles(np_, tau, COARSE_ITER), tau, self.sub_coarse)
                 if m is not None and (coarse is None or m[0] < coarse[0]):
                     coarse = m
             if coarse is not None and np_ > 0:
@@ -195,7 +198,7 @@ class _Initialiser:
             finals = [self.grid_best if self.grid_best is not None else self.taus[0]]
         if self.hint is not None and not self.prob.delay.fixed and self.hint not in finals:
             finals.append(self.hint)
-        best = coarse
+        best = None  # the coarse chi2 is on a subsample; compare on all points only
         for tau in finals:
             m = self._model(nz, self._poles(np_, tau, 20), tau)
             if m is not None and (best is None or m[0] < best[0]):
@@ -398,6 +401,8 @@ def fit_plant(
     if not cands:
         raise FitError(f"{resp._label()}: no candidate order could be fitted")
     chosen, reached = choose(cands)
+    if reached and order == "auto":
+        chosen = _prune(prob, chosen, cands, relative_degree, fz.size, fp.size)
     prob, chosen, fz, fp = _simplify(prob, chosen, fz, fp)
     reached = reached and chosen.passes
     if not wts.absolute and wts.kind != "estimated":
@@ -416,6 +421,59 @@ def fit_plant(
 
 #: Roots this far below the band (x |s| min) act as s = 0 in band; this far above, as constants.
 SNAP_RATIO = 1e-3
+
+
+def _drop_one(roots: NDArray) -> list[NDArray]:
+    """Every way of removing one real root or one conjugate pair."""
+    from .vectfit import split_real_complex
+
+    rr, cc = split_real_complex(roots)
+    out = []
+    for i in range(rr.size):
+        out.append(np.concatenate([np.delete(rr, i).astype(complex), np.ravel([[c, np.conj(c)] for c in cc])]))
+    for i in range(cc.size):
+        keep = np.delete(cc, i)
+        out.append(np.concatenate([rr.astype(complex), np.ravel([[c, np.conj(c)] for c in keep])]))
+    return [np.asarray(o, dtype=complex) for o in out]
+
+
+def _prune(prob: _Problem, chosen: Candidate, cands: list[Candidate], relative_degree,
+           nfz: int, nfp: int) -> Candidate:
+    """Backward elimination: while removing one root (or pair) of the chosen model and
+    re-refining still passes the noise-floor tests, keep the smaller model.  Catches a forward
+    search that reached the floor one or two roots late because a smaller start was trapped."""
+    from .order import whiteness_z
+
+    bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
+    log_h = np.log(prob.h)
+    improved = True
+    while improved:
+        improved = False
+        r: NlsResult = chosen.result
+        trials = [(z, r.poles) for z in _drop_one(r.zeros)] + [(r.zeros, p) for p in _drop_one(r.poles)]
+        best = None
+        for zeros, poles in trials:
+            rd = poles.size + nfp - zeros.size - nfz
+            if relative_degree is not None and rd != relative_degree:
+                continue
+            if rd < 0:
+                continue
+            off = log_residual(prob.s, log_h, zeros, poles, r.k, r.tau).real.mean()
+            try:
+                res = refine(prob.s, prob.h, prob.sigma, zeros, poles, r.k * np.exp(-off), tau=r.tau,
+                             tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
+                             tol=SEARCH_TOL, q_max=prob.q_max)
+            except (np.linalg.LinAlgError, ValueError):
+                continue
+            n_par = res.structure.n_params
+            c = Candidate(res.zeros.size + nfz, res.poles.size + nfp, n_par, res.chi2,
+                          prob.n_obs - n_par, whiteness_z(res.residual), res)
+            if c.passes and (best is None or c.chi2 < best.chi2):
+                best = c
+        if best is not None:
+            cands.append(best)
+            chosen, improved = best, True
+    return chosen
 
 
 def _polish(prob: _Problem, chosen: Candidate) -> Candidate:
