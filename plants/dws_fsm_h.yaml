@@ -2,33 +2,35 @@
 schema: nestdesign-plant
 schema_version: 1
 name: dws_fsm_h
-gain: 3640046064530236.5
-delay_s: 0.0002219716354445174
-gain_sigma: 2891909585327.6646
-delay_sigma_s: 3.3831405860799e-08
+gain: 878837.0572029182
+delay_s: 0.00019571317256162395
+gain_sigma: 78552.53036781876
+delay_sigma_s: 1.1319891608528823e-06
 zeros:
-- {f_hz: 1599.8684689322624, q: 33.54889832257501, re_rad_s: -149.81520347943783, im_rad_s: 10051.153601055474,
-  pair: true, sigma_re_rad_s: 0.47254775089672857, sigma_im_rad_s: 0.4710733346412739}
+- {f_hz: 1600.046680642491, q: 33.22283512330843, re_rad_s: -151.3024062711783, im_rad_s: 10052.25118788388,
+  pair: true, sigma_re_rad_s: 0.35187032321538536, sigma_im_rad_s: 0.3496062835482203}
+- {f_hz: 10102.11413404446, q: -0.6362221865660959, re_rad_s: 49883.08836026834, im_rad_s: 39249.929907967206,
+  pair: true, sigma_re_rad_s: 2478.3376996785314, sigma_im_rad_s: 1534.824652370249}
 poles:
-- {f_hz: 882.5332796412255, q: 0.9333105494240063, re_rad_s: -2970.672590790353, im_rad_s: 4682.249638592798,
-  pair: true, sigma_re_rad_s: 0.9240689688676712, sigma_im_rad_s: 1.6383199057473337}
-- {f_hz: 1604.815356494603, q: 18.679682476273747, re_rad_s: -269.9015971355661, im_rad_s: 10079.739386602025,
-  pair: true, sigma_re_rad_s: 0.6269298927886454, sigma_im_rad_s: 0.6176775097678989}
-- {f_hz: 1726.21049446796, q: 0.7297743715916436, re_rad_s: -7431.132715913869, im_rad_s: 7900.389913867213,
-  pair: true, sigma_re_rad_s: 7.468400685361618, sigma_im_rad_s: 5.537775165487696}
+- {f_hz: 881.0192070118688, q: 0.9290780233915356, re_rad_s: -2979.0861464103045, im_rad_s: 4665.617846701245,
+  pair: true, sigma_re_rad_s: 0.8477446153627217, sigma_im_rad_s: 1.561832414462648}
+- {f_hz: 1605.141738954981, q: 18.528056362898397, re_rad_s: -272.1657035310567, im_rad_s: 10081.729975723378,
+  pair: true, sigma_re_rad_s: 0.4713327193125596, sigma_im_rad_s: 0.46745959826447886}
+- {f_hz: 1705.354577963017, q: 0.7379884825590209, re_rad_s: -7259.638247085876, im_rad_s: 7880.998553763341,
+  pair: true, sigma_re_rad_s: 11.640498411433397, sigma_im_rad_s: 4.4802618462794515}
 band_hz: [1.0, 2866.0676]
 stats:
   n_points: 173
-  n_params: 10
-  chi2: 10.437861680653008
-  dof: 336
-  chi2_dof: 0.031065064525753
+  n_params: 12
+  chi2: 5.36061889105856
+  dof: 334
+  chi2_dof: 0.016049757158857963
   weights: estimated
   absolute_weights: false
   reached_noise_floor: true
-  whiteness_z: -3.9343067499885924
-  rms_rel_error: 0.0009684613833398033
-  max_rel_error: 0.005872738420726949
+  whiteness_z: -1.2767653274751511
+  rms_rel_error: 0.0007077606420604391
+  max_rel_error: 0.005375022313342504
   orders_tried:
   - {nz: 0, np: 0, chi2_dof: 53281.861139, whiteness_z: -12.961, bic: 3775.327, passes: false}
   - {nz: 0, np: 1, chi2_dof: 5207.32742, whiteness_z: -12.849, bic: 2975.533, passes: false}
@@ -46,11 +48,10 @@ stats:
   - {nz: 3, np: 5, chi2_dof: 61.772388, whiteness_z: -11.971, bic: 1475.033, passes: false}
   - {nz: 4, np: 5, chi2_dof: 3.354546, whiteness_z: -11.555, bic: 471.902, passes: false}
   - {nz: 4, np: 6, chi2_dof: 0.01605, whiteness_z: -1.277, bic: -1371.749, passes: true}
-  - {nz: 2, np: 6, chi2_dof: 0.031065, whiteness_z: -3.934, bic: -1152.881, passes: true}
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:27:40+00:00'
+  date: '2026-12-14T01:29:03+00:00'
   source: {path: plants/dws_fsm_h.txt, sha256: c4811c7e789a9e8b903f3fadac0b4b664f7c7f9f9299931bf4b5fc459587cae8}
   settings:
     band_hz: [1.0, 3000.0]

@@ -29,7 +29,7 @@ stats:
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:27:39+00:00'
+  date: '2026-12-14T01:29:02+00:00'
   source: {path: plants/hexapod_h.txt, sha256: 35923c63f1e165f10e9a4b980320246fbed9fd0a10621de42e28800418ef8ba6}
   settings:
     band_hz: null

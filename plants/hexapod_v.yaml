@@ -29,7 +29,7 @@ stats:
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:27:39+00:00'
+  date: '2026-12-14T01:29:02+00:00'
   source: {path: plants/hexapod_v.txt, sha256: 1fff068c085f6b051f708740f1bdaf381ecdcafa3829d6c5914a0c743f9b27d7}
   settings:
     band_hz: null

@@ -23,7 +23,7 @@ chi2_dof: null
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:27:41+00:00'
+  date: '2026-12-14T01:29:05+00:00'
   settings:
     band_hz: [1.0, 10.0]
   sources:

@@ -23,7 +23,7 @@ chi2_dof: null
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:27:41+00:00'
+  date: '2026-12-14T01:29:05+00:00'
   settings: {band_hz: null}
   sources:
     '00': {path: plants/fsm_from_hex_hh.txt, sha256: 25a216b7bc1b40252c2ac60f6d9dc974e34b2db86f3927cf3ad8f679c7741c5f}

@@ -45,6 +45,8 @@ PATIENCE = 4
 N_REFINE = 1
 #: Orders (free poles) for which the whole delay grid is scanned.
 GRID_ORDERS = MAX_POLES
+#: Backward elimination refines a reduced model only if its unrefined chi2/n is below this.
+PRUNE_SCREEN = 20.0
 #: Solver tolerance while screening orders; the chosen model is polished to 1e-10.
 SEARCH_TOL = 1e-5
 #: Points used by the vector-fitting pole relocation (the numerator and NLS use all).
@@ -458,7 +460,11 @@ def _prune(prob: _Problem, chosen: Candidate, cands: list[Candidate], relative_d
                 continue
             if rd < 0:
                 continue
-            off = log_residual(prob.s, log_h, zeros, poles, r.k, r.tau).real.mean()
+            rr = log_residual(prob.s, log_h, zeros, poles, r.k, r.tau)
+            off = rr.real.mean()
+            pre = np.sum(((rr.real - off) / prob.sigma) ** 2 + (rr.imag / prob.sigma) ** 2)
+            if pre > PRUNE_SCREEN * prob.n_obs:  # an essential root: no refinement recovers it
+                continue
             try:
                 res = refine(prob.s, prob.h, prob.sigma, zeros, poles, r.k * np.exp(-off), tau=r.tau,
                              tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
