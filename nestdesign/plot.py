@@ -485,7 +485,7 @@ def _history_records(history: Any) -> list[dict[str, Any]]:
         label = " ".join(str(d[k]) for k in ("group", "stage") if d.get(k) not in (None, ""))
         x = d.get("start", i) if not label else i
         out.append({"x": x, "start": d.get("start", i), "objective": d.get("objective"), "trace": trace,
-                    "met": met, "label": label})
+                    "met": met, "label": label, "group": str(d.get("group") or "")})
     return out
 
 
@@ -515,14 +515,26 @@ def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, titl
         axes = list(axs[0])
     fig = axes[0].figure
     ax = axes[0]
-    xs = [r["x"] for r in recs if r["objective"] is not None]
-    ys = [float(r["objective"]) for r in recs if r["objective"] is not None]
-    cols = [COLORS["goal"] if r["met"] else (COLORS["violated"] if r["met"] is False else COLORS["model"])
-            for r in recs if r["objective"] is not None]
-    ax.scatter(xs, ys, c=cols, s=28, zorder=3)
-    if ys:
-        best = int(np.argmin(ys))
-        ax.scatter([xs[best]], [ys[best]], s=140, facecolors="none", edgecolors="k", zorder=4, label="best")
+    pts = [r for r in recs if r["objective"] is not None]
+    xs = [r["x"] for r in pts]
+    ys = [float(r["objective"]) for r in pts]
+    groups = list(dict.fromkeys(r["group"] for r in pts))
+    markers = "osD^v<>"
+    best_x, best_y = [], []
+    for gi, g in enumerate(groups):
+        sel = [r for r in pts if r["group"] == g]
+        cols = [COLORS["goal"] if r["met"] else (COLORS["violated"] if r["met"] is False else COLORS["model"])
+                for r in sel]
+        ax.scatter([r["x"] for r in sel], [float(r["objective"]) for r in sel], c=cols, s=30, zorder=3,
+                   marker=markers[gi % len(markers)], label=f"group {g}" if g else None)
+        # the design kept: the best verified solve of the group (else the best solve)
+        pool = [r for r in sel if r["met"]] or sel
+        b = min(pool, key=lambda r: float(r["objective"]))
+        best_x.append(b["x"])
+        best_y.append(float(b["objective"]))
+    if pts:
+        ax.scatter(best_x, best_y, s=150, facecolors="none", edgecolors="k", zorder=4,
+                   label="best verified" if any(r["met"] for r in pts) else "best")
         ax.legend(fontsize=8)
     from matplotlib.ticker import MaxNLocator
 

@@ -369,7 +369,8 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
         },
         "stages": {k: dict(v) for k, v in inputs.stages.items()},
         "notes": list(inputs.notes),
-        "warnings": list(a.warnings) + [f"tuning: {w}" for w in (design.get("tuning") or {}).get("warnings") or []],
+        "warnings": list(a.warnings) + [f"tuning: {w}" for w in (design.get("tuning") or {}).get("warnings") or []
+                                        if w not in a.warnings],
         "figures": list(figures or []),
         "provenance": {
             "nestdesign_version": __version__,

@@ -209,6 +209,13 @@ def test_tuning_history_marks_the_best_start():
     assert len(ax1.get_lines()) == 2 and ax1.get_xlabel() == "iteration"
     # without traces: one panel
     assert len(plot.plot_tuning_history([{"objective": 1.0}]).axes) == 1
+    # the tuner's records: one marker per group, the ring on the best *verified* solve of each group
+    recs = [{"group": "h", "start": 0, "stage": "h:dws", "objective": -2.5, "verified": None},
+            {"group": "h", "start": 1, "stage": "h:dws", "objective": -2.3, "verified": True},
+            {"group": "v", "start": 0, "stage": "v:dws", "objective": -2.1, "verified": False}]
+    ax = plot.plot_tuning_history(recs).axes[0]
+    assert len(ax.collections) == 3 and ax.collections[2].get_offsets().tolist() == [[1, -2.3], [2, -2.1]]
+    assert ax.get_xlabel() == "local solve (in run order)"
 
 
 def test_write_analysis_figures_writes_pngs(nested, tmp_path):
