@@ -26,11 +26,11 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import FitError, FitQualityWarning
 from ..plant import FitStats, PlantModel, provenance_record
 from ..response import FrequencyResponse
-from ..units import TWO_PI
 from .delay import DelaySpec, delay_grid, parse_delay
 from .nls import NlsResult, log_residual, refine
-from .order import Candidate, choose
-from .vectfit import numerator_for_poles, vectfit_poles
+from ..zpk import pair_conjugates
+from .order import Candidate, choose, whiteness_z
+from .vectfit import numerator_for_poles, split_real_complex, vectfit_poles
 from .weights import Weights, data_weights
 
 __all__ = ["fit_plant", "MAX_POLES", "MAX_RELATIVE_DEGREE"]
@@ -79,8 +79,6 @@ def _q_max(f_hz: NDArray) -> float:
 
 
 def _complete_roots(roots: Sequence[complex], label: str) -> NDArray[np.complex128]:
-    from ..zpk import pair_conjugates
-
     arr = np.atleast_1d(np.asarray(list(roots), dtype=complex))
     if arr.size == 0:
         return arr
@@ -360,8 +358,6 @@ def fit_plant(
                     robust=False, q_max=_q_max(resp.f_hz))
     init = _Initialiser(prob)
 
-    from .order import whiteness_z
-
     groups: dict[int, list[tuple[int, int]]] = {}
     for nz, np_ in _candidates(order, fz.size, fp.size, relative_degree):
         groups.setdefault(nz + np_, []).append((nz, np_))
@@ -427,12 +423,11 @@ SNAP_RATIO = 1e-3
 
 def _drop_one(roots: NDArray) -> list[NDArray]:
     """Every way of removing one real root or one conjugate pair."""
-    from .vectfit import split_real_complex
-
     rr, cc = split_real_complex(roots)
     out = []
     for i in range(rr.size):
-        out.append(np.concatenate([np.delete(rr, i).astype(complex), np.ravel([[c, np.conj(c)] for c in cc])]))
+        pairs = np.ravel([[c, np.conj(c)] for c in cc])
+        out.append(np.concatenate([np.delete(rr, i).astype(complex), pairs]))
     for i in range(cc.size):
         keep = np.delete(cc, i)
         out.append(np.concatenate([rr.astype(complex), np.ravel([[c, np.conj(c)] for c in keep])]))
@@ -444,15 +439,14 @@ def _prune(prob: _Problem, chosen: Candidate, cands: list[Candidate], relative_d
     """Backward elimination: while removing one root (or pair) of the chosen model and
     re-refining still passes the noise-floor tests, keep the smaller model.  Catches a forward
     search that reached the floor one or two roots late because a smaller start was trapped."""
-    from .order import whiteness_z
-
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     log_h = np.log(prob.h)
     improved = True
     while improved:
         improved = False
         r: NlsResult = chosen.result
-        trials = [(z, r.poles) for z in _drop_one(r.zeros)] + [(r.zeros, p) for p in _drop_one(r.poles)]
+        trials = [(z, r.poles) for z in _drop_one(r.zeros)]
+        trials += [(r.zeros, p) for p in _drop_one(r.poles)]
         best = None
         for zeros, poles in trials:
             rd = poles.size + nfp - zeros.size - nfz
@@ -466,8 +460,8 @@ def _prune(prob: _Problem, chosen: Candidate, cands: list[Candidate], relative_d
             if pre > PRUNE_SCREEN * prob.n_obs:  # an essential root: no refinement recovers it
                 continue
             try:
-                res = refine(prob.s, prob.h, prob.sigma, zeros, poles, r.k * np.exp(-off), tau=r.tau,
-                             tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
+                res = refine(prob.s, prob.h, prob.sigma, zeros, poles, r.k * np.exp(-off),
+                             tau=r.tau, tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
                              tol=SEARCH_TOL, q_max=prob.q_max)
             except (np.linalg.LinAlgError, ValueError):
                 continue
@@ -484,8 +478,6 @@ def _prune(prob: _Problem, chosen: Candidate, cands: list[Candidate], relative_d
 
 def _polish(prob: _Problem, chosen: Candidate) -> Candidate:
     """Re-converge the chosen model at a tight tolerance."""
-    from .order import whiteness_z
-
     r: NlsResult = chosen.result
     bounds = None if prob.delay.fixed else (prob.delay.lo * prob.w0, prob.delay.hi * prob.w0)
     try:
@@ -504,8 +496,6 @@ def _polish(prob: _Problem, chosen: Candidate) -> Candidate:
 def _simplify(prob: _Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
     """Replace roots far below the band by roots at s = 0 and fold roots far above it into the
     gain, then re-refine; kept only if chi-square does not grow by more than 0.1 %."""
-    from .order import whiteness_z
-
     res: NlsResult = chosen.result
     x_lo, x_hi = np.abs(prob.s).min(), np.abs(prob.s).max()
     lz, hz = np.abs(res.zeros) < SNAP_RATIO * x_lo, np.abs(res.zeros) > x_hi / SNAP_RATIO
