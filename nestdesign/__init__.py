@@ -44,6 +44,7 @@ _LAZY = {
     "PlantModel": "nestdesign.plant",
     "load_plant": "nestdesign.plant",
     "CouplingMatrix": "nestdesign.plant",
+    "load_coupling_matrix": "nestdesign.plant",
     # spec / analysis
     "load_spec": "nestdesign.spec",
     "analyze": "nestdesign.analysis",
