@@ -40,7 +40,7 @@ figure{margin:.6em 0 1.2em}figure img{max-width:100%;border:1px solid #e2e2e2}
 figcaption{font-size:.85em;color:#555}
 .figrow{display:flex;flex-wrap:wrap;gap:1em}.figrow figure{flex:1 1 460px}
 code,pre{font-family:ui-monospace,SFMono-Regular,Menlo,Consolas,monospace;font-size:.88em}
-ul.warn li{color:#7c4a03}
+ul.warn li{color:#7c4a03}.nw{white-space:nowrap}
 """
 
 
@@ -66,6 +66,18 @@ def _num(x: Any, fmt: str = ".4g", unit: str = "") -> str:
 
 def _hz(x: Any) -> str:
     return "-" if x is None else format_hz(float(x))
+
+
+def _seconds(x: float | None, sigma: float | None = None) -> str:
+    """``195.7 µs ± 1.1 µs``, ``99.64 ms ± 0.27 ms`` (one unit for value and 1-sigma)."""
+    if x is None:
+        return "-"
+    a = abs(x)
+    scale, unit = (1.0, "s") if a >= 1 else ((1e-3, "ms") if a >= 1e-3 else ((1e-6, "µs") if a > 0 else (1.0, "s")))
+    out = f"{x / scale:.4g} {unit}"
+    if sigma:
+        out += f" ± {sigma / scale:.2g} {unit}"
+    return out
 
 
 def _table(header: Sequence[str], rows: Iterable[Sequence[str]], classes: Sequence[str] | None = None,
@@ -213,7 +225,7 @@ def _margins_section(inputs, pngs: Mapping[str, bytes]) -> str:
 # ----------------------------------------------------------------------------- plants
 def _roots(roots) -> str:
     items = format_roots_hz(roots)
-    return "<br>".join(escape(i) for i in items) if items else "none"
+    return "<br>".join(f'<span class="nw">{escape(i)}</span>' for i in items) if items else "none"
 
 
 def _plant_block_text(inputs, b) -> str:
@@ -256,6 +268,19 @@ def _plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
             rows.append([escape(lname), str(i), _plant_block_text(inputs, b)])
     parts.append("<h3>Plant chains (signal order)</h3>")
     parts.append(_table(["loop", "#", "block"], rows))
+    if inputs.spec.matrices:
+        from .loops import NestedSystem
+
+        system = NestedSystem(inputs.spec, dict(inputs.analysis.params))
+        mrows = []
+        for name, m in inputs.spec.matrices.items():
+            vals = system.matrix(name)
+            cells = "<br>".join("[" + ", ".join(f"{v:+.5g}" for v in row) + "]" for row in vals)
+            src = f"<code>{escape(inputs.display_path(m.path))}</code>" if m.path else "literal"
+            mrows.append([escape(name), f'<span class="nw"><code>{cells}</code></span>', src,
+                          escape(m.description or "")])
+        parts.append("<h3>Matrices</h3>")
+        parts.append(_table(["matrix", "value (rows = outputs)", "source", "description"], mrows))
     if not inputs.plants:
         parts.append('<p class="note">No fitted plant models in this spec (analytic blocks only): '
                      'no fit table.</p>')
@@ -267,8 +292,9 @@ def _plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
             frows.append([
                 f"<code>{escape(inputs.display_path(path))}</code>" + (f"<br>{escape(pm.name)}" if pm.name else ""),
                 _roots(pm.poles), _roots(pm.zeros), _num(pm.gain, ".6g"),
-                _num(pm.delay_s * 1e6, ".4g", " µs") + ("" if not pm.delay_sigma_s else f" ± {pm.delay_sigma_s * 1e6:.2g}"),
-                "-" if not pm.band_hz else f"{_hz(pm.band_hz[0])} – {_hz(pm.band_hz[1])}",
+                _seconds(pm.delay_s, pm.delay_sigma_s),
+                "-" if not pm.band_hz else
+                f'<span class="nw">{_hz(pm.band_hz[0])} –</span> <span class="nw">{_hz(pm.band_hz[1])}</span>',
                 "-" if s is None else f"{s.chi2:.4g} / {s.dof} = {s.chi2_dof:.3g} ({escape(s.weights)})",
                 "-" if s is None else f"{s.rms_rel_error:.3g} / {s.max_rel_error:.3g}",
                 "-" if s is None else ("reached" if s.reached_noise_floor else "NOT reached"),
