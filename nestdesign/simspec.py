@@ -223,6 +223,8 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
         aocs_gain=ch["aocs_gain"] * ch["dc_gain"],
         aocs_ugf_hz=ugf_hz,
         jitter_update_s=sim.jitter.update_s,
+        # optional (not in every spec schema): SAA-dependent DWS offset, rad per rad
+        dws_offset_coupling=float(getattr(sim, "dws_offset_coupling", 0.0) or 0.0),
     )
 
 
