@@ -182,6 +182,17 @@ def _has_tunables(spec) -> bool:
     return bool(tunable_parameters(spec))
 
 
+def _portable(path: str | None) -> str | None:
+    """A path relative to the working directory when inside it (outputs made in a repository stay portable)."""
+    if path is None:
+        return None
+    p = Path(path).resolve()
+    try:
+        return p.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(p)
+
+
 def _fixed_design(spec, analysis) -> dict[str, Any]:
     """A ``nestdesign-design`` document of the spec's fixed compensators (sampled loops), for export."""
     from .loops import NestedSystem
@@ -202,7 +213,7 @@ def _fixed_design(spec, analysis) -> dict[str, Any]:
         }
     return {"schema": "nestdesign-design", "schema_version": 1, "status": "fixed", "compensators": comps,
             "loops": {k: v.to_dict() for k, v in analysis.loops.items()},
-            "provenance": {"spec_path": spec.source_path, "spec_sha256": spec.resolved_sha256,
+            "provenance": {"spec_path": _portable(spec.source_path), "spec_sha256": spec.resolved_sha256,
                            "nestdesign_version": __version__, "seed": spec.tuning.seed}}
 
 
@@ -276,8 +287,9 @@ def run_pipeline(spec_path: str | Path, out_dir: str | Path | None = None, *,
                 t.done("skipped", "the spec names no raw plant data")
             else:
                 counts = {s: sum(1 for r in fits if r.status == s) for s in ("fitted", "cached", "up to date")}
+                where = f" (cache {cache_dir or default_cache_dir()})" if counts["fitted"] + counts["cached"] else ""
                 t.done("done" if counts["fitted"] else "cached",
-                       ", ".join(f"{n} {s}" for s, n in counts.items() if n) + f" (cache {cache_dir or default_cache_dir()})")
+                       ", ".join(f"{n} {s}" for s, n in counts.items() if n) + where)
         design = coefficients = None
         design_dir = tmp / "design"
         files: dict[str, str] = {"spec": str(Path(spec_path))}

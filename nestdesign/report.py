@@ -290,7 +290,7 @@ def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coeffici
     loaded, meas = _load_plants(spec, notes)
     loaded.update(plants or {})
     for path in loaded:
-        files[f"plant {path}"] = str(spec.resolve_path(path))
+        files[f"plant {Path(path).name}"] = str(spec.resolve_path(path))
     return ReportInputs(spec=spec, analysis=analysis, fsm_only=fsm_only_budgets(spec, analysis.params),
                         design=design, coefficients=coefficients, plants=loaded, measurements=meas,
                         notes=notes, files=files, path_base=None if path_base is None else Path(path_base),
