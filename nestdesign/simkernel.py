@@ -609,7 +609,6 @@ def run_fullrate(
     h = cic_kernel(R, cic_order)
     L = h.size
     hr = h[::-1]
-    n_tot = (K - 1) * R + 1
     # jitter targets at full rate (piecewise constant)
     nj, dj = _jitter_events(jitter, jitter_update_s, jitter_hex.delay_s, fs)
     rj = math.exp(-1.0 / (fs * jitter_hex.tau_m_s))
@@ -668,5 +667,4 @@ def run_fullrate(
             tgt = u if aocs.hexapod.is_linear else nl.step(u)
             targets[k] = tgt
             pending.append((k * R + aocs.delay_samples, tgt))
-    del n_tot
     return AxisOutputs(fs / R, out["eps"], out["phi"], out["saa"], out["hex"], out["jit"], targets)

@@ -33,7 +33,14 @@ from .hexapod import HexapodModel
 from .jitter import JitterModel, JitterSeries, grace_fo_jitter_asd, read_jitter_file
 from .zpk import Zpk
 
-__all__ = ["load_any_spec", "axis_config_from_spec", "configs_from_spec", "jitter_from_spec", "ttl_from_spec"]
+__all__ = [
+    "load_any_spec",
+    "axis_config_from_spec",
+    "configs_from_spec",
+    "jitter_from_spec",
+    "ttl_from_spec",
+    "with_coefficients",
+]
 
 
 def load_any_spec(spec: Any) -> Any:
@@ -273,3 +280,35 @@ def ttl_from_spec(spec: Any) -> Any:
     if t is None:
         return TtlCoefficients()
     return TtlCoefficients(t.a1_m_per_rad, t.a2_m_per_rad2, t.b1_m_per_rad, t.b2_m_per_rad2, t.alpha_axis, t.beta_axis)
+
+
+def with_coefficients(configs: Mapping[str, Any], coefficients: Any) -> dict[str, Any]:
+    """Replace the DWS / AOCS controllers by exported ones (``coefficients.json`` or a CoefficientSet).
+
+    Loops ``<axis>.dws`` and ``<axis>.aocs`` present in the file replace the configuration's SOS;
+    their ``fs_hz`` must equal the simulated loop rate (the coefficients are rate-specific).
+    """
+    from dataclasses import replace
+
+    from .export import CoefficientSet, read_coefficients
+
+    cs = coefficients if isinstance(coefficients, CoefficientSet) else read_coefficients(coefficients)
+    out = {}
+    used = set()
+    for axis, cfg in configs.items():
+        new = cfg
+        for loop, fs, field in (("dws", cfg.fs_dws_hz, "dws_controller_sos"), ("aocs", cfg.fs_aocs_hz, "aocs_controller_sos")):
+            lc = cs.loops.get(f"{axis}.{loop}")
+            if lc is None:
+                continue
+            if abs(lc.fs_hz - fs) > 1e-9 * fs:
+                raise SimulationError(
+                    f"coefficients {axis}.{loop}: fs_hz = {lc.fs_hz:g} Hz, but the simulation runs that loop at "
+                    f"{fs:g} Hz (drop --inner-rate or export at that rate)"
+                )
+            new = replace(new, **{field: np.asarray(lc.sos, float)})
+            used.add(f"{axis}.{loop}")
+        out[axis] = new
+    if not used:
+        raise SimulationError(f"coefficients: no loop of {sorted(configs)} (file has {sorted(cs.loops)})")
+    return out

@@ -526,6 +526,7 @@ def simulate(
     ttl: TtlCoefficients | None = None,
     inner_rate_hz: float | None = None,
     nonlinear: bool = True,
+    coefficients: Any = None,
 ) -> SimulationResult:
     """Simulate the nested loops of every axis and compare configurations.
 
@@ -549,6 +550,9 @@ def simulate(
         Override the DWS rate (specs / ``"paper"``).
     nonlinear : bool
         False switches the hexapod nonlinearity off.
+    coefficients : path or CoefficientSet, optional
+        Exported controllers (``coefficients.json``) to run instead of the configuration's SOS:
+        the same coefficients the real-time system runs.
 
     Returns
     -------
@@ -568,6 +572,10 @@ def simulate(
         spec_info = {"spec": spec_obj.source_path, "spec_sha256": spec_obj.resolved_sha256}
     if not nonlinear:
         cfgs = {a: c.linear() for a, c in cfgs.items()}
+    if coefficients is not None:
+        from .simspec import with_coefficients
+
+        cfgs = with_coefficients(cfgs, coefficients)
     ttl = ttl or TtlCoefficients()
     configs = ("fsm-only", "nested") if config == "both" else (config,)
     ss = np.random.SeedSequence(seed)
@@ -638,4 +646,6 @@ def simulate(
         "axes": desc,
         **spec_info,
     }
+    if coefficients is not None:
+        prov["coefficients"] = str(coefficients) if not hasattr(coefficients, "loops") else "CoefficientSet"
     return SimulationResult(seed, dur, configs, runs, lps, metrics, spectra, ttl_total, prov)

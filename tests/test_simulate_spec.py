@@ -122,3 +122,22 @@ def test_linear_simulation_matches_the_analysis_pointing_budget():
     ratio = s.psd[sel] / pred**2
     assert np.max(np.abs(ratio - 1) / s.relative_sigma()[sel]) < 5
     assert abs(np.mean(ratio) - 1) < 0.06
+
+
+def test_exported_coefficients_replace_the_controllers(tmp_path):
+    from nestdesign.export import CoefficientSet, LoopCoefficients, render_json
+
+    cfg = {"h": paper_axis_config("h", fs_dws_hz=FS)}
+    slow = cfg["h"].aocs_controller_sos.copy()
+    slow[0, :3] *= 0.5  # half the AOCS gain
+    cs = CoefficientSet({"h.aocs": LoopCoefficients("h.aocs", cfg["h"].fs_aocs_hz, "tustin", None, slow)}, {})
+    p = tmp_path / "coefficients.json"
+    p.write_text(render_json(cs))
+    a = simulate(cfg, duration_s=3 * 3600, config="nested", seed=1, coefficients=str(p), nonlinear=False)
+    b = simulate(cfg, duration_s=3 * 3600, config="nested", seed=1, nonlinear=False)
+    assert a.provenance["axes"]["h"]["aocs_controller_sos"] == slow.tolist()
+    # half the integrator gain: the SAA is suppressed less
+    assert np.std(a.runs["nested"]["h"].saa_rad) > 1.2 * np.std(b.runs["nested"]["h"].saa_rad)
+    bad = CoefficientSet({"h.dws": LoopCoefficients("h.dws", 10_000.0, "tustin", None, cfg["h"].dws_controller_sos)}, {})
+    with pytest.raises(SimulationError, match="fs_hz"):
+        simulate(cfg, duration_s=600, coefficients=bad)

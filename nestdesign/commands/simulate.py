@@ -29,6 +29,8 @@ def add_arguments(p) -> None:
     p.add_argument("--noise", choices=["synth", "fullrate", "off"], default="synth",
                    help="sensor noise synthesised at the output rate, full-rate white, or off")
     p.add_argument("--linear", action="store_true", help="switch the hexapod nonlinearity off")
+    p.add_argument("--coefficients", metavar="coefficients.json", default=None,
+                   help="run the exported discrete controllers (nestdesign export) instead of the spec's")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("-o", "--out", required=True, metavar="OUT", help="output folder")
 
@@ -55,7 +57,8 @@ def run(args) -> int:
         mask = (pt.mask.level_rad_rthz, pt.mask.f_c_hz) if pt is not None else (100e-9, 3e-3)
     t0 = time.perf_counter()
     res = simulate(spec, duration_s=parse_duration(duration), config=args.config, seed=seed,
-                   engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear)
+                   engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear,
+                   coefficients=args.coefficients)
     elapsed = time.perf_counter() - t0
     out = Path(args.out)
     doc = res.to_json_dict()
