@@ -141,3 +141,16 @@ def test_exported_coefficients_replace_the_controllers(tmp_path):
     bad = CoefficientSet({"h.dws": LoopCoefficients("h.dws", 10_000.0, "tustin", None, cfg["h"].dws_controller_sos)}, {})
     with pytest.raises(SimulationError, match="fs_hz"):
         simulate(cfg, duration_s=600, coefficients=bad)
+
+
+@pytest.mark.slow
+def test_shipped_spec_24h_done_when():
+    """Issue 7 done-when on the shipped spec: 24 h, both configurations, the spec's 19.53 kHz."""
+    if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
+        pytest.skip("fitted plant files not present yet")
+    r = simulate(str(SHIPPED), duration_s="24h", config="both", seed=0)
+    for ax, m in r.to_json_dict()["axes"].items():
+        assert m["pointing_improvement_db"] > 0, ax
+        assert m["ttl_suppression_below_6mhz"] >= 10, ax
+        assert m["ttl_suppression_below_0p45mhz"] >= 100, ax
+        assert 5e-6 < m["saa_peak_rad"] < 80e-6, ax
