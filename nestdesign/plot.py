@@ -253,7 +253,7 @@ def plot_nyquist(loop, *, ax=None, title: str | None = None, radius: float = 2.5
     ax.plot(L.real, -L.imag, color=COLORS["model"], lw=0.8, ls=":", label="L, negative frequencies")
     if loop.raw_L is not None and loop.view != "raw":
         Lr = np.asarray(loop.raw_L)
-        ax.plot(Lr.real, Lr.imag, ".", ms=3, color=COLORS["raw"], label="raw measured data")
+        ax.plot(Lr.real, Lr.imag, ".", ms=3, color=COLORS["raw"], alpha=0.45, zorder=1, label="raw measured data")
     # direction arrow at the modulus-margin frequency (where the eye looks)
     t = np.linspace(0, 2 * np.pi, 361)
     ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.7, ls="--", label="unit circle")
@@ -317,7 +317,7 @@ def plot_sensitivity(loop, *, goals=None, ax=None, title: str | None = None):
     matplotlib.figure.Figure
     """
     if ax is None:
-        fig, ax = _subplots(figsize=(8.0, 4.6))
+        fig, ax = _subplots(figsize=(6.8, 5.6))
     else:
         fig = ax.figure
     f = np.asarray(loop.f_hz)
@@ -329,11 +329,12 @@ def plot_sensitivity(loop, *, goals=None, ax=None, title: str | None = None):
     ax.semilogx(f, mag_to_db(T), color=COLORS["T"], lw=1.2, label="|T| = |L/(1+L)|")
     if loop.raw_L is not None and loop.view != "raw":
         Lr = np.asarray(loop.raw_L)
-        ax.semilogx(loop.raw_f_hz, mag_to_db(1.0 / (1.0 + Lr)), ".", ms=2.5, color=COLORS["raw"],
-                    label="|S| on raw data")
+        ax.semilogx(loop.raw_f_hz, mag_to_db(1.0 / (1.0 + Lr)), ".", ms=3, color=COLORS["raw"], alpha=0.45,
+                    zorder=1, label="|S| on raw data")
     ax.plot([m.s_peak_hz], [m.s_peak_db], "v", color=COLORS["S"], ms=6)
     ax.annotate(f"max|S| {m.s_peak_db:.2f} dB @ {format_hz(m.s_peak_hz)}", xy=(m.s_peak_hz, m.s_peak_db),
-                xytext=(6, 6), textcoords="offset points", fontsize=8.5, color=COLORS["S"])
+                xytext=(6, 6), textcoords="offset points", fontsize=8.5, color=COLORS["S"], bbox=_LABEL_BOX,
+                zorder=5)
     limits: list[tuple[str, float, bool]] = []
     g_mm = _goal_limit(loop, "modulus_margin_min")
     if g_mm is not None:

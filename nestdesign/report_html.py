@@ -36,9 +36,9 @@ tr.fail td{background:#fdecea}tr.softfail td{background:#fff6e0}
 .verdict.met{background:#e6f4ea;color:#14532d}.verdict.violated{background:#fdecea;color:#7f1d1d}
 .verdict.soft{background:#fff6e0;color:#7c4a03}
 .meta{color:#555;font-size:.9em}.note{color:#555;font-style:italic}
-figure{margin:.6em 0 1.2em}figure img{max-width:100%;border:1px solid #e2e2e2}
+figure{margin:.6em 0 1.2em}figure img{max-width:100%;border:1px solid #e2e2e2}.figrow figure img{width:100%}
 figcaption{font-size:.85em;color:#555}
-.figrow{display:flex;flex-wrap:wrap;gap:1em}.figrow figure{flex:1 1 460px}
+.figrow{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}.figrow figure{flex:1 1 420px;min-width:0}
 code,pre{font-family:ui-monospace,SFMono-Regular,Menlo,Consolas,monospace;font-size:.88em}
 ul.warn li{color:#7c4a03}.nw{white-space:nowrap}
 """
@@ -182,7 +182,8 @@ _MARGIN_ROWS = (
     ("gain margin", lambda m: _num(m.gain_margin_db, ".2f", " dB")),
     ("phase crossovers", lambda m: ", ".join(_hz(f) for f in m.phase_crossovers_hz[:4])
      + (" …" if len(m.phase_crossovers_hz) > 4 else "") or "-"),
-    ("delay margin", lambda m: "-" if m.delay_margin_s is None else _num(m.delay_margin_s * 1e3, ".4g", " ms")),
+    ("delay margin", lambda m: "∞" if m.delay_margin_s is not None and math.isinf(m.delay_margin_s)
+     else _seconds(m.delay_margin_s)),
     ("modulus margin", lambda m: f"{_num(m.modulus_margin, '.3f')} @ {_hz(m.modulus_margin_hz)}"),
     ("max |S|", lambda m: f"{_num(m.s_peak_db, '.2f', ' dB')} @ {_hz(m.s_peak_hz)}"),
     ("max |T|", lambda m: f"{_num(m.t_peak_db, '.2f', ' dB')} @ {_hz(m.t_peak_hz)}"),
@@ -213,11 +214,11 @@ def _margins_section(inputs, pngs: Mapping[str, bytes]) -> str:
         if la.margins_raw is None:
             parts.append('<p class="note">No raw measurement named for this loop’s plant: model view only.</p>')
         parts.append(_table(["quantity"] + [v for v, _ in views], rows, num_cols=tuple(range(1, len(views) + 1))))
-        parts.append('<div class="figrow">')
         parts.append(_img(f"{lname}.bode.png", pngs, f"{lname}: open-loop Bode with UGF, PM and GM"))
+        parts.append('<div class="figrow">')
         parts.append(_img(f"{lname}.nyquist.png", pngs, f"{lname}: Nyquist around -1 with the modulus-margin circle"))
-        parts.append("</div>")
         parts.append(_img(f"{lname}.sensitivity.png", pngs, f"{lname}: |S| and |T| with their goals"))
+        parts.append("</div>")
     parts.append("</section>")
     return "".join(parts)
 
