@@ -21,10 +21,19 @@ frequency (``~ J N`` multiply-adds, as in the paper) at memory bandwidth.  Other
 strided segment view.  Segments start at sample 0 and advance by the shift; samples after the last
 whole segment are not used (as in the reference implementation).  Mean removal (detrend order 0)
 is exact: the window's DFT term times the segment mean is subtracted.
+
+Acceleration (Hann, 50 % overlap, ``accelerate=True``): for bins whose segments are long compared
+with the bin's period, the single-bin DFT of every half-segment is assembled from block moments of
+the data (``M[q, p] = sum_u x[qB+u] v_u^p``, computed once per block size ``B`` and cached), using
+the Hann kernel as a sum of three complex exponentials and their 16-term Taylor series inside a
+block (error ~1e-18 of the block sum).  Such bins cost ``~ 16 N / B`` instead of ``N``; ``L_j`` is
+rounded to a multiple of ``2 B`` with ``B <= L_j / 32``.  ``min_bin`` (LTPDA's ``b_min`` idea) keeps
+the fractional bin ``m_j`` away from the window's main lobe around DC.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -169,6 +178,69 @@ def _lpsd_bin(x: NDArray[np.float64], L: int, shift: int, wc: NDArray[np.complex
     return float(np.mean(xr * xr + xi * xi)), int(k_seg)
 
 
+_P_MOM = 16
+_FACT = np.array([math.factorial(p) for p in range(_P_MOM)], dtype=float)
+
+
+def _moments(x: NDArray[np.float64], B: int, cache: dict[int, NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Block moments ``M[q, p] = sum_u x[qB + u] v_u^p`` with ``v_u = (u - (B-1)/2) / B`` (cached per B)."""
+    M = cache.get(B)
+    if M is None:
+        nb = x.size // B
+        v = (np.arange(B) - (B - 1) / 2.0) / B
+        M = x[: nb * B].reshape(nb, B) @ (v[:, None] ** np.arange(_P_MOM)[None, :])
+        cache[B] = M
+    return M
+
+
+def _lpsd_bin_hann_moments(
+    x: NDArray[np.float64], L: int, m: float, B: int, cache: dict[int, NDArray[np.float64]]
+) -> tuple[float, int]:
+    """Same as :func:`_lpsd_bin` for the periodic Hann window at 50 % overlap, from block moments.
+
+    The windowed kernel is a sum of three complex exponentials, ``w_i e^{-i theta i} = 0.5
+    e^{-i theta i} - 0.25 e^{-i (theta - Omega) i} - 0.25 e^{-i (theta + Omega) i}``; inside a block
+    of ``B`` samples each exponential is its Taylor series in the centred offset, so a block's
+    contribution is ``phase * sum_p (-i alpha B)^p / p! * M[q, p]``.  With ``(theta + Omega) B <= 1``
+    the truncation after 16 terms is below ``0.5^16 / 16! ~ 1e-18`` of the block sum.  Requires
+    ``L / 2`` to be a multiple of ``B``.
+    """
+    h = L // 2
+    n = x.size
+    k_seg = (n - L) // h + 1
+    nbh = h // B
+    q = (k_seg + 1) * nbh
+    M = _moments(x, B, cache)[:q]
+    om = 2.0 * np.pi / L
+    theta = om * m
+    alphas = np.array([theta, theta - om, theta + om])
+    amps = np.array([0.5, -0.25, -0.25])
+    p = np.arange(_P_MOM)
+    coef = (-1j * alphas[:, None] * B) ** p[None, :] / _FACT[None, :]  # (3, P)
+    C = np.zeros((_P_MOM, 7))
+    C[:, 0:3], C[:, 3:6], C[0, 6] = coef.real.T, coef.imag.T, 1.0
+    tm = M @ C
+    t = (tm[:, :3] + 1j * tm[:, 3:6]).reshape(k_seg + 1, nbh, 3)
+    ph = np.exp(-1j * alphas[None, :] * (np.arange(nbh)[:, None] * B + (B - 1) / 2.0))  # (nbh, 3)
+    hh = np.einsum("jbe,be->je", t, ph)  # (halves, 3)
+    xk = (hh[:-1] + hh[1:] * np.exp(-1j * alphas * h)[None, :]) @ amps
+    sums = tm[:, 6].reshape(k_seg + 1, nbh).sum(axis=1)
+    mean = (sums[:-1] + sums[1:]) / L
+    den = 1.0 - np.exp(-1j * alphas)
+    geo = np.where(np.abs(den) > 1e-12, (1.0 - np.exp(-1j * alphas * L)) / np.where(np.abs(den) > 1e-12, den, 1.0), L)
+    w0 = complex(np.dot(amps, geo))
+    xk = xk - mean * w0
+    return float(np.mean(xk.real**2 + xk.imag**2)), int(k_seg)
+
+
+def _moment_block(L: int, m: float) -> int:
+    """Largest power-of-two block with ``(theta + Omega) B <= 1`` and ``B <= L / 32`` (0: none >= 32)."""
+    bmax = min(L / (2.0 * np.pi * (m + 1.0)), L / 32.0)
+    if bmax < 32:
+        return 0
+    return 1 << int(math.floor(math.log2(bmax)))
+
+
 def lpsd(
     x: ArrayLike,
     fs_hz: float,
@@ -182,6 +254,7 @@ def lpsd(
     window: str = "hann",
     kaiser_beta: float = 14.0,
     min_bin: float = 4.0,
+    accelerate: bool = True,
 ) -> Spectrum:
     """PSD / ASD on a logarithmic frequency axis (LPSD, Tröbs & Heinzel 2006).
 
@@ -208,6 +281,11 @@ def lpsd(
         rule (18) would give ``m_j < min_bin``, the resolution is reduced to ``f_j / min_bin`` (not
         below ``r_min``).  Bins within the window's main lobe of DC are biased by the mean
         removal and, for steep (red) spectra, by leakage; 0 reproduces the paper's rule exactly.
+    accelerate : bool
+        Hann window at 50 % overlap only: where a bin's segments are long compared with its period,
+        compute the single-bin DFTs from cached block moments (exact to ~1e-16, see
+        :func:`_lpsd_bin_hann_moments`) instead of a pass over the data; ``L_j`` is then rounded to
+        a multiple of ``2 B`` (``B <= L/32``: the resolution ``r_j`` changes by at most 1/32).
 
     Returns
     -------
@@ -246,14 +324,28 @@ def lpsd(
     enbw = np.empty(n_freq)
     kk = np.empty(n_freq, dtype=np.int64)
     res = np.empty(n_freq)
+    moments: dict[int, NDArray[np.float64]] = {}
     for i in range(n_freq):
         L = int(round(fs_hz / r2[i]))
         if even:
             L = 2 * max(1, int(round(L / 2.0)))
         L = min(max(L, 4), n - (n % 2 if even else 0))
         shift = L // 2 if even else max(1, int(round(L * (1.0 - overlap))))
-        wc, s1, s2 = _kernel(window, L, f[i] * L / fs_hz, kaiser_beta)
-        p, k_seg = _lpsd_bin(xa, L, shift, wc)
+        B = _moment_block(L, f[i] * L / fs_hz) if (accelerate and even and window == "hann") else 0
+        if B:
+            L = 2 * B * max(1, int(round(L / (2.0 * B))))
+            while L > n:
+                L -= 2 * B
+            m = f[i] * L / fs_hz
+            while B >= 32 and (2.0 * np.pi * (m + 1.0) / L) * B > 1.0:
+                B //= 2
+        if B >= 32 and L >= 4 * B:
+            p, k_seg = _lpsd_bin_hann_moments(xa, L, f[i] * L / fs_hz, B, moments)
+            s1, s2 = 0.5 * L, 0.375 * L
+        else:
+            shift = L // 2 if even else shift
+            wc, s1, s2 = _kernel(window, L, f[i] * L / fs_hz, kaiser_beta)
+            p, k_seg = _lpsd_bin(xa, L, shift, wc)
         psd[i] = 2.0 * p / (fs_hz * s2)
         enbw[i] = fs_hz * s2 / s1**2
         kk[i] = k_seg

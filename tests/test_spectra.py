@@ -161,3 +161,24 @@ def test_cross_check_against_gpl_lpsd_package(white):
     ours = lpsd(x, FS, n_freq=200)
     ratio = np.interp(f_ref[ok], ours.f_hz, ours.psd) / p_ref[ok]
     assert abs(np.median(ratio) - 1.0) < 0.05
+
+
+def test_moment_accelerated_bins_equal_the_direct_single_bin_dft():
+    from nestdesign.spectra import _kernel, _lpsd_bin, _lpsd_bin_hann_moments
+
+    x = np.random.default_rng(4).standard_normal(300_000) + 3.0  # offset: mean removal must be exact
+    for L, m, B in ((4096, 4.3, 64), (65536, 7.9, 1024), (196608, 5.2, 2048)):
+        a = _lpsd_bin_hann_moments(x, L, m, B, {})
+        b = _lpsd_bin(x, L, L // 2, _kernel("hann", L, m, 14.0)[0])
+        assert a[1] == b[1]
+        assert a[0] == pytest.approx(b[0], rel=1e-10)
+
+
+def test_accelerated_and_direct_lpsd_agree_on_coloured_noise():
+    x = signal.lfilter([1.0], [1.0, -0.99], np.random.default_rng(6).standard_normal(200_000))
+    a = lpsd(x, FS, n_freq=60)
+    b = lpsd(x, FS, n_freq=60, accelerate=False)
+    assert np.array_equal(a.f_hz, b.f_hz)
+    # only the segment lengths differ (rounded to block multiples, <= 1/32): same spectrum statistically
+    assert np.all(np.abs(a.resolution_hz / b.resolution_hz - 1) <= 1 / 32 + 1e-12)
+    assert abs(np.mean(np.log(a.psd / b.psd))) < 0.02
