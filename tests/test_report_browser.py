@@ -23,7 +23,8 @@ from nestdesign import report as rep  # noqa: E402
 from nestdesign.spec import load_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-NESTED = ROOT / "tests" / "data" / "h7_nested.yaml"
+SINGLE = ROOT / "specs" / "single-loop.yaml"
+EXAMPLE = ROOT / "reports" / "grace-fo-nested" / "index.html"  # the committed example report
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -56,40 +57,62 @@ def _chromium(args: list[str], profile: Path) -> subprocess.CompletedProcess:
                           text=True, timeout=180)
 
 
+def _probe(html: str, d: Path, name: str) -> subprocess.CompletedProcess:
+    """Dump the DOM of a copy of the page with the image-checking script appended."""
+    probe = d / f"{name}.html"  # the shipped page has no script; the copy does
+    probe.write_text(html.replace("</body>", CHECK_SCRIPT + "</body>"), encoding="utf-8")
+    return _chromium(["--virtual-time-budget=10000", "--dump-dom", probe.as_uri()], d / f"profile-{name}")
+
+
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
     d = tmp_path_factory.mktemp("browser")
-    result = rep.write_report(rep.assemble_inputs(load_spec(NESTED)), d / "report")
+    result = rep.write_report(rep.assemble_inputs(load_spec(SINGLE)), d / "report")
     html = result.index_html.read_text(encoding="utf-8")
-    probe = d / "probe.html"  # a copy with the checking script; the shipped page has no script
-    probe.write_text(html.replace("</body>", CHECK_SCRIPT + "</body>"), encoding="utf-8")
-    dom = _chromium(["--virtual-time-budget=10000", "--dump-dom", probe.as_uri()], d / "profile1")
+    dom = _probe(html, d, "fresh")
     shot = result.directory / "screenshot.png"
-    _chromium(["--window-size=1280,4000", f"--screenshot={shot}", result.index_html.as_uri()], d / "profile2")
+    _chromium(["--window-size=1280,4000", f"--screenshot={shot}", result.index_html.as_uri()], d / "profile-shot")
     return result, html, dom, shot
 
 
-def test_every_image_loads_in_chromium(rendered):
-    _, html, dom, _ = rendered
+def _image_check(html: str, dom: subprocess.CompletedProcess) -> int:
     assert dom.returncode == 0, dom.stderr[-2000:]
     n = html.count("<img ")
-    assert n == 7
     m = re.search(r'<div id="img-check">images=(\d+) broken=(\d+)</div>', dom.stdout)
     assert m is not None, dom.stdout[-2000:]
     assert (int(m.group(1)), int(m.group(2))) == (n, 0)
     assert dom.stdout.count('data-loaded="yes"') == n
+    return n
+
+
+def _summary_rows(dom: subprocess.CompletedProcess) -> str:
+    table = re.search(r'<table id="summary-table">(.*?)</table>', dom.stdout, re.S)
+    assert table is not None
+    return table.group(1)
+
+
+def test_every_image_loads_in_chromium(rendered):
+    _, html, dom, _ = rendered
+    assert _image_check(html, dom) == 3  # Bode, Nyquist, S/T of the one loop
 
 
 def test_summary_table_is_rendered(rendered):
     _, _, dom, _ = rendered
-    table = re.search(r'<table id="summary-table">(.*?)</table>', dom.stdout, re.S)
-    assert table is not None
-    rows = re.findall(r"<tr[^>]*>", table.group(1))
-    assert len(rows) == 1 + 10  # header + 9 loop goals + the pointing mask
-    assert "✓" in table.group(1)
+    table = _summary_rows(dom)
+    assert len(re.findall(r"<tr[^>]*>", table)) == 1 + 6  # header + stable, UGF, PM, GM, modulus, s_bounds
+    assert table.count("✓") == 6
 
 
 def test_screenshot_is_written(rendered):
     *_, shot = rendered
     data = shot.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 50_000
+
+
+@pytest.mark.skipif(not EXAMPLE.exists(), reason="no committed example report")
+def test_committed_example_report_renders(tmp_path):
+    html = EXAMPLE.read_text(encoding="utf-8")
+    dom = _probe(html, tmp_path, "example")
+    n = _image_check(html, dom)
+    assert n == len(list((EXAMPLE.parent / "figures").glob("*.png")))
+    assert "all 20 goals met" in dom.stdout and len(re.findall(r"<tr", _summary_rows(dom))) == 1 + 20
