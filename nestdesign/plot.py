@@ -160,8 +160,9 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
     ph = _phase_deg(L, m.ugf_hz, pm_anchor, f)
     main_label = {"sampled": "L sampled-data (discrete C, hold, delay)", "continuous": "L continuous",
                   "raw": "L on raw data"}.get(loop.view, f"L {loop.view}")
-    ax_m.semilogx(f, mag_to_db(L), color=COLORS["model"], lw=1.4, label=main_label)
-    ax_p.semilogx(f, ph, color=COLORS["model"], lw=1.4, label=main_label)
+    style = {"marker": ".", "ms": 4} if loop.view == "raw" else {}  # measured points are shown as such
+    ax_m.semilogx(f, mag_to_db(L), color=COLORS["model"], lw=1.2, label=main_label, **style)
+    ax_p.semilogx(f, ph, color=COLORS["model"], lw=1.2, label=main_label, **style)
     if loop.L_continuous is not None:
         Lc = np.asarray(loop.L_continuous)
         phc = _align_phase(_phase_deg(Lc), f, ph, f)
