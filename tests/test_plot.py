@@ -15,7 +15,7 @@ import pytest  # noqa: E402
 from nestdesign import plot  # noqa: E402
 from nestdesign.analysis import analyze  # noqa: E402
 from nestdesign.cli import main  # noqa: E402
-from nestdesign.spec import load_spec  # noqa: E402
+from nestdesign.spec import load_spec, load_spec_dict  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NESTED = ROOT / "tests" / "data" / "h7_nested.yaml"
@@ -242,3 +242,23 @@ def test_analyze_cli_plot(tmp_path):
     assert rc == 0
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == [
         "h.dws.bode.png", "h.dws.nyquist.png", "h.dws.sensitivity.png"]
+
+
+def test_bode_of_a_continuous_loop_matches_the_analytic_margins():
+    # L = k/s exp(-s tau): UGF = k / 2 pi, PM = 90 deg - k tau (rad), phase crossover at pi / (2 tau)
+    k, tau = 2.0, 0.05
+    spec = load_spec_dict({"name": "cont", "axes": {"h": {"aocs": {
+        "plant": [{"type": "delay", "delay_s": tau}],
+        "compensator": [{"type": "gain", "k": k}, {"type": "integrator"}]}}}})
+    la = analyze(spec).loops["h.aocs"]
+    assert la.view == "continuous" and la.L_continuous is None
+    fig = plot.plot_bode(la)
+    (ugf,) = _by_gid(fig, "ugf")
+    assert ugf.get_xdata()[0] == pytest.approx(k / (2 * np.pi), rel=1e-6)
+    (pm,) = _by_gid(fig, "pm-arrow")
+    assert pm.xy[1] + 180.0 == pytest.approx(90.0 - np.degrees(k * tau), abs=1e-3)
+    (gm,) = _by_gid(fig, "gm-arrow")
+    w180 = np.pi / (2 * tau)
+    assert gm.xy == pytest.approx((w180 / (2 * np.pi), 20 * np.log10(k / w180)), rel=1e-4)
+    assert not any(t.get_text().strip() == "Nyquist" for ax in fig.axes for t in ax.texts)
+    assert "continuous" in fig.axes[0].get_title()
