@@ -9,7 +9,7 @@ same expression graph).  Unknowns: the log-scaled parameters ``z`` and, per loop
 crossover              ``ln |L(j w_c)|^2 = 0`` with ``w_c`` inside the UGF range (bounds on ``u_c``)
 ``ugf_hz``             ``ln |L|^2 >= 0`` on grid points below the range, ``<= 0`` above it
 ``pm_min_deg``         ``ln |1 + L(j w_c)|^2 >= ln (2 sin(PM/2))^2`` and ``-Im L(j w_c) >= 0``
-``gm_min_db``          Nyquist curve outside a thin wedge (half-angle 5 deg) around the ray ``(-inf, -a]``,
+``gm_min_db``          Nyquist curve outside a thin wedge (half-angle 10 deg) around the ray ``(-inf, -a]``,
                        ``a = 10^(-GM/20)``: ``(Re L + a + k |Im L|) / (|L| + a) >= 0`` from half the UGF up
 ``modulus_margin_min`` ``ln |1 + L|^2 >= ln mm^2`` on the whole grid (to Nyquist)
 ``s_peak_max_db``      the same with ``mm = 10^(-max_db/20)``
@@ -40,8 +40,15 @@ __all__ = ["CasadiSolver", "StartResult", "SOFT_WEIGHT", "GM_WEDGE_DEG", "MM_GUA
 
 SOFT_WEIGHT = 10.0
 BEST_EFFORT_WEIGHT = 1e3
-GM_WEDGE_DEG = 5.0
+GM_WEDGE_DEG = 10.0
 MM_GUARD = 0.1
+#: constraint screening: rows whose slack at the start exceeds this (log units) are left out unless
+#: they fall on the sparse sample; rows violated at a solution are added back and the solve repeated
+SCREEN_SLACK = 1.5
+SCREEN_STRIDE = 6
+SCREEN_ROUNDS = 5
+#: IPOPT iteration cap per local solve (converging starts need 30-90; the rest are cut short)
+MAX_ITER = 150
 LN10 = float(np.log(10.0))
 
 
@@ -220,14 +227,41 @@ class CasadiSolver:
         self.ubx = np.concatenate([np.ones(p.n), ubu, np.full(len(soft_names), np.inf), np.full(t.shape[0], np.inf)])
         self.lbg, self.ubg = np.array(lbg, float), np.array(ubg, float)
         self.g_fn = ca.Function("g", [x], [g])
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 300,
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": MAX_ITER,
                 "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.constr_viol_tol": 1e-7,
                 "ipopt.mu_strategy": "adaptive"}
         for k, v in (ipopt_options or {}).items():
             opts[k if "." in k else f"ipopt.{k}"] = v
-        self.solver = ca.nlpsol("nestdesign_tune", "ipopt", {"x": x, "f": obj, "g": g}, opts)
+        self._nlp = {"x": x, "f": obj, "g": g}
+        self._opts = opts
+        self._solvers: dict[tuple[int, ...], Any] = {}
         self.n_constraints = int(g.shape[0])
+        self._always = np.array([lab.endswith((":crossover", ":pm_min_deg")) or lo == hi
+                                 for lab, lo, hi in zip(self.g_labels, self.lbg, self.ubg)], bool)
         self.build_s = time.perf_counter() - t0
+
+    def _solver(self, rows: np.ndarray) -> Any:
+        """IPOPT on the constraint rows ``rows`` (cached per row set)."""
+        import casadi as ca
+
+        key = tuple(int(i) for i in rows)
+        if key not in self._solvers:
+            t0 = time.perf_counter()
+            nlp = dict(self._nlp)
+            nlp["g"] = self._nlp["g"][list(key)] if len(key) < self.n_constraints else self._nlp["g"]
+            self._solvers[key] = ca.nlpsol("nestdesign_tune", "ipopt", nlp, self._opts)
+            self.build_s += time.perf_counter() - t0
+        return self._solvers[key]
+
+    def _slack(self, x: np.ndarray) -> np.ndarray:
+        g = np.asarray(self.g_fn(x)).ravel()
+        return np.minimum(g - self.lbg, self.ubg - g)
+
+    def _screen(self, x0: np.ndarray) -> np.ndarray:
+        """Rows near activity at ``x0`` (plus a sparse sample and the crossover/PM rows)."""
+        sl = self._slack(x0)
+        keep = self._always | (sl < SCREEN_SLACK) | (np.arange(sl.size) % SCREEN_STRIDE == 0)
+        return np.flatnonzero(keep)
 
     # ------------------------------------------------------------------ helpers
     def crossover_start(self, z0: np.ndarray) -> np.ndarray:
@@ -255,10 +289,21 @@ class CasadiSolver:
         x0 = np.concatenate([z0, self.crossover_start(z0), np.zeros(len(self.soft_names)),
                              np.ones(1 if self.best_effort else 0)])
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        rows = self._screen(x0)
+        iters, x = 0, x0
+        for _ in range(SCREEN_ROUNDS):
+            solver = self._solver(rows)
+            sol = solver(x0=x, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg[rows], ubg=self.ubg[rows])
+            st = solver.stats()
+            iters += int(st.get("iter_count", 0))
+            x = np.asarray(sol["x"]).ravel()
+            bad = np.flatnonzero(self._slack(x) < -1e-7)
+            bad = np.setdiff1d(bad, rows)
+            if bad.size == 0 or not st.get("success", False):
+                break
+            near = np.concatenate([bad + d for d in range(-3, 4)])
+            rows = np.union1d(rows, near[(near >= 0) & (near < self.n_constraints)])
         wall = time.perf_counter() - t0
-        st = self.solver.stats()
-        x = np.asarray(sol["x"]).ravel()
         z = np.clip(x[: p.n], 0.0, 1.0)
         u = x[p.n: p.n + len(self.xloops)]
         g = np.asarray(self.g_fn(x)).ravel()
@@ -267,7 +312,7 @@ class CasadiSolver:
         return StartResult(
             start=start, z0=z0, z=z, crossovers_hz={k: float(np.exp(u[i]) / TWO_PI) for i, k in enumerate(self.xloops)},
             objective=float(self.objective_fn(z)), solver_status=status,
-            success=bool(st.get("success", False)), iterations=int(st.get("iter_count", 0)), wall_s=wall,
+            success=bool(st.get("success", False)), iterations=iters, wall_s=wall,
             max_violation=viol,
             extra={"slack": float(x[-1]) if self.best_effort else None},
         )

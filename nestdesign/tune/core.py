@@ -61,7 +61,9 @@ def _critical_freqs(ver: Verification, lname: str) -> list[float]:
         return []
     m = la.margins
     out = list(m.crossovers_hz) + list(m.phase_crossovers_hz) + [m.modulus_margin_hz, m.s_peak_hz]
-    return [float(x) for x in out if x is not None and np.isfinite(x) and x > 0]
+    # a cluster around each: the critical point moves a little when the stage is re-solved
+    pts = [float(x) for x in out if x is not None and np.isfinite(x) and x > 0]
+    return sorted({float(v) for x in pts for v in np.geomspace(x / 1.15, x * 1.15, 15)})
 
 
 class _Stage:

@@ -47,6 +47,8 @@ OBJECTIVES = ("max_low_freq_gain", "min_pointing_rms", "min_ttl")
 
 #: grid density of the tuning grids (the verification uses 200 per decade)
 TUNE_POINTS_PER_DECADE = 40
+#: density from the UGF range to a decade above it (where the phase crossovers are)
+TUNE_DENSE_POINTS_PER_DECADE = 120
 #: points per resonance / crossover-band cluster of the tuning grids
 TUNE_CLUSTER_POINTS = 25
 
@@ -423,6 +425,11 @@ def _tuning_grid(system: NestedSystem, lname: str, band: tuple[float, float] | N
         keep = ~far | (np.arange(f.size) % 4 == 0)
         keep[0] = True
         f = f[keep]
+        # phase crossovers (GM) usually sit within a decade above the UGF range: sample it densely
+        top = min(band[1] * 10.0, f[-1])
+        if top > band[0]:
+            dense = np.geomspace(band[0], top, int(np.ceil(np.log10(top / band[0]) * TUNE_DENSE_POINTS_PER_DECADE)) + 1)
+            f = np.unique(np.concatenate([f, dense]))
     pts = [b.f_hz for b in loop.goals.s_bounds if b.f_hz is not None] + list(extra)
     if pts:
         f = np.unique(np.concatenate([f, [p for p in pts if f[0] <= p <= f[-1]]]))
