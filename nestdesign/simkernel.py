@@ -58,6 +58,10 @@ __all__ = [
     "ClosedDwsLoop",
     "build_closed_dws_loop",
     "cic_kernel",
+    "cic_decimate",
+    "white_noise_fullrate",
+    "fullrate_noise_outputs",
+    "synth_noise_outputs",
     "AxisOutputs",
     "run_events",
     "run_fullrate",
@@ -502,11 +506,70 @@ def synth_noise_outputs(
 def white_noise_fullrate(
     dws_white: float, ass_beam_white: float, fs: float, n: int, rng: np.random.Generator
 ) -> tuple[NDArray, NDArray]:
-    """Full-rate white noise with one-sided ASDs ``dws_white``, ``ass_beam_white`` (rad/sqrt(Hz))."""
+    """Full-rate white noise with one-sided ASDs ``dws_white``, ``ass_beam_white`` (rad/sqrt(Hz)).
+
+    The two series come from two child streams of ``rng`` (``rng.spawn(2)``), so drawing them in
+    chunks (:func:`fullrate_noise_outputs`) gives the same samples.
+    """
     sd = math.sqrt(fs / 2.0)
-    a = rng.standard_normal(n) * (dws_white * sd)
-    b = rng.standard_normal(n) * (ass_beam_white * sd)
-    return a, b
+    g1, g2 = rng.spawn(2)
+    return g1.standard_normal(n) * (dws_white * sd), g2.standard_normal(n) * (ass_beam_white * sd)
+
+
+def fullrate_noise_outputs(
+    loop: ClosedDwsLoop,
+    dws_white: float,
+    ass_beam_white: float,
+    R: int,
+    order: int,
+    K: int,
+    rng: np.random.Generator,
+    chunk_blocks: int = 512,
+) -> tuple[NDArray, NDArray]:
+    """CIC-decimated noise parts of (eps, phi_m) from full-rate white noise, streamed in chunks.
+
+    The same samples as :func:`white_noise_fullrate` (hence as :func:`run_fullrate` given those
+    arrays), filtered with carried ``sosfilt`` state and decimated with the polyphase block form of
+    :func:`cic_decimate`; memory is ``O(chunk_blocks * R)`` whatever the duration.
+    """
+    fs = loop.fs_hz
+    sd = math.sqrt(fs / 2.0)
+    g1, g2 = rng.spawn(2)
+    h = cic_kernel(R, order)
+    nb = -(-h.size // R)
+    hp = np.zeros(nb * R)
+    hp[: h.size] = h
+    hrev = hp.reshape(nb, R)[:, ::-1].T
+    n = (K - 1) * R + 1
+    zt = np.zeros((loop.Tn.shape[0], 2))
+    zp = np.zeros((loop.SP.shape[0], 2))
+    ye, yp = np.zeros(K), np.zeros(K)
+    prev_e = np.zeros((nb - 1, nb))
+    prev_p = np.zeros((nb - 1, nb))
+    done = 0  # noise samples drawn so far
+    for q0 in range(0, K, chunk_blocks):
+        q1 = min(K, q0 + chunk_blocks)
+        lo = max(0, q0 * R - R + 1)
+        hi = (q1 - 1) * R + 1  # exclusive
+        cnt = hi - lo
+        nd = g1.standard_normal(cnt) * (dws_white * sd)
+        na = g2.standard_normal(cnt) * (ass_beam_white * sd)
+        e1, zt = signal.sosfilt(loop.Tn, nd, zi=zt)
+        e2, zp = signal.sosfilt(loop.SP, na, zi=zp)
+        e = e1 + e2
+        ph = na - e
+        pad = (q1 - q0) * R - cnt  # R - 1 leading zeros in the first chunk only
+        qe = np.concatenate([np.zeros(pad), e]).reshape(q1 - q0, R) @ hrev
+        qp = np.concatenate([np.zeros(pad), ph]).reshape(q1 - q0, R) @ hrev
+        ae = np.vstack([prev_e, qe])
+        ap = np.vstack([prev_p, qp])
+        for b in range(nb):
+            ye[q0:q1] += ae[nb - 1 - b : nb - 1 - b + (q1 - q0), b]
+            yp[q0:q1] += ap[nb - 1 - b : nb - 1 - b + (q1 - q0), b]
+        prev_e, prev_p = ae[-(nb - 1):] if nb > 1 else ae[:0], ap[-(nb - 1):] if nb > 1 else ap[:0]
+        done += cnt
+    assert done == n
+    return ye, yp
 
 
 # --------------------------------------------------------------------------- engines

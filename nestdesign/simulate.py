@@ -41,7 +41,7 @@ from .simkernel import (
     AxisOutputs,
     ClosedDwsLoop,
     build_closed_dws_loop,
-    cic_kernel,
+    fullrate_noise_outputs,
     run_events,
     run_fullrate,
     synth_noise_outputs,
@@ -459,19 +459,11 @@ def simulate_axis(
     if noise == "fullrate" or (engine == "fullrate" and noise != "off"):
         if noise == "synth":
             raise SimulationError("engine='fullrate' needs noise='fullrate' or 'off'")
-        n = (K - 1) * R + 1
-        nd, na = white_noise_fullrate(_white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS"),
-                                      cfg.fs_dws_hz, n, rng)
+        dw, aw = _white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS")
         if engine == "fullrate":
+            nd, na = white_noise_fullrate(dw, aw, cfg.fs_dws_hz, (K - 1) * R + 1, rng)
             return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, nd, na)
-        from scipy import signal
-
-        from .simkernel import cic_decimate
-
-        e = signal.sosfilt(loop.Tn, nd) + signal.sosfilt(loop.SP, na)
-        h = cic_kernel(R, cfg.cic_order)
-        ne = cic_decimate(e, h, R, K)
-        nphi = cic_decimate(na - e, h, R, K)
+        ne, nphi = fullrate_noise_outputs(loop, dw, aw, R, cfg.cic_order, K, rng)
         return run_events(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, ne, nphi)
     if engine == "fullrate":
         return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs)

@@ -273,3 +273,17 @@ def test_seed_determinism_and_errors():
         build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos * [[40, 40, 40, 1, 1, 1]], FS_LOW, 1)
     with pytest.raises(SimulationError, match="tau_m_s"):
         HexapodModel(0.0)
+
+
+def test_streamed_fullrate_noise_equals_one_shot_filtering():
+    from nestdesign.simkernel import fullrate_noise_outputs
+
+    cfg = paper_axis_config("v", fs_dws_hz=FS_LOW)
+    loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1)
+    R, K = cfg.decimation, 23
+    nd, na = white_noise_fullrate(3e-9, 5e-9, FS_LOW, (K - 1) * R + 1, np.random.default_rng(8))
+    e = signal.sosfilt(loop.Tn, nd) + signal.sosfilt(loop.SP, na)
+    h = cic_kernel(R, 4)
+    ye, yp = fullrate_noise_outputs(loop, 3e-9, 5e-9, R, 4, K, np.random.default_rng(8), chunk_blocks=3)
+    assert np.allclose(ye, cic_decimate(e, h, R, K), rtol=1e-12, atol=1e-24)
+    assert np.allclose(yp, cic_decimate(na - e, h, R, K), rtol=1e-12, atol=1e-24)
