@@ -42,6 +42,7 @@ __all__ = [
     "collect_inputs",
     "assemble_inputs",
     "fsm_only_budgets",
+    "with_residuals",
     "build_summary",
     "render_figures",
     "write_report",
@@ -388,16 +389,38 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
 
 
 # ----------------------------------------------------------------------------- figures
-def _fit_figure(model, measurement):
-    """H2's data-vs-fit figure when :mod:`nestdesign.plot_fit` is available, else None."""
+def with_residuals(model, measurement):
+    """The model with its fit residuals restored when it was loaded from YAML (which keeps no arrays).
+
+    ``residual = log(H_model / H_data)`` on the model's fit band, ``sigma`` from the same weighting
+    kind the fit recorded (:func:`nestdesign.fit.weights.data_weights`).  Returns the model unchanged
+    when it already has them, has no statistics, or the weights were user-given arrays.
+    """
+    from dataclasses import replace
+
+    import numpy as np
+
+    st = model.stats
+    if st is None or st.residual is not None or st.weights == "user":
+        return model
+    from .fit.weights import data_weights
+
+    resp = measurement.band(*model.band_hz) if model.band_hz else measurement
     try:
-        from . import plot_fit
+        sigma = data_weights(resp, st.weights).sigma
+    except NestDesignError:
+        return model
+    residual = np.log(model.response(resp.f_hz) / resp.h)
+    return replace(model, stats=replace(st, f_hz=resp.f_hz.copy(), residual=residual, sigma=sigma))
+
+
+def _fit_figure(model, measurement):
+    """The data-vs-fit figure of :mod:`nestdesign.plot_fit` (None when that module is absent)."""
+    try:
+        from .plot_fit import plot_fit
     except ImportError:
         return None
-    fn = getattr(plot_fit, "plot_fit", None)
-    if fn is None:
-        return None
-    return fn(measurement, model)
+    return plot_fit(measurement, with_residuals(model, measurement))
 
 
 def render_figures(inputs: ReportInputs) -> dict[str, bytes]:

@@ -201,3 +201,18 @@ def test_bad_sources_are_user_errors(tmp_path, capsys):
     (tmp_path / "d.json").write_text("{}")
     assert main(["report", str(tmp_path / "d.json"), "-o", str(tmp_path / "o")]) == 2
     assert main(["report", str(tmp_path / "missing"), "-o", str(tmp_path / "o")]) == 2
+
+
+def test_residuals_restored_for_a_model_loaded_from_yaml():
+    """A plant YAML keeps no residual arrays; the report recomputes them: their chi2 is the stored one."""
+    from nestdesign.io import read_response
+    from nestdesign.plant import load_plant
+
+    path = ROOT / "plants" / "dws_fsm_h.yaml"
+    if not path.exists():
+        pytest.skip("no fitted example plant")
+    model, meas = load_plant(path), read_response(ROOT / "plants" / "dws_fsm_h.txt")
+    assert model.stats.residual is None
+    st = rep.with_residuals(model, meas).stats
+    assert st.f_hz[0] >= model.band_hz[0] and st.f_hz[-1] <= model.band_hz[1]
+    assert np.sum(np.abs(st.residual / st.sigma) ** 2) == pytest.approx(model.stats.chi2, rel=1e-6)
