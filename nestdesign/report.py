@@ -149,6 +149,8 @@ def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
         raise FileNotFoundError(2, "No such file or directory", str(p))
     if p.is_dir():
         folder = p
+        if not (folder / TUNED_SPEC_FILE).exists() and (folder / "design" / TUNED_SPEC_FILE).exists():
+            folder = folder / "design"  # the output folder of ``nestdesign run``
         spec = folder / TUNED_SPEC_FILE
         if not spec.exists():
             yamls = sorted(folder.glob("*.yaml"))

@@ -133,3 +133,14 @@ def test_failing_stage_leaves_no_output(tmp_path, capsys):
     assert main(["run", str(spec_path), "-o", str(out), "--cache-dir", str(tmp_path / "c"), "--quiet"]) == 2
     assert "error:" in capsys.readouterr().err
     assert not out.exists() and [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_report_of_a_run_folder_reads_its_design(full_run, tmp_path):
+    _, _, out, _ = full_run
+    assert main(["report", str(out), "-o", str(tmp_path / "again")]) == 0
+    doc = json.loads((tmp_path / "again" / "summary.json").read_text())
+    assert doc["tuning"]["status"] == "met" and doc["stages"]["export"]["status"] == "done"
+    with pytest.raises(Exception, match="holds the input"):
+        from nestdesign.report import report
+
+        report(out, out)
