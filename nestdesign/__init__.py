@@ -48,7 +48,6 @@ _LAZY = {
     # spec / analysis
     "load_spec": "nestdesign.spec",
     "analyze": "nestdesign.analysis",
-    "margins": "nestdesign.analysis",
     "Margins": "nestdesign.margins",
     "compute_margins": "nestdesign.margins",
     "sensitivity": "nestdesign.margins",
@@ -62,17 +61,36 @@ _LAZY = {
     "NestedSystem": "nestdesign.loops",
     "Spec": "nestdesign.spec",
     # tuning / export / simulation
-    "tune": "nestdesign.tune",
     "TuningResult": "nestdesign.tune",
-    "discretize": "nestdesign.discretize",
-    "simulate": "nestdesign.simulate",
+    "DiscreteController": "nestdesign.discretize",
+    "sampled_loop_response": "nestdesign.discretize",
+    "compare_loops": "nestdesign.discretize",
+    "zpk_to_sos": "nestdesign.sos",
+    "sos_response": "nestdesign.sos",
+    "quantise": "nestdesign.fixedpoint",
+    "check_quantised": "nestdesign.fixedpoint",
+    "write_coefficients": "nestdesign.export",
+    "read_coefficients": "nestdesign.export",
+    "AxisSimConfig": "nestdesign.simulate",
+    "SimulationResult": "nestdesign.simulate",
+    "TtlCoefficients": "nestdesign.simulate",
+    "paper_axis_config": "nestdesign.simulate",
+    "Spectrum": "nestdesign.spectra",
+    "nsf": "nestdesign.spectra",
+    "JitterModel": "nestdesign.jitter",
+    "synthesize_jitter": "nestdesign.jitter",
+    "HexapodModel": "nestdesign.hexapod",
     "lpsd": "nestdesign.spectra",
     "welch_asd": "nestdesign.spectra",
     "band_limited_rms": "nestdesign.spectra",
 }
 
+#: sub-modules that are also callable as the package's main function of the same name
+_CALLABLE_MODULES = {"tune": "nestdesign.tune", "simulate": "nestdesign.simulate", "discretize": "nestdesign.discretize"}
+
 __all__ = [
     "__version__",
+    *_CALLABLE_MODULES,
     "FrequencyResponse",
     "NestDesignError",
     "MeasurementFormatError",
@@ -92,6 +110,8 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
+    if name in _CALLABLE_MODULES:
+        return importlib.import_module(_CALLABLE_MODULES[name])
     mod = _LAZY.get(name)
     if mod is None:
         raise AttributeError(f"module 'nestdesign' has no attribute {name!r}")

@@ -499,3 +499,8 @@ def compare_loops(
         warnings.warn(f"discretisation at fs = {fs} Hz ({controller.method}): {m}",
                       DiscretizationWarning, stacklevel=2)
     return LoopDiscretizationReport(mc, md, float(d_ugf), d_pm, d_gm, dev_db, dev_deg, tuple(msgs))
+
+
+from ._callable import make_module_callable as _make_callable  # noqa: E402
+
+_make_callable(__name__, discretize)

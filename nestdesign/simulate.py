@@ -641,3 +641,8 @@ def simulate(
     if coefficients is not None:
         prov["coefficients"] = str(coefficients) if not hasattr(coefficients, "loops") else "CoefficientSet"
     return SimulationResult(seed, dur, configs, runs, lps, metrics, spectra, ttl_total, prov)
+
+
+from ._callable import make_module_callable as _make_callable  # noqa: E402
+
+_make_callable(__name__, simulate)

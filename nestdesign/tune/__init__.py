@@ -12,3 +12,7 @@ from .core import tune
 from .result import Diagnosis, GoalResult, StartRecord, TuningResult
 
 __all__ = ["tune", "TuningResult", "GoalResult", "StartRecord", "Diagnosis"]
+
+from .._callable import make_module_callable as _make_callable  # noqa: E402
+
+_make_callable(__name__, tune)
