@@ -464,6 +464,9 @@ class Simulation(_Model):
     hexapod: Hexapod = Hexapod()
     jitter_hexapod_tau_s: float = 0.774
     jitter_hexapod_delay_s: float = 0.1
+    dws_offset_coupling: float = Field(default=0.0, ge=0)
+    """Pointing error (rad) per rad of spacecraft attitude from the SAA-dependent DWS offset
+    (the paper: "the DWS offset ... varies with the SAA"); 0 disables it."""
 
 
 class Spec(_Model):

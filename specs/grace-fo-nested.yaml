@@ -108,4 +108,9 @@ requirements:
 simulation:
   duration_s: 86400
   seed: 0
+  # The paper: "the DWS offset ... varies with the SAA"; the AOCS loop suppresses that variation.
+  # 1e-4 rad of pointing error per rad of attitude is our estimate [E], not a measured value: with
+  # it the simulated pointing-stability gain of nesting over 3 mHz..UGF is ~6 dB per axis (the
+  # paper: 6.9 dB h, 4.9 dB v); with 0 the gain is ~1.6-1.9 dB (loop suppression alone).
+  dws_offset_coupling: 1.0e-4
   hexapod: {quantum_rad: 2.5e-6, backlash_rad: 1.0e-5, rate_limit_rad_s: 1.0e-2}
