@@ -29,16 +29,23 @@ import json
 import os
 import time
 import warnings
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from ._version import __version__
 from .atomic import atomic_directory, atomic_write_text
-from .errors import NestDesignError
 
-__all__ = ["StageRecord", "RunResult", "FitRecord", "default_cache_dir", "fit_spec_plants", "run_pipeline",
-           "STAGES"]
+__all__ = [
+    "STAGES",
+    "FitRecord",
+    "RunResult",
+    "StageRecord",
+    "default_cache_dir",
+    "fit_spec_plants",
+    "run_pipeline",
+]
 
 STAGES = ("fit", "tune", "export", "analyze", "report")
 
@@ -94,8 +101,10 @@ def default_cache_dir() -> Path:
 
 
 def _fit_key(sha: str, seed: int) -> str:
-    doc = json.dumps({"sha256": sha, "settings": FIT_SETTINGS, "seed": seed, "version": __version__},
-                     sort_keys=True)
+    doc = json.dumps(
+        {"sha256": sha, "settings": FIT_SETTINGS, "seed": seed, "version": __version__},
+        sort_keys=True,
+    )
     return hashlib.sha256(doc.encode()).hexdigest()[:20]
 
 
@@ -117,7 +126,9 @@ def _fit_one(meas_path: Path, cache_dir: Path, seed: int) -> tuple[Path, Any, st
     target = cache_dir / f"{meas_path.stem}-{_fit_key(sha, seed)}.yaml"
     if target.exists():
         return target, load_plant(target), "cached"
-    model = fit_plant(read_response(meas_path), seed=seed, **{k: v for k, v in FIT_SETTINGS.items()})
+    model = fit_plant(
+        read_response(meas_path), seed=seed, **{k: v for k, v in FIT_SETTINGS.items()}
+    )
     model.save(target)
     return target, model, "fitted"
 
@@ -158,7 +169,11 @@ def fit_spec_plants(spec, *, cache_dir: str | Path | None = None, seed: int = 0)
                     if model_path.exists():
                         m = load_plant(model_path)
                         if _provenance_sha(m) in (None, sha256_of(meas)):
-                            records.append(FitRecord(f"{a}.{lname}", i, str(meas), str(model_path), "up to date", m))
+                            records.append(
+                                FitRecord(
+                                    f"{a}.{lname}", i, str(meas), str(model_path), "up to date", m
+                                )
+                            )
                             continue
                 elif b.type == "measurement":
                     meas = spec.resolve_path(b.path)
@@ -166,7 +181,9 @@ def fit_spec_plants(spec, *, cache_dir: str | Path | None = None, seed: int = 0)
                     continue
                 target, model, status = _fit_one(meas, cache, seed)
                 records.append(FitRecord(f"{a}.{lname}", i, str(meas), str(target), status, model))
-                blocks[i] = b.model_copy(update={"type": "model", "path": str(target), "measurement": str(meas)})
+                blocks[i] = b.model_copy(
+                    update={"type": "model", "path": str(target), "measurement": str(meas)}
+                )
                 changed = True
             if blocks != list(loop.plant):
                 loop_updates[lname] = loop.model_copy(update={"plant": tuple(blocks)})
@@ -206,22 +223,37 @@ def _fixed_design(spec, analysis) -> dict[str, Any]:
         dc = system.discrete_compensator(lname)
         z = system.compensator(lname)
         comps[lname] = {
-            "fs_hz": loop.fs_hz, "ugf_hz": la.margins.ugf_hz, "computation_delay_samples": loop.computation_delay_samples,
-            "method": dc.method, "prewarp_hz": dc.prewarp_hz,
-            "zpk": {"zeros_rad_s": [[float(r.real), float(r.imag)] for r in z.zeros],
-                    "poles_rad_s": [[float(r.real), float(r.imag)] for r in z.poles], "k": float(z.k)},
+            "fs_hz": loop.fs_hz,
+            "ugf_hz": la.margins.ugf_hz,
+            "computation_delay_samples": loop.computation_delay_samples,
+            "method": dc.method,
+            "prewarp_hz": dc.prewarp_hz,
+            "zpk": {
+                "zeros_rad_s": [[float(r.real), float(r.imag)] for r in z.zeros],
+                "poles_rad_s": [[float(r.real), float(r.imag)] for r in z.poles],
+                "k": float(z.k),
+            },
         }
-    return {"schema": "nestdesign-design", "schema_version": 1, "status": "fixed", "compensators": comps,
-            "loops": {k: v.to_dict() for k, v in analysis.loops.items()},
-            "provenance": {"spec_path": _portable(spec.source_path), "spec_sha256": spec.resolved_sha256,
-                           "nestdesign_version": __version__, "seed": spec.tuning.seed}}
+    return {
+        "schema": "nestdesign-design",
+        "schema_version": 1,
+        "status": "fixed",
+        "compensators": comps,
+        "loops": {k: v.to_dict() for k, v in analysis.loops.items()},
+        "provenance": {
+            "spec_path": _portable(spec.source_path),
+            "spec_sha256": spec.resolved_sha256,
+            "nestdesign_version": __version__,
+            "seed": spec.tuning.seed,
+        },
+    }
 
 
 class _Timer:
     def __init__(self, stages: list[StageRecord], progress: Progress | None, name: str) -> None:
         self.stages, self.progress, self.name = stages, progress, name
 
-    def __enter__(self) -> "_Timer":
+    def __enter__(self) -> _Timer:
         self.t0 = time.perf_counter()
         if self.progress:
             self.progress(self.name, "running", 0.0)
@@ -233,15 +265,24 @@ class _Timer:
         if self.progress:
             self.progress(self.name, f"{status}: {detail}", 1.0)
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         return None
 
 
-def run_pipeline(spec_path: str | Path, out_dir: str | Path | None = None, *,
-                 overrides: Sequence[str] = (), tune: bool = True, raw: bool = True,
-                 cache_dir: str | Path | None = None, starts: int | None = None, seed: int | None = None,
-                 backend: str | None = None, formats: Sequence[str] = ("json",),
-                 progress: Progress | None = None) -> RunResult:
+def run_pipeline(
+    spec_path: str | Path,
+    out_dir: str | Path | None = None,
+    *,
+    overrides: Sequence[str] = (),
+    tune: bool = True,
+    raw: bool = True,
+    cache_dir: str | Path | None = None,
+    starts: int | None = None,
+    seed: int | None = None,
+    backend: str | None = None,
+    formats: Sequence[str] = ("json",),
+    progress: Progress | None = None,
+) -> RunResult:
     """Run fit -> tune -> export -> analyse -> report for one spec.
 
     Parameters
@@ -286,10 +327,19 @@ def run_pipeline(spec_path: str | Path, out_dir: str | Path | None = None, *,
             if not fits:
                 t.done("skipped", "the spec names no raw plant data")
             else:
-                counts = {s: sum(1 for r in fits if r.status == s) for s in ("fitted", "cached", "up to date")}
-                where = f" (cache {cache_dir or default_cache_dir()})" if counts["fitted"] + counts["cached"] else ""
-                t.done("done" if counts["fitted"] else "cached",
-                       ", ".join(f"{n} {s}" for s, n in counts.items() if n) + where)
+                counts = {
+                    s: sum(1 for r in fits if r.status == s)
+                    for s in ("fitted", "cached", "up to date")
+                }
+                where = (
+                    f" (cache {cache_dir or default_cache_dir()})"
+                    if counts["fitted"] + counts["cached"]
+                    else ""
+                )
+                t.done(
+                    "done" if counts["fitted"] else "cached",
+                    ", ".join(f"{n} {s}" for s, n in counts.items() if n) + where,
+                )
         design = coefficients = None
         design_dir = tmp / "design"
         files: dict[str, str] = {"spec": str(Path(spec_path))}
@@ -304,24 +354,41 @@ def run_pipeline(spec_path: str | Path, out_dir: str | Path | None = None, *,
                 from .tune import tune as tune_fn
                 from .tune.output import write_outputs
 
-                def tprog(msg: str, advance: int, total: int, _acc=[0]) -> None:
-                    _acc[0] += advance
-                    if progress:
-                        progress("tune", msg, _acc[0] / total if total else None)
+                done_solves = [0]
 
-                result = tune_fn(spec, starts=starts, seed=seed, backend=backend, raw=raw, progress=tprog)
+                def tprog(msg: str, advance: int, total: int) -> None:
+                    done_solves[0] += advance
+                    if progress:
+                        progress("tune", msg, done_solves[0] / total if total else None)
+
+                result = tune_fn(
+                    spec, starts=starts, seed=seed, backend=backend, raw=raw, progress=tprog
+                )
                 written = write_outputs(spec, result, design_dir, formats=tuple(formats))
                 design = json.loads(written["design.json"].read_text())
                 tuned_spec = load_spec(written["tuned.yaml"])
-                files.update({"tuned spec": str(written["tuned.yaml"]), "design": str(written["design.json"])})
+                files.update(
+                    {
+                        "tuned spec": str(written["tuned.yaml"]),
+                        "design": str(written["design.json"]),
+                    }
+                )
                 tuning_status = result.status
-                t.done("done", f"status {result.status}, {len(result.history)} local solves, {result.wall_s:.1f} s")
+                t.done(
+                    "done",
+                    f"status {result.status}, {len(result.history)} local solves, {result.wall_s:.1f} s",
+                )
         with _Timer(stages, progress, "analyze") as t:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 analysis = analyze(tuned_spec, raw=raw)
-            analysis.warnings.extend(str(w.message) for w in caught if str(w.message) not in analysis.warnings)
-            t.done("done", f"{len(analysis.loops)} loops, all goals {'met' if analysis.all_goals_met else 'NOT met'}")
+            analysis.warnings.extend(
+                str(w.message) for w in caught if str(w.message) not in analysis.warnings
+            )
+            t.done(
+                "done",
+                f"{len(analysis.loops)} loops, all goals {'met' if analysis.all_goals_met else 'NOT met'}",
+            )
         with _Timer(stages, progress, "export") as t:
             cpath = design_dir / "coefficients.json"
             if cpath.exists():
@@ -331,7 +398,9 @@ def run_pipeline(spec_path: str | Path, out_dir: str | Path | None = None, *,
             else:
                 from .export import write_coefficients
 
-                write_coefficients(_fixed_design(tuned_spec, analysis), design_dir, formats=tuple(formats))
+                write_coefficients(
+                    _fixed_design(tuned_spec, analysis), design_dir, formats=tuple(formats)
+                )
                 t.done("done", "coefficients.json of the spec's fixed compensators")
             if cpath.exists():
                 coefficients = json.loads(cpath.read_text())
@@ -344,17 +413,37 @@ def run_pipeline(spec_path: str | Path, out_dir: str | Path | None = None, *,
         with _Timer(stages, progress, "report") as t:
             for r in fits:
                 if r.status != "up to date":
-                    atomic_write_text(tmp / "plants" / Path(r.model_path).name, Path(r.model_path).read_text())
-            done = {r.name: {"status": r.status, "detail": r.detail, "seconds": round(r.seconds, 3)} for r in stages}
+                    atomic_write_text(
+                        tmp / "plants" / Path(r.model_path).name, Path(r.model_path).read_text()
+                    )
+            done = {
+                r.name: {"status": r.status, "detail": r.detail, "seconds": round(r.seconds, 3)}
+                for r in stages
+            }
             done["report"] = {"status": "done", "detail": "index.html, summary.json, figures/"}
-            inputs = assemble_inputs(tuned_spec, analysis=analysis, design=design, coefficients=coefficients,
-                                     files=files, notes=notes, raw=raw, path_base=tmp, stages=done,
-                                     plants={_spec_path_of(tuned_spec, r): r.model for r in fits if r.model is not None})
+            inputs = assemble_inputs(
+                tuned_spec,
+                analysis=analysis,
+                design=design,
+                coefficients=coefficients,
+                files=files,
+                notes=notes,
+                raw=raw,
+                path_base=tmp,
+                stages=done,
+                plants={_spec_path_of(tuned_spec, r): r.model for r in fits if r.model is not None},
+            )
             write_report_files(inputs, tmp)
             t.done("done", "index.html, summary.json, figures/")
-    return RunResult(out_dir=out, index_html=out / "index.html", summary_json=out / "summary.json",
-                     stages=stages, fits=fits, tuning_status=tuning_status,
-                     all_goals_met=analysis.all_goals_met)
+    return RunResult(
+        out_dir=out,
+        index_html=out / "index.html",
+        summary_json=out / "summary.json",
+        stages=stages,
+        fits=fits,
+        tuning_status=tuning_status,
+        all_goals_met=analysis.all_goals_met,
+    )
 
 
 def _spec_path_of(spec, rec: FitRecord) -> str:

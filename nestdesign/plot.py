@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,15 +28,15 @@ from .units import mag_to_db, rad_to_deg, unwrap_rad
 
 __all__ = [
     "format_hz",
+    "loop_figures",
     "plot_bode",
     "plot_nyquist",
-    "plot_sensitivity",
     "plot_pointing_budget",
     "plot_pointing_comparison",
+    "plot_sensitivity",
     "plot_tuning_history",
-    "loop_figures",
-    "save_figure",
     "png_bytes",
+    "save_figure",
     "write_analysis_figures",
 ]
 
@@ -77,8 +78,12 @@ def _subplots(nrows: int = 1, ncols: int = 1, **kw: Any):
     return plt.subplots(nrows, ncols, **kw)
 
 
-def _phase_deg(h: NDArray, anchor_f: float | None = None, anchor_deg: float | None = None,
-               f: NDArray | None = None) -> NDArray:
+def _phase_deg(
+    h: NDArray,
+    anchor_f: float | None = None,
+    anchor_deg: float | None = None,
+    f: NDArray | None = None,
+) -> NDArray:
     """Unwrapped phase in degrees, shifted by a multiple of 360 so that it equals ``anchor_deg``
     (mod 360) at ``anchor_f`` (or starts within (-360, 0] without an anchor)."""
     ph = rad_to_deg(unwrap_rad(np.angle(h)))
@@ -156,62 +161,138 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
     m = loop.margins
     f = np.asarray(loop.f_hz)
     L = np.asarray(loop.L)
-    pm_anchor = None if m.phase_margin_deg is None or m.ugf_hz is None else m.phase_margin_deg - 180.0
+    pm_anchor = (
+        None if m.phase_margin_deg is None or m.ugf_hz is None else m.phase_margin_deg - 180.0
+    )
     ph = _phase_deg(L, m.ugf_hz, pm_anchor, f)
-    main_label = {"sampled": "L sampled-data (discrete C, hold, delay)", "continuous": "L continuous",
-                  "raw": "L on raw data"}.get(loop.view, f"L {loop.view}")
-    style = {"marker": ".", "ms": 4} if loop.view == "raw" else {}  # measured points are shown as such
+    main_label = {
+        "sampled": "L sampled-data (discrete C, hold, delay)",
+        "continuous": "L continuous",
+        "raw": "L on raw data",
+    }.get(loop.view, f"L {loop.view}")
+    style = (
+        {"marker": ".", "ms": 4} if loop.view == "raw" else {}
+    )  # measured points are shown as such
     ax_m.semilogx(f, mag_to_db(L), color=COLORS["model"], lw=1.2, label=main_label, **style)
     ax_p.semilogx(f, ph, color=COLORS["model"], lw=1.2, label=main_label, **style)
     if loop.L_continuous is not None:
         Lc = np.asarray(loop.L_continuous)
         phc = _align_phase(_phase_deg(Lc), f, ph, f)
-        ax_m.semilogx(f, mag_to_db(Lc), "--", color=COLORS["continuous"], lw=1.1, label="L continuous (tuned)")
-        ax_p.semilogx(f, phc, "--", color=COLORS["continuous"], lw=1.1, label="L continuous (tuned)")
+        ax_m.semilogx(
+            f, mag_to_db(Lc), "--", color=COLORS["continuous"], lw=1.1, label="L continuous (tuned)"
+        )
+        ax_p.semilogx(
+            f, phc, "--", color=COLORS["continuous"], lw=1.1, label="L continuous (tuned)"
+        )
     if loop.raw_f_hz is not None and loop.view != "raw":
         fr = np.asarray(loop.raw_f_hz)
         Lr = np.asarray(loop.raw_L)
         phr = _align_phase(_phase_deg(Lr), fr, ph, f)
         for ax, y in ((ax_m, mag_to_db(Lr)), (ax_p, phr)):
-            ax.semilogx(fr, y, ".", ms=3.5, color=COLORS["raw"], alpha=0.45, zorder=1,
-                        label="L on raw measured data")
+            ax.semilogx(
+                fr,
+                y,
+                ".",
+                ms=3.5,
+                color=COLORS["raw"],
+                alpha=0.45,
+                zorder=1,
+                label="L on raw measured data",
+            )
     ax_m.axhline(0.0, color="k", lw=0.7)
     ax_p.axhline(-180.0, color="k", lw=0.7)
     if loop.fs_hz is not None and loop.view == "sampled":
         for ax in (ax_m, ax_p):
             ax.axvline(loop.fs_hz / 2.0, color="0.4", ls=":", lw=1.0)
-        ax_p.text(loop.fs_hz / 2.0, 0.97, "Nyquist ", transform=ax_p.get_xaxis_transform(), va="top",
-                  ha="right", rotation=90, fontsize=8, color="0.3")
+        ax_p.text(
+            loop.fs_hz / 2.0,
+            0.97,
+            "Nyquist ",
+            transform=ax_p.get_xaxis_transform(),
+            va="top",
+            ha="right",
+            rotation=90,
+            fontsize=8,
+            color="0.3",
+        )
     # other crossovers: small ticks
     for fc in m.crossovers_hz:
         if m.ugf_hz is None or abs(fc / m.ugf_hz - 1) > 1e-9:
             ax_m.plot([fc], [0.0], "o", mfc="none", color=COLORS["model"], ms=5)
     if m.ugf_hz is not None:
         for ax in (ax_m, ax_p):
-            ax.axvline(m.ugf_hz, color="0.25", lw=0.8, ls="--", gid="ugf" if ax is ax_m else "ugf-phase")
-        ax_m.annotate(f"UGF {format_hz(m.ugf_hz)}", xy=(m.ugf_hz, 0.0), xytext=(-6, -8), textcoords="offset points",
-                      fontsize=9, ha="right", va="top", gid="ugf-label", bbox=_LABEL_BOX)
+            ax.axvline(
+                m.ugf_hz, color="0.25", lw=0.8, ls="--", gid="ugf" if ax is ax_m else "ugf-phase"
+            )
+        ax_m.annotate(
+            f"UGF {format_hz(m.ugf_hz)}",
+            xy=(m.ugf_hz, 0.0),
+            xytext=(-6, -8),
+            textcoords="offset points",
+            fontsize=9,
+            ha="right",
+            va="top",
+            gid="ugf-label",
+            bbox=_LABEL_BOX,
+        )
     if m.phase_margin_deg is not None and m.ugf_hz is not None:
-        ax_p.annotate("", xy=(m.ugf_hz, m.phase_margin_deg - 180.0), xytext=(m.ugf_hz, -180.0),
-                      arrowprops={"arrowstyle": "<->", "color": COLORS["goal"], "lw": 1.5}, gid="pm-arrow")
-        ax_p.annotate(f"PM {m.phase_margin_deg:.1f}°", xy=(m.ugf_hz, m.phase_margin_deg / 2.0 - 180.0),
-                      xytext=(-6, 0), textcoords="offset points", fontsize=9, color=COLORS["goal"], va="center",
-                      ha="right", bbox=_LABEL_BOX)
+        ax_p.annotate(
+            "",
+            xy=(m.ugf_hz, m.phase_margin_deg - 180.0),
+            xytext=(m.ugf_hz, -180.0),
+            arrowprops={"arrowstyle": "<->", "color": COLORS["goal"], "lw": 1.5},
+            gid="pm-arrow",
+        )
+        ax_p.annotate(
+            f"PM {m.phase_margin_deg:.1f}°",
+            xy=(m.ugf_hz, m.phase_margin_deg / 2.0 - 180.0),
+            xytext=(-6, 0),
+            textcoords="offset points",
+            fontsize=9,
+            color=COLORS["goal"],
+            va="center",
+            ha="right",
+            bbox=_LABEL_BOX,
+        )
     gm, f_pc = _designated_gm(m)
     if gm is not None:
-        ax_m.annotate("", xy=(f_pc, -gm), xytext=(f_pc, 0.0),
-                      arrowprops={"arrowstyle": "<->", "color": COLORS["T"], "lw": 1.5}, gid="gm-arrow")
-        ax_m.annotate(f"GM {gm:.1f} dB @ {format_hz(f_pc)}", xy=(f_pc, max(0.0, -gm)), xytext=(4, 6),
-                      textcoords="offset points", fontsize=9, color=COLORS["T"], va="bottom", bbox=_LABEL_BOX)
+        ax_m.annotate(
+            "",
+            xy=(f_pc, -gm),
+            xytext=(f_pc, 0.0),
+            arrowprops={"arrowstyle": "<->", "color": COLORS["T"], "lw": 1.5},
+            gid="gm-arrow",
+        )
+        ax_m.annotate(
+            f"GM {gm:.1f} dB @ {format_hz(f_pc)}",
+            xy=(f_pc, max(0.0, -gm)),
+            xytext=(4, 6),
+            textcoords="offset points",
+            fontsize=9,
+            color=COLORS["T"],
+            va="bottom",
+            bbox=_LABEL_BOX,
+        )
         ax_p.plot([f_pc], [-180.0], "x", color=COLORS["T"], ms=7)
-    box = [f"UGF  {format_hz(m.ugf_hz)}",
-           f"PM   {'-' if m.phase_margin_deg is None else f'{m.phase_margin_deg:.2f}°'}",
-           f"GM   {'inf' if gm is None else f'{gm:.2f} dB'}",
-           f"mod. margin {m.modulus_margin:.3g}",
-           f"stable {'yes' if m.stable else ('NO' if m.stable is False else '?')}"]
-    ax_m.text(0.015, 0.03, "\n".join(box), transform=ax_m.transAxes, fontsize=8.5, family="monospace",
-              va="bottom", ha="left", gid="margins-box",
-              bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9})
+    box = [
+        f"UGF  {format_hz(m.ugf_hz)}",
+        f"PM   {'-' if m.phase_margin_deg is None else f'{m.phase_margin_deg:.2f}°'}",
+        f"GM   {'inf' if gm is None else f'{gm:.2f} dB'}",
+        f"mod. margin {m.modulus_margin:.3g}",
+        f"stable {'yes' if m.stable else ('NO' if m.stable is False else '?')}",
+    ]
+    ax_m.text(
+        0.015,
+        0.03,
+        "\n".join(box),
+        transform=ax_m.transAxes,
+        fontsize=8.5,
+        family="monospace",
+        va="bottom",
+        ha="left",
+        gid="margins-box",
+        bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9},
+    )
     _bode_limits(ax_m, ax_p, mag_to_db(L), ph, m.phase_margin_deg)
     ax_m.set_ylabel("|L| [dB]")
     ax_p.set_ylabel("phase of L [deg]")
@@ -254,28 +335,62 @@ def plot_nyquist(loop, *, ax=None, title: str | None = None, radius: float = 2.5
     ax.plot(L.real, -L.imag, color=COLORS["model"], lw=0.8, ls=":", label="L, negative frequencies")
     if loop.raw_L is not None and loop.view != "raw":
         Lr = np.asarray(loop.raw_L)
-        ax.plot(Lr.real, Lr.imag, ".", ms=3, color=COLORS["raw"], alpha=0.45, zorder=1, label="raw measured data")
+        ax.plot(
+            Lr.real,
+            Lr.imag,
+            ".",
+            ms=3,
+            color=COLORS["raw"],
+            alpha=0.45,
+            zorder=1,
+            label="raw measured data",
+        )
     # direction arrow at the modulus-margin frequency (where the eye looks)
     t = np.linspace(0, 2 * np.pi, 361)
     ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.7, ls="--", label="unit circle")
     mm = m.modulus_margin
-    ax.plot(-1 + mm * np.cos(t), mm * np.sin(t), color=COLORS["T"], lw=1.2, gid="modulus-circle",
-            label=f"modulus margin {mm:.3g}")
+    ax.plot(
+        -1 + mm * np.cos(t),
+        mm * np.sin(t),
+        color=COLORS["T"],
+        lw=1.2,
+        gid="modulus-circle",
+        label=f"modulus margin {mm:.3g}",
+    )
     ax.plot([-1], [0], "+", color="k", ms=12, mew=1.6, gid="critical-point")
-    if m.modulus_margin_hz is not None and math.isfinite(m.modulus_margin_hz) and f[0] <= m.modulus_margin_hz <= f[-1]:
+    if (
+        m.modulus_margin_hz is not None
+        and math.isfinite(m.modulus_margin_hz)
+        and f[0] <= m.modulus_margin_hz <= f[-1]
+    ):
         lf = np.log(f)
         x = np.log(m.modulus_margin_hz)
         p = complex(np.interp(x, lf, L.real), np.interp(x, lf, L.imag))
         ax.plot([-1, p.real], [0, p.imag], color=COLORS["T"], lw=0.9)
         ax.plot([p.real], [p.imag], "o", color=COLORS["T"], ms=4)
-        ax.annotate(f"closest to -1\n@ {format_hz(m.modulus_margin_hz)}", xy=(p.real, p.imag), xytext=(8, -14),
-                    textcoords="offset points", fontsize=8.5, color=COLORS["T"])
+        ax.annotate(
+            f"closest to -1\n@ {format_hz(m.modulus_margin_hz)}",
+            xy=(p.real, p.imag),
+            xytext=(8, -14),
+            textcoords="offset points",
+            fontsize=8.5,
+            color=COLORS["T"],
+        )
     # an arrow showing increasing frequency, at the UGF
     if m.ugf_hz is not None and f[0] < m.ugf_hz < f[-1]:
         k = int(np.searchsorted(f, m.ugf_hz))
         k = min(max(k, 1), len(f) - 1)
-        ax.annotate("", xy=(L[k].real, L[k].imag), xytext=(L[k - 1].real, L[k - 1].imag),
-                    arrowprops={"arrowstyle": "-|>", "color": COLORS["model"], "lw": 1.2, "mutation_scale": 14})
+        ax.annotate(
+            "",
+            xy=(L[k].real, L[k].imag),
+            xytext=(L[k - 1].real, L[k - 1].imag),
+            arrowprops={
+                "arrowstyle": "-|>",
+                "color": COLORS["model"],
+                "lw": 1.2,
+                "mutation_scale": 14,
+            },
+        )
     ax.set_xlim(-1 - radius, -1 + radius)
     ax.set_ylim(-radius, radius)
     ax.set_aspect("equal")
@@ -330,12 +445,27 @@ def plot_sensitivity(loop, *, goals=None, ax=None, title: str | None = None):
     ax.semilogx(f, mag_to_db(T), color=COLORS["T"], lw=1.2, label="|T| = |L/(1+L)|")
     if loop.raw_L is not None and loop.view != "raw":
         Lr = np.asarray(loop.raw_L)
-        ax.semilogx(loop.raw_f_hz, mag_to_db(1.0 / (1.0 + Lr)), ".", ms=3, color=COLORS["raw"], alpha=0.45,
-                    zorder=1, label="|S| on raw data")
+        ax.semilogx(
+            loop.raw_f_hz,
+            mag_to_db(1.0 / (1.0 + Lr)),
+            ".",
+            ms=3,
+            color=COLORS["raw"],
+            alpha=0.45,
+            zorder=1,
+            label="|S| on raw data",
+        )
     ax.plot([m.s_peak_hz], [m.s_peak_db], "v", color=COLORS["S"], ms=6)
-    ax.annotate(f"max|S| {m.s_peak_db:.2f} dB @ {format_hz(m.s_peak_hz)}", xy=(m.s_peak_hz, m.s_peak_db),
-                xytext=(6, 6), textcoords="offset points", fontsize=8.5, color=COLORS["S"], bbox=_LABEL_BOX,
-                zorder=5)
+    ax.annotate(
+        f"max|S| {m.s_peak_db:.2f} dB @ {format_hz(m.s_peak_hz)}",
+        xy=(m.s_peak_hz, m.s_peak_db),
+        xytext=(6, 6),
+        textcoords="offset points",
+        fontsize=8.5,
+        color=COLORS["S"],
+        bbox=_LABEL_BOX,
+        zorder=5,
+    )
     limits: list[tuple[str, float, bool]] = []
     g_mm = _goal_limit(loop, "modulus_margin_min")
     if g_mm is not None:
@@ -344,20 +474,41 @@ def plot_sensitivity(loop, *, goals=None, ax=None, title: str | None = None):
     if g_sp is not None:
         limits.append((f"max|S| ≤ {g_sp.limit:g} dB", float(g_sp.limit), g_sp.met))
     for label, level, met in limits:
-        ax.axhline(level, color=COLORS["goal"] if met else COLORS["violated"], ls="--", lw=1.0, label=label)
+        ax.axhline(
+            level, color=COLORS["goal"] if met else COLORS["violated"], ls="--", lw=1.0, label=label
+        )
     if goals is not None:
         for i, b in enumerate(goals.s_bounds):
             chk = _goal_limit(loop, f"s_bounds[{i}]")
             met = True if chk is None else chk.met
             color = COLORS["goal"] if met else COLORS["violated"]
             fn = b.function
-            lab = f"|{fn}| ≤ {b.max_db:g} dB" + ("" if chk is None else f" ({'met' if met else 'VIOLATED'})")
+            lab = f"|{fn}| ≤ {b.max_db:g} dB" + (
+                "" if chk is None else f" ({'met' if met else 'VIOLATED'})"
+            )
             if b.f_hz is not None:
-                ax.plot([b.f_hz], [b.max_db], marker="v", ls="none", color=color, ms=9, mec="k", mew=0.5,
-                        gid=f"s-bound-{i}", label=lab + f" at {format_hz(b.f_hz)}")
+                ax.plot(
+                    [b.f_hz],
+                    [b.max_db],
+                    marker="v",
+                    ls="none",
+                    color=color,
+                    ms=9,
+                    mec="k",
+                    mew=0.5,
+                    gid=f"s-bound-{i}",
+                    label=lab + f" at {format_hz(b.f_hz)}",
+                )
             else:
-                ax.plot(list(b.band_hz), [b.max_db, b.max_db], color=color, lw=3.0, gid=f"s-bound-{i}",
-                        solid_capstyle="butt", label=lab + f" on {format_hz(b.band_hz[0])}-{format_hz(b.band_hz[1])}")
+                ax.plot(
+                    list(b.band_hz),
+                    [b.max_db, b.max_db],
+                    color=color,
+                    lw=3.0,
+                    gid=f"s-bound-{i}",
+                    solid_capstyle="butt",
+                    label=lab + f" on {format_hz(b.band_hz[0])}-{format_hz(b.band_hz[1])}",
+                )
     if m.ugf_hz is not None:
         ax.axvline(m.ugf_hz, color="0.25", lw=0.8, ls="--", gid="ugf")
     db = mag_to_db(S)
@@ -407,28 +558,61 @@ def plot_pointing_budget(budget, *, ax=None, title: str | None = None):
     else:
         fig = ax.figure
     f = np.asarray(budget.f_hz)
-    rms = "" if budget.rms_rad is None else (
-        f", rms {budget.rms_rad:.3g} rad on {format_hz(budget.rms_band_hz[0])}-{format_hz(budget.rms_band_hz[1])}")
+    rms = (
+        ""
+        if budget.rms_rad is None
+        else (
+            f", rms {budget.rms_rad:.3g} rad on {format_hz(budget.rms_band_hz[0])}-{format_hz(budget.rms_band_hz[1])}"
+        )
+    )
     # the total underneath, half transparent, so a dominant contribution stays visible on top of it
-    ax.loglog(f, budget.total, color=COLORS["total"], lw=3.0, alpha=0.45, zorder=2, gid="total",
-              label="total" + rms)
+    ax.loglog(
+        f,
+        budget.total,
+        color=COLORS["total"],
+        lw=3.0,
+        alpha=0.45,
+        zorder=2,
+        gid="total",
+        label="total" + rms,
+    )
     for name, asd in budget.contributions.items():
         if np.any(np.asarray(asd) > 0):
             ax.loglog(f, asd, lw=1.2, zorder=3, label=name)
         else:
             ax.plot([], [], lw=1.2, label=f"{name} (zero: its path is open)")
     sel = (f >= budget.band_hz[0]) & (f <= budget.band_hz[1])
-    ax.loglog(f[sel], np.asarray(budget.mask)[sel], color=COLORS["mask"], ls="--", lw=1.6, gid="mask",
-              label="mask level × NSF(f)")
+    ax.loglog(
+        f[sel],
+        np.asarray(budget.mask)[sel],
+        color=COLORS["mask"],
+        ls="--",
+        lw=1.6,
+        gid="mask",
+        label="mask level × NSF(f)",
+    )
     ax.axvspan(f[0], budget.band_hz[0], color="0.9", zorder=0)
     if budget.band_hz[1] < f[-1]:
         ax.axvspan(budget.band_hz[1], f[-1], color="0.9", zorder=0)
     wf = budget.worst_margin_hz
     wt = float(np.exp(np.interp(np.log(wf), np.log(f), np.log(np.maximum(budget.total, 1e-300)))))
     ok = budget.worst_margin_db >= 0
-    ax.plot([wf], [wt], "o", color=COLORS["goal"] if ok else COLORS["violated"], ms=6, gid="worst-margin")
-    ax.annotate(f"worst margin {budget.worst_margin_db:+.1f} dB\n@ {format_hz(wf)}", xy=(wf, wt), xytext=(8, -22),
-                textcoords="offset points", fontsize=8.5, color=COLORS["goal"] if ok else COLORS["violated"])
+    ax.plot(
+        [wf],
+        [wt],
+        "o",
+        color=COLORS["goal"] if ok else COLORS["violated"],
+        ms=6,
+        gid="worst-margin",
+    )
+    ax.annotate(
+        f"worst margin {budget.worst_margin_db:+.1f} dB\n@ {format_hz(wf)}",
+        xy=(wf, wt),
+        xytext=(8, -22),
+        textcoords="offset points",
+        fontsize=8.5,
+        color=COLORS["goal"] if ok else COLORS["violated"],
+    )
     ax.set_xlim(f[0], f[-1])
     ax.set_ylim(*_budget_ylim(budget))
     ax.set_xlabel("frequency [Hz]")
@@ -463,7 +647,9 @@ def plot_pointing_comparison(nested, fsm_only=None, *, axes: Sequence | None = N
     fig = axes[0].figure
     plot_pointing_budget(nested, ax=axes[0], title=f"axis {nested.axis}: nested design")
     if fsm_only is not None:
-        plot_pointing_budget(fsm_only, ax=axes[1], title=f"axis {fsm_only.axis}: FSM only (AOCS open)")
+        plot_pointing_budget(
+            fsm_only, ax=axes[1], title=f"axis {fsm_only.axis}: FSM only (AOCS open)"
+        )
         axes[1].set_ylabel("")
         lims = [_budget_ylim(b) for b in (nested, fsm_only)]
         axes[0].set_ylim(min(x[0] for x in lims), max(x[1] for x in lims))
@@ -486,12 +672,23 @@ def _history_records(history: Any) -> list[dict[str, Any]]:
             met = d["status"] == "met"
         label = " ".join(str(d[k]) for k in ("group", "stage") if d.get(k) not in (None, ""))
         x = d.get("start", i) if not label else i
-        out.append({"x": x, "start": d.get("start", i), "objective": d.get("objective"), "trace": trace,
-                    "met": met, "label": label, "group": str(d.get("group") or "")})
+        out.append(
+            {
+                "x": x,
+                "start": d.get("start", i),
+                "objective": d.get("objective"),
+                "trace": trace,
+                "met": met,
+                "label": label,
+                "group": str(d.get("group") or ""),
+            }
+        )
     return out
 
 
-def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, title: str | None = None):
+def plot_tuning_history(
+    history: Iterable, *, axes: Sequence | None = None, title: str | None = None
+):
     """Tuning history: final objective per start (met / not met) and, when recorded, objective vs iteration.
 
     Parameters
@@ -518,25 +715,42 @@ def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, titl
     fig = axes[0].figure
     ax = axes[0]
     pts = [r for r in recs if r["objective"] is not None]
-    xs = [r["x"] for r in pts]
     ys = [float(r["objective"]) for r in pts]
     groups = list(dict.fromkeys(r["group"] for r in pts))
     markers = "osD^v<>"
     best_x, best_y = [], []
     for gi, g in enumerate(groups):
         sel = [r for r in pts if r["group"] == g]
-        cols = [COLORS["goal"] if r["met"] else (COLORS["violated"] if r["met"] is False else COLORS["model"])
-                for r in sel]
-        ax.scatter([r["x"] for r in sel], [float(r["objective"]) for r in sel], c=cols, s=30, zorder=3,
-                   marker=markers[gi % len(markers)], label=f"group {g}" if g else None)
+        cols = [
+            COLORS["goal"]
+            if r["met"]
+            else (COLORS["violated"] if r["met"] is False else COLORS["model"])
+            for r in sel
+        ]
+        ax.scatter(
+            [r["x"] for r in sel],
+            [float(r["objective"]) for r in sel],
+            c=cols,
+            s=30,
+            zorder=3,
+            marker=markers[gi % len(markers)],
+            label=f"group {g}" if g else None,
+        )
         # the design kept: the best verified solve of the group (else the best solve)
         pool = [r for r in sel if r["met"]] or sel
         b = min(pool, key=lambda r: float(r["objective"]))
         best_x.append(b["x"])
         best_y.append(float(b["objective"]))
     if pts:
-        ax.scatter(best_x, best_y, s=150, facecolors="none", edgecolors="k", zorder=4,
-                   label="best verified" if any(r["met"] for r in pts) else "best")
+        ax.scatter(
+            best_x,
+            best_y,
+            s=150,
+            facecolors="none",
+            edgecolors="k",
+            zorder=4,
+            label="best verified" if any(r["met"] for r in pts) else "best",
+        )
         ax.legend(fontsize=8)
     from matplotlib.ticker import MaxNLocator
 
@@ -549,11 +763,16 @@ def plot_tuning_history(history: Iterable, *, axes: Sequence | None = None, titl
     ax.set_xlabel("local solve (in run order)" if grouped else "start")
     ax.set_ylabel("objective (as minimised by the solver)")
     ax.grid(True, alpha=0.3)
-    ax.set_title(title or "tuning: objective per local solve\n(green: verified met, red: not met, blue: not checked)",
-                 fontsize=10)
+    ax.set_title(
+        title
+        or "tuning: objective per local solve\n(green: verified met, red: not met, blue: not checked)",
+        fontsize=10,
+    )
     if traces and len(axes) > 1:
         for r in traces:
-            axes[1].plot(np.arange(len(r["trace"])), r["trace"], lw=1.0, label=f"start {r['start']}")
+            axes[1].plot(
+                np.arange(len(r["trace"])), r["trace"], lw=1.0, label=f"start {r['start']}"
+            )
         axes[1].set_xlabel("iteration")
         axes[1].set_ylabel("objective")
         axes[1].grid(True, alpha=0.3)
@@ -590,8 +809,11 @@ def png_bytes(fig, *, dpi: int = DPI, close: bool = True, colors: int | None = P
     from PIL import Image
 
     buf.seek(0)
-    img = Image.open(buf).convert("RGB").quantize(colors=colors, method=Image.Quantize.MEDIANCUT,
-                                                  dither=Image.Dither.NONE)
+    img = (
+        Image.open(buf)
+        .convert("RGB")
+        .quantize(colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    )
     out = io.BytesIO()
     img.save(out, format="PNG", optimize=True)
     return out.getvalue()
@@ -602,9 +824,15 @@ def save_figure(fig, path: str | Path, *, dpi: int = DPI, close: bool = True) ->
     return atomic_write_bytes(path, png_bytes(fig, dpi=dpi, close=close))
 
 
-def write_analysis_figures(result, directory: str | Path, *, spec=None,
-                           fsm_only: Mapping[str, Any] | None = None, history: Iterable | None = None,
-                           dpi: int = DPI) -> list[Path]:
+def write_analysis_figures(
+    result,
+    directory: str | Path,
+    *,
+    spec=None,
+    fsm_only: Mapping[str, Any] | None = None,
+    history: Iterable | None = None,
+    dpi: int = DPI,
+) -> list[Path]:
     """Write every figure of an analysis as PNG files into ``directory``.
 
     Files: ``<loop>.bode.png``, ``<loop>.nyquist.png``, ``<loop>.sensitivity.png`` per loop,
@@ -641,7 +869,11 @@ def write_analysis_figures(result, directory: str | Path, *, spec=None,
             out.append(save_figure(fig, d / f"{name}.{kind}.png", dpi=dpi))
     for axis, budget in result.pointing.items():
         other = None if fsm_only is None else fsm_only.get(axis)
-        out.append(save_figure(plot_pointing_comparison(budget, other), d / f"pointing.{axis}.png", dpi=dpi))
+        out.append(
+            save_figure(
+                plot_pointing_comparison(budget, other), d / f"pointing.{axis}.png", dpi=dpi
+            )
+        )
     if history:
         out.append(save_figure(plot_tuning_history(history), d / "tuning-history.png", dpi=dpi))
     return out

@@ -25,10 +25,11 @@ import hashlib
 import json
 import platform
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from ._version import __version__
 from .atomic import atomic_directory, atomic_write_bytes, atomic_write_text
@@ -39,17 +40,17 @@ __all__ = [
     "REPORT_SCHEMA_VERSION",
     "ReportInputs",
     "ReportResult",
-    "collect_inputs",
     "assemble_inputs",
-    "fsm_only_budgets",
-    "with_residuals",
     "build_summary",
-    "render_figures",
-    "write_report",
-    "write_report_files",
-    "report",
     "check_out_dir",
     "check_replaceable",
+    "collect_inputs",
+    "fsm_only_budgets",
+    "render_figures",
+    "report",
+    "with_residuals",
+    "write_report",
+    "write_report_files",
 ]
 
 REPORT_SCHEMA = "nestdesign-report"
@@ -136,9 +137,13 @@ def _read_json(path: Path, what: str) -> dict:
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
-        raise NestDesignError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); expected the {what}") from None
+        raise NestDesignError(
+            f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); expected the {what}"
+        ) from None
     if not isinstance(doc, dict):
-        raise NestDesignError(f"{path}: expected a JSON object (the {what}), found {type(doc).__name__}")
+        raise NestDesignError(
+            f"{path}: expected a JSON object (the {what}), found {type(doc).__name__}"
+        )
     return doc
 
 
@@ -149,7 +154,10 @@ def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
         raise FileNotFoundError(2, "No such file or directory", str(p))
     if p.is_dir():
         folder = p
-        if not (folder / TUNED_SPEC_FILE).exists() and (folder / "design" / TUNED_SPEC_FILE).exists():
+        if (
+            not (folder / TUNED_SPEC_FILE).exists()
+            and (folder / "design" / TUNED_SPEC_FILE).exists()
+        ):
             folder = folder / "design"  # the output folder of ``nestdesign run``
         spec = folder / TUNED_SPEC_FILE
         if not spec.exists():
@@ -164,7 +172,9 @@ def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
         folder = p.parent
         spec = folder / TUNED_SPEC_FILE
         if not spec.exists():
-            raise NestDesignError(f"{p}: no {TUNED_SPEC_FILE} beside it; the report needs the tuned spec to analyse")
+            raise NestDesignError(
+                f"{p}: no {TUNED_SPEC_FILE} beside it; the report needs the tuned spec to analyse"
+            )
     elif p.suffix in (".yaml", ".yml"):
         return p, None, None
     else:
@@ -184,7 +194,9 @@ def fsm_only_budgets(spec, params: Mapping[str, float] | None = None) -> dict[st
     from .analysis import pointing_budget
     from .loops import NestedSystem
 
-    if spec.requirements.pointing is None or not any(ax.aocs is not None for ax in spec.axes.values()):
+    if spec.requirements.pointing is None or not any(
+        ax.aocs is not None for ax in spec.axes.values()
+    ):
         return {}
     axes = {a: ax.model_copy(update={"aocs": None}) for a, ax in spec.axes.items()}
     reduced = spec.model_copy(update={"axes": axes})
@@ -213,12 +225,19 @@ def _load_plants(spec, notes: list[str]) -> tuple[dict[str, Any], dict[str, Any]
                 try:
                     meas[b.path] = read_response(spec.resolve_path(b.measurement))
                 except (NestDesignError, OSError) as exc:
-                    notes.append(f"plant {b.path}: measurement {b.measurement} not readable ({exc}); fit figure omitted")
+                    notes.append(
+                        f"plant {b.path}: measurement {b.measurement} not readable ({exc}); fit figure omitted"
+                    )
     return plants, meas
 
 
-def collect_inputs(source: str | Path, *, overrides: tuple[str, ...] | list[str] = (), analysis=None,
-                   raw: bool = True) -> ReportInputs:
+def collect_inputs(
+    source: str | Path,
+    *,
+    overrides: tuple[str, ...] | list[str] = (),
+    analysis=None,
+    raw: bool = True,
+) -> ReportInputs:
     """Load what a report shows from a tuner output folder, a design.json or a spec.
 
     Parameters
@@ -250,15 +269,30 @@ def collect_inputs(source: str | Path, *, overrides: tuple[str, ...] | list[str]
     if coeff_path is not None:
         coefficients = _read_json(coeff_path, "exporter's coefficients.json")
         files["coefficients"] = str(coeff_path)
-    return assemble_inputs(spec, analysis=analysis, design=design, coefficients=coefficients, files=files,
-                           notes=notes, raw=raw)
+    return assemble_inputs(
+        spec,
+        analysis=analysis,
+        design=design,
+        coefficients=coefficients,
+        files=files,
+        notes=notes,
+        raw=raw,
+    )
 
 
-def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coefficients: dict | None = None,
-                    files: Mapping[str, str] | None = None, notes: list[str] | None = None,
-                    raw: bool = True, plants: Mapping[str, Any] | None = None,
-                    path_base: str | Path | None = None,
-                    stages: Mapping[str, Mapping[str, Any]] | None = None) -> ReportInputs:
+def assemble_inputs(
+    spec,
+    *,
+    analysis=None,
+    design: dict | None = None,
+    coefficients: dict | None = None,
+    files: Mapping[str, str] | None = None,
+    notes: list[str] | None = None,
+    raw: bool = True,
+    plants: Mapping[str, Any] | None = None,
+    path_base: str | Path | None = None,
+    stages: Mapping[str, Mapping[str, Any]] | None = None,
+) -> ReportInputs:
     """:class:`ReportInputs` from an already loaded spec (and optionally its analysis and stage outputs).
 
     Analyses the spec when ``analysis`` is None, computes the FSM-only budgets and loads the fitted
@@ -269,9 +303,13 @@ def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coeffici
 
     notes = list(notes or [])
     if stages is None and design is None:
-        notes.append("tune: no design.json, so the compensators are the spec's values (no tuning section)")
+        notes.append(
+            "tune: no design.json, so the compensators are the spec's values (no tuning section)"
+        )
     if stages is None and coefficients is None:
-        notes.append("export: no coefficients.json; the discrete SOS shown are the ones the analysis used")
+        notes.append(
+            "export: no coefficients.json; the discrete SOS shown are the ones the analysis used"
+        )
     files = dict(files or {})
     if "spec" not in files and spec.source_path:
         files["spec"] = spec.source_path
@@ -284,20 +322,35 @@ def assemble_inputs(spec, *, analysis=None, design: dict | None = None, coeffici
                 analysis.warnings.append(str(w.message))
     if stages is None:
         stages = {
-            "tune": {"status": "done" if design is not None else "skipped",
-                     "detail": "design.json" if design is not None else "no design.json"},
-            "export": {"status": "done" if coefficients is not None else "skipped",
-                       "detail": "coefficients.json" if coefficients is not None else "no coefficients.json"},
+            "tune": {
+                "status": "done" if design is not None else "skipped",
+                "detail": "design.json" if design is not None else "no design.json",
+            },
+            "export": {
+                "status": "done" if coefficients is not None else "skipped",
+                "detail": "coefficients.json"
+                if coefficients is not None
+                else "no coefficients.json",
+            },
             "analyze": {"status": "done", "detail": "by the report"},
         }
     loaded, meas = _load_plants(spec, notes)
     loaded.update(plants or {})
     for path in loaded:
         files[f"plant {Path(path).name}"] = str(spec.resolve_path(path))
-    return ReportInputs(spec=spec, analysis=analysis, fsm_only=fsm_only_budgets(spec, analysis.params),
-                        design=design, coefficients=coefficients, plants=loaded, measurements=meas,
-                        notes=notes, files=files, path_base=None if path_base is None else Path(path_base),
-                        stages={k: dict(v) for k, v in stages.items()})
+    return ReportInputs(
+        spec=spec,
+        analysis=analysis,
+        fsm_only=fsm_only_budgets(spec, analysis.params),
+        design=design,
+        coefficients=coefficients,
+        plants=loaded,
+        measurements=meas,
+        notes=notes,
+        files=files,
+        path_base=None if path_base is None else Path(path_base),
+        stages={k: dict(v) for k, v in stages.items()},
+    )
 
 
 # ----------------------------------------------------------------------------- summary
@@ -338,12 +391,20 @@ def goal_rows(inputs: ReportInputs) -> list[dict[str, Any]]:
             rows.append(d)
     req = inputs.spec.requirements.pointing
     for axis, pb in inputs.analysis.pointing.items():
-        rows.append({
-            "loop": f"{axis} (pointing)", "kind": "pointing", "goal": "mask_margin_db",
-            "value": pb.worst_margin_db, "limit": 0.0, "at_hz": pb.worst_margin_hz,
-            "normalized": 10 ** (-pb.worst_margin_db / 20.0), "slack": 1.0 - 10 ** (-pb.worst_margin_db / 20.0),
-            "met": pb.meets_mask, "hard": bool(req.goal) if req is not None else False,
-        })
+        rows.append(
+            {
+                "loop": f"{axis} (pointing)",
+                "kind": "pointing",
+                "goal": "mask_margin_db",
+                "value": pb.worst_margin_db,
+                "limit": 0.0,
+                "at_hz": pb.worst_margin_hz,
+                "normalized": 10 ** (-pb.worst_margin_db / 20.0),
+                "slack": 1.0 - 10 ** (-pb.worst_margin_db / 20.0),
+                "met": pb.meets_mask,
+                "hard": bool(req.goal) if req is not None else False,
+            }
+        )
     return rows
 
 
@@ -357,35 +418,57 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
     return {
         "schema": REPORT_SCHEMA,
         "schema_version": REPORT_SCHEMA_VERSION,
-        "spec": {"name": inputs.spec.name, "description": inputs.spec.description,
-                 "sha256": inputs.spec.resolved_sha256,
-                 "path": None if "spec" not in inputs.files else inputs.display_path(inputs.files["spec"])},
-        "verdict": "met" if not hard_fail and not soft_fail else ("hard goals met" if not hard_fail else "violated"),
+        "spec": {
+            "name": inputs.spec.name,
+            "description": inputs.spec.description,
+            "sha256": inputs.spec.resolved_sha256,
+            "path": None
+            if "spec" not in inputs.files
+            else inputs.display_path(inputs.files["spec"]),
+        },
+        "verdict": "met"
+        if not hard_fail and not soft_fail
+        else ("hard goals met" if not hard_fail else "violated"),
         "all_goals_met": not hard_fail and not soft_fail,
         "goals": rows,
         "loops": {k: v.to_dict() for k, v in a.loops.items()},
         "pointing": {k: v.to_dict() for k, v in a.pointing.items()},
         "pointing_fsm_only": {k: v.to_dict() for k, v in inputs.fsm_only.items()},
-        "tuning": None if inputs.design is None else {
+        "tuning": None
+        if inputs.design is None
+        else {
             "status": design.get("status"),
-            **{k: (design.get("tuning") or {}).get(k) for k in ("objective", "wall_s", "seed", "backend", "starts")},
+            **{
+                k: (design.get("tuning") or {}).get(k)
+                for k in ("objective", "wall_s", "seed", "backend", "starts")
+            },
         },
         "stages": {k: dict(v) for k, v in inputs.stages.items()},
         "notes": list(inputs.notes),
-        "warnings": list(a.warnings) + [f"tuning: {w}" for w in (design.get("tuning") or {}).get("warnings") or []
-                                        if w not in a.warnings],
+        "warnings": list(a.warnings)
+        + [
+            f"tuning: {w}"
+            for w in (design.get("tuning") or {}).get("warnings") or []
+            if w not in a.warnings
+        ],
         "figures": list(figures or []),
         "provenance": {
             "nestdesign_version": __version__,
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
             "analysis_date": a.date,
             "spec_sha256": inputs.spec.resolved_sha256,
             "seed": _seed(inputs),
-            "tuned_from": None if not design.get("provenance") else {
-                k: design["provenance"].get(k) for k in ("spec_path", "spec_sha256", "date", "nestdesign_version")},
+            "tuned_from": None
+            if not design.get("provenance")
+            else {
+                k: design["provenance"].get(k)
+                for k in ("spec_path", "spec_sha256", "date", "nestdesign_version")
+            },
             "versions": _versions(),
-            "inputs": {role: {"path": inputs.display_path(p), "sha256": _sha256(p)}
-                       for role, p in inputs.files.items()},
+            "inputs": {
+                role: {"path": inputs.display_path(p), "sha256": _sha256(p)}
+                for role, p in inputs.files.items()
+            },
         },
     }
 
@@ -499,8 +582,13 @@ def write_report(inputs: ReportInputs, out_dir: str | Path) -> ReportResult:
     check_replaceable(out)
     with atomic_directory(out) as tmp:
         figs = write_report_files(inputs, tmp)
-    return ReportResult(directory=out, index_html=out / "index.html", summary_json=out / "summary.json",
-                        figures=[out / "figures" / p.name for p in figs], notes=list(inputs.notes))
+    return ReportResult(
+        directory=out,
+        index_html=out / "index.html",
+        summary_json=out / "summary.json",
+        figures=[out / "figures" / p.name for p in figs],
+        notes=list(inputs.notes),
+    )
 
 
 def check_replaceable(out_dir: str | Path) -> None:
@@ -522,8 +610,10 @@ def check_replaceable(out_dir: str | Path) -> None:
     except (OSError, ValueError, AttributeError):
         ok = False
     if not ok:
-        raise SpecError(f"-o {out_dir}: folder exists and is not a nestdesign report (no {summary.name} with "
-                        f"schema {REPORT_SCHEMA}); it would be replaced as a whole, so choose a new or empty folder")
+        raise SpecError(
+            f"-o {out_dir}: folder exists and is not a nestdesign report (no {summary.name} with "
+            f"schema {REPORT_SCHEMA}); it would be replaced as a whole, so choose a new or empty folder"
+        )
 
 
 def check_out_dir(source: str | Path, out_dir: str | Path) -> None:
@@ -532,12 +622,19 @@ def check_out_dir(source: str | Path, out_dir: str | Path) -> None:
     src_dir = src if src.is_dir() else src.parent
     out = Path(out_dir).resolve()
     if out == src_dir or out in src_dir.parents:
-        raise SpecError(f"-o {out_dir}: the report folder replaces its whole content and holds the input "
-                        f"{source}; choose another folder (e.g. reports/NAME)")
+        raise SpecError(
+            f"-o {out_dir}: the report folder replaces its whole content and holds the input "
+            f"{source}; choose another folder (e.g. reports/NAME)"
+        )
 
 
-def report(source: str | Path, out_dir: str | Path, *, overrides: tuple[str, ...] | list[str] = (),
-           raw: bool = True) -> ReportResult:
+def report(
+    source: str | Path,
+    out_dir: str | Path,
+    *,
+    overrides: tuple[str, ...] | list[str] = (),
+    raw: bool = True,
+) -> ReportResult:
     """Collect the results at ``source`` (OUTDIR, design.json or spec) and write the report to ``out_dir``."""
     check_out_dir(source, out_dir)
     return write_report(collect_inputs(source, overrides=overrides, raw=raw), out_dir)

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import base64
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from html import escape
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 from .plot import format_hz
 from .zpk import format_roots_hz
@@ -73,20 +74,32 @@ def _seconds(x: float | None, sigma: float | None = None) -> str:
     if x is None:
         return "-"
     a = abs(x)
-    scale, unit = (1.0, "s") if a >= 1 else ((1e-3, "ms") if a >= 1e-3 else ((1e-6, "µs") if a > 0 else (1.0, "s")))
+    scale, unit = (
+        (1.0, "s")
+        if a >= 1
+        else ((1e-3, "ms") if a >= 1e-3 else ((1e-6, "µs") if a > 0 else (1.0, "s")))
+    )
     out = f"{x / scale:.4g} {unit}"
     if sigma:
         out += f" ± {sigma / scale:.2g} {unit}"
     return out
 
 
-def _table(header: Sequence[str], rows: Iterable[Sequence[str]], classes: Sequence[str] | None = None,
-           num_cols: Sequence[int] = (), table_id: str | None = None) -> str:
+def _table(
+    header: Sequence[str],
+    rows: Iterable[Sequence[str]],
+    classes: Sequence[str] | None = None,
+    num_cols: Sequence[int] = (),
+    table_id: str | None = None,
+) -> str:
     h = "".join(f"<th>{escape(c)}</th>" for c in header)
     body = []
     for k, r in enumerate(rows):
         cls = f' class="{classes[k]}"' if classes and classes[k] else ""
-        cells = "".join(f'<td class="num">{c}</td>' if i in num_cols else f"<td>{c}</td>" for i, c in enumerate(r))
+        cells = "".join(
+            f'<td class="num">{c}</td>' if i in num_cols else f"<td>{c}</td>"
+            for i, c in enumerate(r)
+        )
         body.append(f"<tr{cls}>{cells}</tr>")
     tid = f' id="{table_id}"' if table_id else ""
     return f"<table{tid}><thead><tr>{h}</tr></thead><tbody>{''.join(body)}</tbody></table>"
@@ -97,9 +110,11 @@ def _img(name: str, pngs: Mapping[str, bytes], caption: str) -> str:
     if data is None:
         return ""
     b64 = base64.b64encode(data).decode("ascii")
-    return (f'<figure><img src="data:image/png;base64,{b64}" alt="{escape(caption)}" '
-            f'data-file="figures/{escape(name)}"><figcaption>{escape(caption)} '
-            f'(<code>figures/{escape(name)}</code>)</figcaption></figure>')
+    return (
+        f'<figure><img src="data:image/png;base64,{b64}" alt="{escape(caption)}" '
+        f'data-file="figures/{escape(name)}"><figcaption>{escape(caption)} '
+        f"(<code>figures/{escape(name)}</code>)</figcaption></figure>"
+    )
 
 
 # ----------------------------------------------------------------------------- goals
@@ -136,9 +151,13 @@ def _goal_limit(goal: str, limit: Any, spec_goals=None, at_hz: float | None = No
     if goal == "mask_margin_db":
         return f"total ≤ mask (worst @ {_hz(at_hz)})"
     if goal.startswith("s_bounds") and spec_goals is not None:
-        i = int(goal[len("s_bounds["):-1])
+        i = int(goal[len("s_bounds[") : -1])
         b = spec_goals.s_bounds[i]
-        where = f"at {_hz(b.f_hz)}" if b.f_hz is not None else f"on {_hz(b.band_hz[0])} – {_hz(b.band_hz[1])}"
+        where = (
+            f"at {_hz(b.f_hz)}"
+            if b.f_hz is not None
+            else f"on {_hz(b.band_hz[0])} – {_hz(b.band_hz[1])}"
+        )
         return f"|{b.function}| ≤ {b.max_db:g} dB {where}"
     return escape(str(limit))
 
@@ -151,12 +170,18 @@ def _summary_section(inputs, summary: Mapping[str, Any]) -> str:
             spec_goals = inputs.spec.loop(r["loop"]).goals
         norm = r["normalized"]
         slack = r["slack"]
-        rows.append([
-            escape(r["loop"]), escape(r["goal"]), _goal_value(r["goal"], r["value"]),
-            escape(_goal_limit(r["goal"], r["limit"], spec_goals, r.get("at_hz"))),
-            _num(norm, ".3f"), "-" if slack is None else f"{100 * slack:+.1f} %",
-            "hard" if r["hard"] else "soft", OK if r["met"] else BAD,
-        ])
+        rows.append(
+            [
+                escape(r["loop"]),
+                escape(r["goal"]),
+                _goal_value(r["goal"], r["value"]),
+                escape(_goal_limit(r["goal"], r["limit"], spec_goals, r.get("at_hz"))),
+                _num(norm, ".3f"),
+                "-" if slack is None else f"{100 * slack:+.1f} %",
+                "hard" if r["hard"] else "soft",
+                OK if r["met"] else BAD,
+            ]
+        )
         classes.append("" if r["met"] else ("fail" if r["hard"] else "softfail"))
     n_fail = sum(1 for r in summary["goals"] if not r["met"])
     n = len(summary["goals"])
@@ -166,11 +191,18 @@ def _summary_section(inputs, summary: Mapping[str, Any]) -> str:
         verdict = f'<div class="verdict soft">✓ hard goals met; {n_fail} soft goal(s) of {n} not met</div>'
     else:
         verdict = f'<div class="verdict violated">✗ {n_fail} of {n} goals violated</div>'
-    table = _table(["loop", "goal", "value", "requirement", "normalised (≤ 1 met)", "slack", "type", ""],
-                   rows, classes, num_cols=(2, 4, 5), table_id="summary-table")
-    expl = ('<p class="meta">Normalised value as in MATLAB <code>systune</code>: ≤ 1 means met; '
-            'slack = 1 − normalised. Checked on the designated view of each loop (sampled-data when the loop '
-            'has a controller rate), on a grid that reaches its Nyquist frequency.</p>')
+    table = _table(
+        ["loop", "goal", "value", "requirement", "normalised (≤ 1 met)", "slack", "type", ""],
+        rows,
+        classes,
+        num_cols=(2, 4, 5),
+        table_id="summary-table",
+    )
+    expl = (
+        '<p class="meta">Normalised value as in MATLAB <code>systune</code>: ≤ 1 means met; '
+        "slack = 1 − normalised. Checked on the designated view of each loop (sampled-data when the loop "
+        "has a controller rate), on a grid that reaches its Nyquist frequency.</p>"
+    )
     return f'<section id="summary"><h2>Summary</h2>{verdict}{table}{expl}</section>'
 
 
@@ -180,19 +212,41 @@ _MARGIN_ROWS = (
     ("all gain crossovers", lambda m: ", ".join(_hz(f) for f in m.crossovers_hz) or "-"),
     ("phase margin", lambda m: _num(m.phase_margin_deg, ".2f", "°")),
     ("gain margin", lambda m: _num(m.gain_margin_db, ".2f", " dB")),
-    ("phase crossovers", lambda m: ", ".join(_hz(f) for f in m.phase_crossovers_hz[:4])
-     + (" …" if len(m.phase_crossovers_hz) > 4 else "") or "-"),
-    ("delay margin", lambda m: "∞" if m.delay_margin_s is not None and math.isinf(m.delay_margin_s)
-     else _seconds(m.delay_margin_s)),
+    (
+        "phase crossovers",
+        lambda m: (
+            ", ".join(_hz(f) for f in m.phase_crossovers_hz[:4])
+            + (" …" if len(m.phase_crossovers_hz) > 4 else "")
+            or "-"
+        ),
+    ),
+    (
+        "delay margin",
+        lambda m: (
+            "∞"
+            if m.delay_margin_s is not None and math.isinf(m.delay_margin_s)
+            else _seconds(m.delay_margin_s)
+        ),
+    ),
     ("modulus margin", lambda m: f"{_num(m.modulus_margin, '.3f')} @ {_hz(m.modulus_margin_hz)}"),
     ("max |S|", lambda m: f"{_num(m.s_peak_db, '.2f', ' dB')} @ {_hz(m.s_peak_hz)}"),
     ("max |T|", lambda m: f"{_num(m.t_peak_db, '.2f', ' dB')} @ {_hz(m.t_peak_hz)}"),
     ("disk margin α", lambda m: _num(m.disk_margin, ".3f")),
-    ("disk gain / phase margin", lambda m: f"{_num(m.disk_gain_margin_db[0], '.2f')} / "
-     f"+{_num(m.disk_gain_margin_db[1], '.2f')} dB, {_num(m.disk_phase_margin_deg, '.1f', '°')}"),
+    (
+        "disk gain / phase margin",
+        lambda m: (
+            f"{_num(m.disk_gain_margin_db[0], '.2f')} / "
+            f"+{_num(m.disk_gain_margin_db[1], '.2f')} dB, {_num(m.disk_phase_margin_deg, '.1f', '°')}"
+        ),
+    ),
     ("stable", lambda m: "yes" if m.stable else ("NO" if m.stable is False else "?")),
-    ("stability check", lambda m: escape(m.stability_method)
-     + ("" if m.encirclements is None else f", {m.encirclements} encirclement(s)")),
+    (
+        "stability check",
+        lambda m: (
+            escape(m.stability_method)
+            + ("" if m.encirclements is None else f", {m.encirclements} encirclement(s)")
+        ),
+    ),
     ("grid", lambda m: f"{_hz(m.f_min_hz)} – {_hz(m.f_max_hz)}"),
 )
 
@@ -200,8 +254,13 @@ _MARGIN_ROWS = (
 def _margins_section(inputs, pngs: Mapping[str, bytes]) -> str:
     parts = ['<section id="loops"><h2>Loops: margins and figures</h2>']
     for lname, la in inputs.analysis.loops.items():
-        views = [(f"model, {la.view}" + (f" @ {format_hz(la.fs_hz, 6)}" if la.view == "sampled" else ""),
-                  la.margins)]
+        views = [
+            (
+                f"model, {la.view}"
+                + (f" @ {format_hz(la.fs_hz, 6)}" if la.view == "sampled" else ""),
+                la.margins,
+            )
+        ]
         if la.margins_continuous is not None:
             views.append(("model, continuous (tuned view)", la.margins_continuous))
         if la.margins_raw is not None and la.view != "raw":
@@ -212,12 +271,28 @@ def _margins_section(inputs, pngs: Mapping[str, bytes]) -> str:
         if desc:
             parts.append(f"<p>{escape(desc)}</p>")
         if la.margins_raw is None:
-            parts.append('<p class="note">No raw measurement named for this loop’s plant: model view only.</p>')
-        parts.append(_table(["quantity"] + [v for v, _ in views], rows, num_cols=tuple(range(1, len(views) + 1))))
-        parts.append(_img(f"{lname}.bode.png", pngs, f"{lname}: open-loop Bode with UGF, PM and GM"))
+            parts.append(
+                '<p class="note">No raw measurement named for this loop’s plant: model view only.</p>'
+            )
+        parts.append(
+            _table(
+                ["quantity"] + [v for v, _ in views], rows, num_cols=tuple(range(1, len(views) + 1))
+            )
+        )
+        parts.append(
+            _img(f"{lname}.bode.png", pngs, f"{lname}: open-loop Bode with UGF, PM and GM")
+        )
         parts.append('<div class="figrow">')
-        parts.append(_img(f"{lname}.nyquist.png", pngs, f"{lname}: Nyquist around -1 with the modulus-margin circle"))
-        parts.append(_img(f"{lname}.sensitivity.png", pngs, f"{lname}: |S| and |T| with their goals"))
+        parts.append(
+            _img(
+                f"{lname}.nyquist.png",
+                pngs,
+                f"{lname}: Nyquist around -1 with the modulus-margin circle",
+            )
+        )
+        parts.append(
+            _img(f"{lname}.sensitivity.png", pngs, f"{lname}: |S| and |T| with their goals")
+        )
         parts.append("</div>")
     parts.append("</section>")
     return "".join(parts)
@@ -233,7 +308,10 @@ def _plant_block_text(inputs, b) -> str:
     t = b.type
     if t == "model":
         return f"fitted model <code>{escape(inputs.display_path(b.path))}</code>" + (
-            f", raw data <code>{escape(inputs.display_path(b.measurement))}</code>" if b.measurement else "")
+            f", raw data <code>{escape(inputs.display_path(b.measurement))}</code>"
+            if b.measurement
+            else ""
+        )
     if t == "measurement":
         return f"raw measurement <code>{escape(inputs.display_path(b.path))}</code>"
     if t == "zpk":
@@ -278,33 +356,69 @@ def _plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
             vals = system.matrix(name)
             cells = "<br>".join("[" + ", ".join(f"{v:+.5g}" for v in row) + "]" for row in vals)
             src = f"<code>{escape(inputs.display_path(m.path))}</code>" if m.path else "literal"
-            mrows.append([escape(name), f'<span class="nw"><code>{cells}</code></span>', src,
-                          escape(m.description or "")])
+            mrows.append(
+                [
+                    escape(name),
+                    f'<span class="nw"><code>{cells}</code></span>',
+                    src,
+                    escape(m.description or ""),
+                ]
+            )
         parts.append("<h3>Matrices</h3>")
         parts.append(_table(["matrix", "value (rows = outputs)", "source", "description"], mrows))
     if not inputs.plants:
-        parts.append('<p class="note">No fitted plant models in this spec (analytic blocks only): '
-                     'no fit table.</p>')
+        parts.append(
+            '<p class="note">No fitted plant models in this spec (analytic blocks only): '
+            "no fit table.</p>"
+        )
     else:
         parts.append("<h3>Fitted models</h3>")
         frows = []
         for path, pm in inputs.plants.items():
             s = pm.stats
-            frows.append([
-                f"<code>{escape(inputs.display_path(path))}</code>" + (f"<br>{escape(pm.name)}" if pm.name else ""),
-                _roots(pm.poles), _roots(pm.zeros), _num(pm.gain, ".6g"),
-                _seconds(pm.delay_s, pm.delay_sigma_s),
-                "-" if not pm.band_hz else
-                f'<span class="nw">{_hz(pm.band_hz[0])} –</span> <span class="nw">{_hz(pm.band_hz[1])}</span>',
-                "-" if s is None else f"{s.chi2:.4g} / {s.dof} = {s.chi2_dof:.3g} ({escape(s.weights)})",
-                "-" if s is None else f"{s.rms_rel_error:.3g} / {s.max_rel_error:.3g}",
-                "-" if s is None else ("reached" if s.reached_noise_floor else "NOT reached"),
-            ])
-        parts.append(_table(["model", "poles (Hz, Q)", "zeros (Hz, Q)", "gain k", "delay", "band",
-                             "χ² / dof", "rms / max |ΔH/H|", "noise floor"], frows, num_cols=(3, 4)))
+            frows.append(
+                [
+                    f"<code>{escape(inputs.display_path(path))}</code>"
+                    + (f"<br>{escape(pm.name)}" if pm.name else ""),
+                    _roots(pm.poles),
+                    _roots(pm.zeros),
+                    _num(pm.gain, ".6g"),
+                    _seconds(pm.delay_s, pm.delay_sigma_s),
+                    "-"
+                    if not pm.band_hz
+                    else f'<span class="nw">{_hz(pm.band_hz[0])} –</span> <span class="nw">{_hz(pm.band_hz[1])}</span>',
+                    "-"
+                    if s is None
+                    else f"{s.chi2:.4g} / {s.dof} = {s.chi2_dof:.3g} ({escape(s.weights)})",
+                    "-" if s is None else f"{s.rms_rel_error:.3g} / {s.max_rel_error:.3g}",
+                    "-" if s is None else ("reached" if s.reached_noise_floor else "NOT reached"),
+                ]
+            )
+        parts.append(
+            _table(
+                [
+                    "model",
+                    "poles (Hz, Q)",
+                    "zeros (Hz, Q)",
+                    "gain k",
+                    "delay",
+                    "band",
+                    "χ² / dof",
+                    "rms / max |ΔH/H|",
+                    "noise floor",
+                ],
+                frows,
+                num_cols=(3, 4),
+            )
+        )
         for path in inputs.plants:
-            parts.append(_img(f"plant.{Path(path).stem}.png", pngs,
-                              f"{inputs.display_path(path)}: measured data vs fit"))
+            parts.append(
+                _img(
+                    f"plant.{Path(path).stem}.png",
+                    pngs,
+                    f"{inputs.display_path(path)}: measured data vs fit",
+                )
+            )
     parts.append("</section>")
     return "".join(parts)
 
@@ -322,8 +436,15 @@ def _discrete(inputs, lname: str) -> tuple[dict | None, str]:
     from .loops import NestedSystem
 
     dc = NestedSystem(inputs.spec, dict(inputs.analysis.params)).discrete_compensator(lname)
-    return ({"fs_hz": dc.fs_hz, "method": dc.method, "prewarp_hz": dc.prewarp_hz, "sos": dc.sos.tolist()},
-            "as used by the analysis (no coefficients.json exported)")
+    return (
+        {
+            "fs_hz": dc.fs_hz,
+            "method": dc.method,
+            "prewarp_hz": dc.prewarp_hz,
+            "sos": dc.sos.tolist(),
+        },
+        "as used by the analysis (no coefficients.json exported)",
+    )
 
 
 def _compensators_section(inputs) -> str:
@@ -335,25 +456,44 @@ def _compensators_section(inputs) -> str:
         parts.append(f"<h3>{escape(lname)}</h3>")
         brows = []
         for label, btype, vals in system.compensator_values(lname):
-            brows.append([escape(label), escape(btype),
-                          ", ".join(f"{escape(k)} = {_num(v, '.8g')}" for k, v in vals.items()) or "-"])
+            brows.append(
+                [
+                    escape(label),
+                    escape(btype),
+                    ", ".join(f"{escape(k)} = {_num(v, '.8g')}" for k, v in vals.items()) or "-",
+                ]
+            )
         parts.append(_table(["block", "type", "parameters"], brows))
         z = la.compensator
-        parts.append(_table(["continuous C(s)", ""], [
-            ["zeros (Hz, Q)", _roots(z.zeros)], ["poles (Hz, Q)", _roots(z.poles)],
-            ["k (of k·∏(s−z)/∏(s−p), rad/s)", _num(z.k, ".10g")]]))
+        parts.append(
+            _table(
+                ["continuous C(s)", ""],
+                [
+                    ["zeros (Hz, Q)", _roots(z.zeros)],
+                    ["poles (Hz, Q)", _roots(z.poles)],
+                    ["k (of k·∏(s−z)/∏(s−p), rad/s)", _num(z.k, ".10g")],
+                ],
+            )
+        )
         c, src = _discrete(inputs, lname)
         if c is None:
             parts.append('<p class="note">Continuous loop (no fs_hz): no discrete controller.</p>')
             continue
         pw = c.get("prewarp_hz")
-        parts.append(f'<p>Discrete controller at {format_hz(float(c["fs_hz"]), 8)}, method '
-                     f'<code>{escape(str(c.get("method")))}</code>'
-                     + (f", prewarp {_hz(pw)}" if pw else "") + f' — {escape(src)}. Rows '
-                     '<code>[b0, b1, b2, 1, a1, a2]</code>, all gain included, controller alone '
-                     '(no hold or computation delay).</p>')
+        parts.append(
+            f"<p>Discrete controller at {format_hz(float(c['fs_hz']), 8)}, method "
+            f"<code>{escape(str(c.get('method')))}</code>"
+            + (f", prewarp {_hz(pw)}" if pw else "")
+            + f" — {escape(src)}. Rows "
+            "<code>[b0, b1, b2, 1, a1, a2]</code>, all gain included, controller alone "
+            "(no hold or computation delay).</p>"
+        )
         srows = [[str(i)] + [f"{float(x):.12g}" for x in row] for i, row in enumerate(c["sos"])]
-        parts.append(_table(["section", "b0", "b1", "b2", "a0", "a1", "a2"], srows, num_cols=tuple(range(1, 7))))
+        parts.append(
+            _table(
+                ["section", "b0", "b1", "b2", "a0", "a1", "a2"], srows, num_cols=tuple(range(1, 7))
+            )
+        )
     parts.append("</section>")
     return "".join(parts)
 
@@ -363,33 +503,54 @@ def _pointing_section(inputs, pngs: Mapping[str, bytes]) -> str:
     a = inputs.analysis
     req = inputs.spec.requirements.pointing
     if req is None or not a.pointing:
-        return ('<section id="pointing"><h2>Pointing budget</h2><p class="note">The spec has no pointing '
-                'requirement (requirements.pointing): no budget.</p></section>')
+        return (
+            '<section id="pointing"><h2>Pointing budget</h2><p class="note">The spec has no pointing '
+            "requirement (requirements.pointing): no budget.</p></section>"
+        )
     m = req.mask
-    parts = ['<section id="pointing"><h2>Pointing budget</h2>',
-             f"<p>Mask {m.level_rad_rthz:.3g} rad/√Hz × NSF(f), NSF = √(1 + (f<sub>c</sub>/f)<sup>4</sup>), "
-             f"f<sub>c</sub> = {format_hz(m.f_c_hz)}, on {_hz(m.band_hz[0])} – {_hz(m.band_hz[1])}"
-             + ("" if not req.rms_band_hz else
-                f"; band-limited rms (paper eq. 3) on {_hz(req.rms_band_hz[0])} – {_hz(req.rms_band_hz[1])}")
-             + ".</p>"]
+    parts = [
+        '<section id="pointing"><h2>Pointing budget</h2>',
+        f"<p>Mask {m.level_rad_rthz:.3g} rad/√Hz × NSF(f), NSF = √(1 + (f<sub>c</sub>/f)<sup>4</sup>), "
+        f"f<sub>c</sub> = {format_hz(m.f_c_hz)}, on {_hz(m.band_hz[0])} – {_hz(m.band_hz[1])}"
+        + (
+            ""
+            if not req.rms_band_hz
+            else f"; band-limited rms (paper eq. 3) on {_hz(req.rms_band_hz[0])} – {_hz(req.rms_band_hz[1])}"
+        )
+        + ".</p>",
+    ]
     rows = []
     for axis, pb in a.pointing.items():
         for label, b in (("nested", pb), ("FSM only (AOCS open)", inputs.fsm_only.get(axis))):
             if b is None:
                 continue
             rms = b.to_dict()["contributions_rms_rad"]
-            rows.append([escape(axis), label, f"{b.worst_margin_db:+.2f} dB", _hz(b.worst_margin_hz),
-                         _num(b.rms_rad, ".3e", " rad"),
-                         "<br>".join(f"{escape(k)}: {_num(v, '.3e')}" for k, v in rms.items()),
-                         OK if b.meets_mask else BAD])
-    parts.append(_table(["axis", "design", "worst margin to mask", "at", "rms", "rms per source [rad]", "mask"],
-                        rows, num_cols=(2, 3, 4)))
+            rows.append(
+                [
+                    escape(axis),
+                    label,
+                    f"{b.worst_margin_db:+.2f} dB",
+                    _hz(b.worst_margin_hz),
+                    _num(b.rms_rad, ".3e", " rad"),
+                    "<br>".join(f"{escape(k)}: {_num(v, '.3e')}" for k, v in rms.items()),
+                    OK if b.meets_mask else BAD,
+                ]
+            )
+    parts.append(
+        _table(
+            ["axis", "design", "worst margin to mask", "at", "rms", "rms per source [rad]", "mask"],
+            rows,
+            num_cols=(2, 3, 4),
+        )
+    )
     if inputs.fsm_only:
         gains = []
         for axis, pb in a.pointing.items():
             fo = inputs.fsm_only.get(axis)
             if fo is not None and pb.rms_rad and fo.rms_rad:
-                gains.append(f"axis {escape(axis)}: rms {20 * math.log10(fo.rms_rad / pb.rms_rad):+.1f} dB better nested")
+                gains.append(
+                    f"axis {escape(axis)}: rms {20 * math.log10(fo.rms_rad / pb.rms_rad):+.1f} dB better nested"
+                )
         if gains:
             parts.append(f"<p>Gain of the nested design over FSM only: {'; '.join(gains)}.</p>")
     for axis in a.pointing:
@@ -401,37 +562,63 @@ def _pointing_section(inputs, pngs: Mapping[str, bytes]) -> str:
 def _tuning_section(inputs, pngs: Mapping[str, bytes]) -> str:
     d = inputs.design
     if d is None:
-        return ('<section id="tuning"><h2>Tuning</h2><p class="note">No design.json: this report analyses the '
-                "spec's own compensator values (tuning not run).</p></section>")
+        return (
+            '<section id="tuning"><h2>Tuning</h2><p class="note">No design.json: this report analyses the '
+            "spec's own compensator values (tuning not run).</p></section>"
+        )
     t = d.get("tuning") if isinstance(d.get("tuning"), Mapping) else {}
     obj = t.get("objective") if isinstance(t.get("objective"), Mapping) else {}
     rows = [["status", f"<b>{escape(str(d.get('status', t.get('status', '-'))))}</b>"]]
     if obj:
         unit = obj.get("unit", "")
-        sense = {"max": "maximised", "min": "minimised"}.get(obj.get("sense"), obj.get("sense") or "")
-        rows.append(["objective", f"<code>{escape(str(obj.get('type', '')))}</code> ({escape(sense)}) = "
-                     f"{_num(obj.get('value'), '.6g')} {escape(str(unit or ''))}"])
-    for key, label in (("backend", "backend"), ("starts", "starts per stage"), ("seed", "seed"),
-                       ("wall_s", "wall time [s]")):
+        sense = {"max": "maximised", "min": "minimised"}.get(
+            obj.get("sense"), obj.get("sense") or ""
+        )
+        rows.append(
+            [
+                "objective",
+                f"<code>{escape(str(obj.get('type', '')))}</code> ({escape(sense)}) = "
+                f"{_num(obj.get('value'), '.6g')} {escape(str(unit or ''))}",
+            ]
+        )
+    for key, label in (
+        ("backend", "backend"),
+        ("starts", "starts per stage"),
+        ("seed", "seed"),
+        ("wall_s", "wall time [s]"),
+    ):
         if t.get(key) is not None:
             rows.append([label, _num(t[key], ".4g") if key == "wall_s" else escape(str(t[key]))])
     if t.get("active_goals"):
-        rows.append(["active goals (within 2 % of the limit)", escape(", ".join(t["active_goals"]))])
+        rows.append(
+            ["active goals (within 2 % of the limit)", escape(", ".join(t["active_goals"]))]
+        )
     solver = t.get("solver") if isinstance(t.get("solver"), Mapping) else {}
     for key, v in solver.items():
         if not isinstance(v, (dict, list)):
-            rows.append([f"solver: {escape(str(key))}", _num(v, ".4g") if isinstance(v, float) else escape(str(v))])
+            rows.append(
+                [
+                    f"solver: {escape(str(key))}",
+                    _num(v, ".4g") if isinstance(v, float) else escape(str(v)),
+                ]
+            )
     parts = ['<section id="tuning"><h2>Tuning</h2>', _table(["item", "value"], rows)]
     params = t.get("params") or {}
     if params:
-        parts.append(_table(["tuned parameter", "value"],
-                            [[f"<code>{escape(k)}</code>", _num(v, ".8g")] for k, v in params.items()],
-                            num_cols=(1,)))
+        parts.append(
+            _table(
+                ["tuned parameter", "value"],
+                [[f"<code>{escape(k)}</code>", _num(v, ".8g")] for k, v in params.items()],
+                num_cols=(1,),
+            )
+        )
     diag = t.get("diagnosis")
     if isinstance(diag, Mapping) and (diag.get("binding") or diag.get("reasons")):
         reasons = "".join(f"<li>{escape(str(r))}</li>" for r in diag.get("reasons") or [])
-        parts.append(f"<p><b>Diagnosis</b> ({'proven' if diag.get('proven') else 'not proven'}): binding goals "
-                     f"{escape(', '.join(diag.get('binding') or []))}</p><ul>{reasons}</ul>")
+        parts.append(
+            f"<p><b>Diagnosis</b> ({'proven' if diag.get('proven') else 'not proven'}): binding goals "
+            f"{escape(', '.join(diag.get('binding') or []))}</p><ul>{reasons}</ul>"
+        )
     parts.append(_img("tuning-history.png", pngs, "tuning history: objective of every local solve"))
     parts.append("</section>")
     return "".join(parts)
@@ -448,18 +635,36 @@ def _warnings_section(inputs, summary: Mapping[str, Any]) -> str:
 
 def _provenance_section(summary: Mapping[str, Any]) -> str:
     p = summary["provenance"]
-    rows = [["spec", escape(summary["spec"]["name"])], ["spec sha256 (resolved)", f"<code>{escape(str(p['spec_sha256']))}</code>"],
-            ["report date", escape(p["date"])], ["analysis date", escape(p["analysis_date"])],
-            ["seed", escape(str(p["seed"]))]]
+    rows = [
+        ["spec", escape(summary["spec"]["name"])],
+        ["spec sha256 (resolved)", f"<code>{escape(str(p['spec_sha256']))}</code>"],
+        ["report date", escape(p["date"])],
+        ["analysis date", escape(p["analysis_date"])],
+        ["seed", escape(str(p["seed"]))],
+    ]
     tf = p.get("tuned_from")
     if tf:
-        rows.append(["tuned from spec", f"<code>{escape(str(tf.get('spec_path')))}</code><br><code>sha256 "
-                     f"{escape(str(tf.get('spec_sha256')))}</code><br>tuned {escape(str(tf.get('date')))} by nestdesign "
-                     f"{escape(str(tf.get('nestdesign_version')))}"])
-    rows += [[f"version: {escape(k)}", escape(str(v))] for k, v in p["versions"].items() if v is not None]
-    rows += [[f"input: {escape(role)}", f"<code>{escape(d['path'])}</code><br><code>sha256 {escape(str(d['sha256']))}</code>"]
-             for role, d in p["inputs"].items()]
-    return f'<section id="provenance"><h2>Provenance</h2>{_table(["item", "value"], rows)}</section>'
+        rows.append(
+            [
+                "tuned from spec",
+                f"<code>{escape(str(tf.get('spec_path')))}</code><br><code>sha256 "
+                f"{escape(str(tf.get('spec_sha256')))}</code><br>tuned {escape(str(tf.get('date')))} by nestdesign "
+                f"{escape(str(tf.get('nestdesign_version')))}",
+            ]
+        )
+    rows += [
+        [f"version: {escape(k)}", escape(str(v))] for k, v in p["versions"].items() if v is not None
+    ]
+    rows += [
+        [
+            f"input: {escape(role)}",
+            f"<code>{escape(d['path'])}</code><br><code>sha256 {escape(str(d['sha256']))}</code>",
+        ]
+        for role, d in p["inputs"].items()
+    ]
+    return (
+        f'<section id="provenance"><h2>Provenance</h2>{_table(["item", "value"], rows)}</section>'
+    )
 
 
 def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -> str:
@@ -476,27 +681,44 @@ def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -
     """
     spec = inputs.spec
     title = f"nestdesign report — {spec.name}"
-    nav = "".join(f'<a href="#{a}">{t}</a>' for a, t in (
-        ("summary", "Summary"), ("loops", "Loops"), ("pointing", "Pointing"), ("plants", "Plants"),
-        ("compensators", "Compensators"), ("tuning", "Tuning"), ("warnings", "Warnings"),
-        ("provenance", "Provenance")))
+    nav = "".join(
+        f'<a href="#{a}">{t}</a>'
+        for a, t in (
+            ("summary", "Summary"),
+            ("loops", "Loops"),
+            ("pointing", "Pointing"),
+            ("plants", "Plants"),
+            ("compensators", "Compensators"),
+            ("tuning", "Tuning"),
+            ("warnings", "Warnings"),
+            ("provenance", "Provenance"),
+        )
+    )
     stages = summary["stages"]
-    stage_txt = " · ".join(f"{k} {'— (skipped)' if v.get('status') == 'skipped' else '✓'}" for k, v in stages.items())
-    head = (f'<h1>{escape(title)}</h1><p class="meta">{escape(spec.description)}<br>'
-            f"{escape(summary['provenance']['date'])} · nestdesign {escape(summary['provenance']['nestdesign_version'])}"
-            f" · stages: {escape(stage_txt)}</p><nav>{nav}</nav>")
-    body = "".join([
-        head,
-        _summary_section(inputs, summary),
-        _margins_section(inputs, pngs),
-        _pointing_section(inputs, pngs),
-        _plants_section(inputs, pngs),
-        _compensators_section(inputs),
-        _tuning_section(inputs, pngs),
-        _warnings_section(inputs, summary),
-        _provenance_section(summary),
-    ])
-    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-            f'<meta name="viewport" content="width=device-width, initial-scale=1">'
-            f"<title>{escape(title)}</title><style>{CSS}</style></head>"
-            f"<body><main>{body}</main></body></html>\n")
+    stage_txt = " · ".join(
+        f"{k} {'— (skipped)' if v.get('status') == 'skipped' else '✓'}" for k, v in stages.items()
+    )
+    head = (
+        f'<h1>{escape(title)}</h1><p class="meta">{escape(spec.description)}<br>'
+        f"{escape(summary['provenance']['date'])} · nestdesign {escape(summary['provenance']['nestdesign_version'])}"
+        f" · stages: {escape(stage_txt)}</p><nav>{nav}</nav>"
+    )
+    body = "".join(
+        [
+            head,
+            _summary_section(inputs, summary),
+            _margins_section(inputs, pngs),
+            _pointing_section(inputs, pngs),
+            _plants_section(inputs, pngs),
+            _compensators_section(inputs),
+            _tuning_section(inputs, pngs),
+            _warnings_section(inputs, summary),
+            _provenance_section(summary),
+        ]
+    )
+    return (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f'<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>{escape(title)}</title><style>{CSS}</style></head>"
+        f"<body><main>{body}</main></body></html>\n"
+    )

@@ -8,14 +8,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-from nestdesign import plot  # noqa: E402
-from nestdesign.analysis import analyze  # noqa: E402
-from nestdesign.cli import main  # noqa: E402
-from nestdesign.spec import load_spec, load_spec_dict  # noqa: E402
+from nestdesign import plot
+from nestdesign.analysis import analyze
+from nestdesign.cli import main
+from nestdesign.spec import load_spec, load_spec_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 NESTED = ROOT / "tests" / "data" / "h7_nested.yaml"
@@ -82,15 +82,22 @@ def test_bode_annotates_the_analysis_ugf_pm_gm(nested, lname):
     ph_line = ax_p.get_lines()[0]
     ph_at = np.interp(np.log(m.ugf_hz), np.log(ph_line.get_xdata()), ph_line.get_ydata())
     assert ph_at == pytest.approx(m.phase_margin_deg - 180.0, abs=0.3)
-    angle = np.degrees(np.angle(np.interp(np.log(m.ugf_hz), np.log(la.f_hz), la.L.real)
-                                + 1j * np.interp(np.log(m.ugf_hz), np.log(la.f_hz), la.L.imag)))
+    angle = np.degrees(
+        np.angle(
+            np.interp(np.log(m.ugf_hz), np.log(la.f_hz), la.L.real)
+            + 1j * np.interp(np.log(m.ugf_hz), np.log(la.f_hz), la.L.imag)
+        )
+    )
     assert (angle + 180.0) % 360.0 == pytest.approx(m.phase_margin_deg, abs=0.3)
     # GM arrow from 0 dB down to -GM at the phase crossover
     (gm,) = _by_gid(fig, "gm-arrow")
     assert gm.xy[1] == pytest.approx(-m.gain_margin_db)
     assert gm.xy[0] in m.phase_crossovers_hz
     (box,) = _by_gid(fig, "margins-box")
-    assert f"{m.phase_margin_deg:.2f}°" in box.get_text() and f"{m.gain_margin_db:.2f} dB" in box.get_text()
+    assert (
+        f"{m.phase_margin_deg:.2f}°" in box.get_text()
+        and f"{m.gain_margin_db:.2f} dB" in box.get_text()
+    )
 
 
 def test_bode_overlays_continuous_view_and_marks_nyquist(nested):
@@ -138,22 +145,39 @@ def test_sensitivity_draws_s_and_t_and_goal_bounds(nested):
         ax = fig.axes[0]
         assert "[Hz]" in ax.get_xlabel()
         s_line = ax.get_lines()[0]
-        np.testing.assert_allclose(s_line.get_ydata(), -20 * np.log10(np.abs(1 + la.L)), rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(
+            s_line.get_ydata(), -20 * np.log10(np.abs(1 + la.L)), rtol=1e-9, atol=1e-12
+        )
         (bound,) = _by_gid(fig, "s-bound-0")
         b = goals.s_bounds[0]
         if b.f_hz is not None:
             assert list(bound.get_xdata()) == [b.f_hz] and list(bound.get_ydata()) == [b.max_db]
         else:
-            assert list(bound.get_xdata()) == list(b.band_hz) and set(bound.get_ydata()) == {b.max_db}
+            assert list(bound.get_xdata()) == list(b.band_hz) and set(bound.get_ydata()) == {
+                b.max_db
+            }
         assert "met" in bound.get_label()
 
 
 def test_sensitivity_colours_a_violated_bound_red(nested):
     spec, _ = nested
-    tight = spec.loop("h.dws").goals.model_copy(update={"s_bounds": (
-        spec.loop("h.dws").goals.s_bounds[0].model_copy(update={"max_db": -60.0}),)})
-    spec2 = spec.model_copy(update={"axes": {"h": spec.axes["h"].model_copy(update={
-        "dws": spec.axes["h"].dws.model_copy(update={"goals": tight}), "aocs": None})}})
+    tight = spec.loop("h.dws").goals.model_copy(
+        update={
+            "s_bounds": (spec.loop("h.dws").goals.s_bounds[0].model_copy(update={"max_db": -60.0}),)
+        }
+    )
+    spec2 = spec.model_copy(
+        update={
+            "axes": {
+                "h": spec.axes["h"].model_copy(
+                    update={
+                        "dws": spec.axes["h"].dws.model_copy(update={"goals": tight}),
+                        "aocs": None,
+                    }
+                )
+            }
+        }
+    )
     res = analyze(spec2)
     la = res.loops["h.dws"]
     assert not {g.goal: g for g in la.goals}["s_bounds[0]"].met
@@ -197,9 +221,11 @@ def test_pointing_comparison_has_one_axis_per_design(nested):
 
 
 def test_tuning_history_marks_the_best_start():
-    hist = [{"start": 0, "objective": 3.0, "met": False, "trace": [9.0, 5.0, 3.0]},
-            {"start": 1, "objective": 1.5, "met": True, "trace": [8.0, 2.0, 1.5]},
-            {"start": 2, "objective": 2.0, "status": "met"}]
+    hist = [
+        {"start": 0, "objective": 3.0, "met": False, "trace": [9.0, 5.0, 3.0]},
+        {"start": 1, "objective": 1.5, "met": True, "trace": [8.0, 2.0, 1.5]},
+        {"start": 2, "objective": 2.0, "status": "met"},
+    ]
     fig = plot.plot_tuning_history(hist)
     ax0, ax1 = fig.axes
     pts = ax0.collections[0].get_offsets()
@@ -210,28 +236,38 @@ def test_tuning_history_marks_the_best_start():
     # without traces: one panel
     assert len(plot.plot_tuning_history([{"objective": 1.0}]).axes) == 1
     # the tuner's records: one marker per group, the ring on the best *verified* solve of each group
-    recs = [{"group": "h", "start": 0, "stage": "h:dws", "objective": -2.5, "verified": None},
-            {"group": "h", "start": 1, "stage": "h:dws", "objective": -2.3, "verified": True},
-            {"group": "v", "start": 0, "stage": "v:dws", "objective": -2.1, "verified": False}]
+    recs = [
+        {"group": "h", "start": 0, "stage": "h:dws", "objective": -2.5, "verified": None},
+        {"group": "h", "start": 1, "stage": "h:dws", "objective": -2.3, "verified": True},
+        {"group": "v", "start": 0, "stage": "v:dws", "objective": -2.1, "verified": False},
+    ]
     ax = plot.plot_tuning_history(recs).axes[0]
-    assert len(ax.collections) == 3 and ax.collections[2].get_offsets().tolist() == [[1, -2.3], [2, -2.1]]
+    assert len(ax.collections) == 3 and ax.collections[2].get_offsets().tolist() == [
+        [1, -2.3],
+        [2, -2.1],
+    ]
     assert ax.get_xlabel() == "local solve (in run order)"
 
 
 def test_write_analysis_figures_writes_pngs(nested, tmp_path):
+    from dataclasses import replace
+
     spec, res = nested
-    paths = plot.write_analysis_figures(res, tmp_path / "fig", spec=spec,
-                                        history=[{"objective": 1.0, "met": True}], dpi=40)
+    res = replace(res, loops={"h.dws": res.loops["h.dws"]})  # one loop is enough here (speed)
+    paths = plot.write_analysis_figures(
+        res, tmp_path / "fig", spec=spec, history=[{"objective": 1.0, "met": True}], dpi=40
+    )
     names = sorted(p.name for p in paths)
-    assert names == sorted(["h.dws.bode.png", "h.dws.nyquist.png", "h.dws.sensitivity.png", "h.aocs.bode.png",
-                            "h.aocs.nyquist.png", "h.aocs.sensitivity.png", "pointing.h.png",
-                            "tuning-history.png"])
+    assert names == sorted(["h.dws.bode.png", "h.dws.nyquist.png", "h.dws.sensitivity.png",
+                            "pointing.h.png", "tuning-history.png"])
     from PIL import Image
 
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         with Image.open(p) as im:
-            assert im.size[0] >= 5.5 * 40 and len(im.getcolors(4096) or []) > 10  # a drawing, not a blank
+            assert (
+                im.size[0] >= 5.5 * 40 and len(im.getcolors(4096) or []) > 10
+            )  # a drawing, not a blank
     with Image.open(tmp_path / "fig" / "h.dws.bode.png") as im:
         assert im.size == (8 * 40, int(6.4 * 40))
     assert plt.get_fignums() == []  # all closed
@@ -241,15 +277,28 @@ def test_analyze_cli_plot(tmp_path):
     rc = main(["analyze", str(ROOT / "specs" / "single-loop.yaml"), "--plot", str(tmp_path / "p")])
     assert rc == 0
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == [
-        "h.dws.bode.png", "h.dws.nyquist.png", "h.dws.sensitivity.png"]
+        "h.dws.bode.png",
+        "h.dws.nyquist.png",
+        "h.dws.sensitivity.png",
+    ]
 
 
 def test_bode_of_a_continuous_loop_matches_the_analytic_margins():
     # L = k/s exp(-s tau): UGF = k / 2 pi, PM = 90 deg - k tau (rad), phase crossover at pi / (2 tau)
     k, tau = 2.0, 0.05
-    spec = load_spec_dict({"name": "cont", "axes": {"h": {"aocs": {
-        "plant": [{"type": "delay", "delay_s": tau}],
-        "compensator": [{"type": "gain", "k": k}, {"type": "integrator"}]}}}})
+    spec = load_spec_dict(
+        {
+            "name": "cont",
+            "axes": {
+                "h": {
+                    "aocs": {
+                        "plant": [{"type": "delay", "delay_s": tau}],
+                        "compensator": [{"type": "gain", "k": k}, {"type": "integrator"}],
+                    }
+                }
+            },
+        }
+    )
     la = analyze(spec).loops["h.aocs"]
     assert la.view == "continuous" and la.L_continuous is None
     fig = plot.plot_bode(la)

@@ -12,15 +12,15 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pytest
 
-from nestdesign import report as rep  # noqa: E402
-from nestdesign.analysis import analyze  # noqa: E402
-from nestdesign.cli import main  # noqa: E402
-from nestdesign.errors import NestDesignError  # noqa: E402
-from nestdesign.loops import NestedSystem  # noqa: E402
-from nestdesign.spec import load_spec  # noqa: E402
+from nestdesign import report as rep
+from nestdesign.analysis import analyze
+from nestdesign.cli import main
+from nestdesign.errors import NestDesignError
+from nestdesign.loops import NestedSystem
+from nestdesign.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 NESTED = ROOT / "tests" / "data" / "h7_nested.yaml"
@@ -42,7 +42,9 @@ def test_index_is_self_contained_and_embeds_every_figure(nested_report):
     inputs, result = nested_report
     html = result.index_html.read_text(encoding="utf-8")
     imgs = IMG_RE.findall(html)
-    files = sorted(p.relative_to(result.directory).as_posix() for p in (result.directory / "figures").iterdir())
+    files = sorted(
+        p.relative_to(result.directory).as_posix() for p in (result.directory / "figures").iterdir()
+    )
     assert sorted(f for _, f in imgs) == files
     assert len(files) == 7  # 3 per loop + pointing
     for b64, f in imgs:
@@ -56,16 +58,20 @@ def test_index_is_self_contained_and_embeds_every_figure(nested_report):
 def test_summary_table_lists_every_goal_with_value_and_verdict(nested_report):
     inputs, result = nested_report
     html = result.index_html.read_text(encoding="utf-8")
-    table = html[html.index('id="summary-table"'):]
-    table = table[:table.index("</table>")]
+    table = html[html.index('id="summary-table"') :]
+    table = table[: table.index("</table>")]
     rows = re.findall(r"<tr[^>]*>(.*?)</tr>", table)[1:]
-    n_goals = sum(len(la.goals) for la in inputs.analysis.loops.values()) + len(inputs.analysis.pointing)
+    n_goals = sum(len(la.goals) for la in inputs.analysis.loops.values()) + len(
+        inputs.analysis.pointing
+    )
     assert len(rows) == n_goals
     la = inputs.analysis.loops["h.dws"]
     ugf_row = next(r for r in rows if "h.dws" in r and "ugf_hz" in r)
     from nestdesign.plot import format_hz
 
-    assert format_hz(la.margins.ugf_hz) in ugf_row and "90 Hz – 115 Hz" in ugf_row and "✓" in ugf_row
+    assert (
+        format_hz(la.margins.ugf_hz) in ugf_row and "90 Hz – 115 Hz" in ugf_row and "✓" in ugf_row
+    )
     g = {c.goal: c for c in la.goals}["pm_min_deg"]
     pm_row = next(r for r in rows if "h.dws" in r and "pm_min_deg" in r)
     assert f"{g.value:.2f}°" in pm_row and f"{100 * (1 - g.normalized):+.1f} %" in pm_row
@@ -77,14 +83,22 @@ def test_summary_json_matches_the_analysis(nested_report):
     doc = json.loads(result.summary_json.read_text())
     assert doc["schema"] == "nestdesign-report" and doc["schema_version"] == 1
     a = inputs.analysis
-    assert doc["loops"]["h.aocs"]["ugf_hz"] == pytest.approx(a.loops["h.aocs"].margins.ugf_hz, rel=1e-12)
+    assert doc["loops"]["h.aocs"]["ugf_hz"] == pytest.approx(
+        a.loops["h.aocs"].margins.ugf_hz, rel=1e-12
+    )
     assert doc["pointing"]["h"]["worst_margin_db"] == pytest.approx(a.pointing["h"].worst_margin_db)
     assert doc["all_goals_met"] is True and doc["verdict"] == "met"
-    assert {k: v["status"] for k, v in doc["stages"].items()} == {"tune": "skipped", "export": "skipped",
-                                                                   "analyze": "done"}
+    assert {k: v["status"] for k, v in doc["stages"].items()} == {
+        "tune": "skipped",
+        "export": "skipped",
+        "analyze": "done",
+    }
     assert len(doc["notes"]) == 2
     prov = doc["provenance"]
-    assert prov["spec_sha256"] == inputs.spec.resolved_sha256 and prov["seed"] == inputs.spec.tuning.seed
+    assert (
+        prov["spec_sha256"] == inputs.spec.resolved_sha256
+        and prov["seed"] == inputs.spec.tuning.seed
+    )
     assert prov["inputs"]["spec"]["sha256"] == rep._sha256(NESTED)
     assert prov["versions"]["numpy"] == np.__version__
     assert sorted(doc["figures"]) == sorted(f"figures/{p.name}" for p in result.figures)
@@ -96,8 +110,12 @@ def test_fsm_only_budget_opens_the_aocs_loop(nested_report):
     np.testing.assert_array_equal(nested.f_hz, fo.f_hz)
     s_aocs = NestedSystem(inputs.spec).closed_loop_factor("h", "S.aocs", nested.f_hz)
     # jitter goes through [S.dws, S.aocs]: opening AOCS removes exactly the |S.aocs| factor
-    np.testing.assert_allclose(fo.contributions["jitter"], nested.contributions["jitter"] / np.abs(s_aocs), rtol=1e-9)
-    np.testing.assert_allclose(fo.contributions["dws_noise"], nested.contributions["dws_noise"], rtol=1e-12)
+    np.testing.assert_allclose(
+        fo.contributions["jitter"], nested.contributions["jitter"] / np.abs(s_aocs), rtol=1e-9
+    )
+    np.testing.assert_allclose(
+        fo.contributions["dws_noise"], nested.contributions["dws_noise"], rtol=1e-12
+    )
     assert fo.worst_margin_db < nested.worst_margin_db
 
 
@@ -123,17 +141,48 @@ def _fake_outdir(tmp_path: Path) -> tuple[Path, dict]:
     la = analyze(spec).loops["h.dws"]
     z = la.compensator
     design = {
-        "schema": "nestdesign-design", "schema_version": 1, "status": "met",
-        "compensators": {"h.dws": {"fs_hz": 19531.25, "ugf_hz": la.margins.ugf_hz, "computation_delay_samples": 0.5,
-                                   "params": {"h.dws.gain.k": 700.0, "h.dws.lowpass.f_hz": 3000.0},
-                                   "zpk": {"zeros_rad_s": [[r.real, r.imag] for r in z.zeros],
-                                           "poles_rad_s": [[r.real, r.imag] for r in z.poles], "k": z.k}}},
+        "schema": "nestdesign-design",
+        "schema_version": 1,
+        "status": "met",
+        "compensators": {
+            "h.dws": {
+                "fs_hz": 19531.25,
+                "ugf_hz": la.margins.ugf_hz,
+                "computation_delay_samples": 0.5,
+                "params": {"h.dws.gain.k": 700.0, "h.dws.lowpass.f_hz": 3000.0},
+                "zpk": {
+                    "zeros_rad_s": [[r.real, r.imag] for r in z.zeros],
+                    "poles_rad_s": [[r.real, r.imag] for r in z.poles],
+                    "k": z.k,
+                },
+            }
+        },
         "loops": {"h.dws": la.to_dict()},
-        "tuning": {"status": "met", "params": {"h.dws.gain.k": 700.0}, "seed": 7, "backend": "casadi",
-                   "objective": {"type": "max_low_freq_gain", "value": 8.25, "sense": "max", "unit": "1"},
-                   "history": [{"group": "h.dws", "start": 0, "stage": "joint", "objective": 2.0, "verified": False},
-                               {"group": "h.dws", "start": 1, "stage": "joint", "objective": 1.25, "verified": True}],
-                   "diagnosis": None, "warnings": ["start 0 did not converge"]},
+        "tuning": {
+            "status": "met",
+            "params": {"h.dws.gain.k": 700.0},
+            "seed": 7,
+            "backend": "casadi",
+            "objective": {"type": "max_low_freq_gain", "value": 8.25, "sense": "max", "unit": "1"},
+            "history": [
+                {
+                    "group": "h.dws",
+                    "start": 0,
+                    "stage": "joint",
+                    "objective": 2.0,
+                    "verified": False,
+                },
+                {
+                    "group": "h.dws",
+                    "start": 1,
+                    "stage": "joint",
+                    "objective": 1.25,
+                    "verified": True,
+                },
+            ],
+            "diagnosis": None,
+            "warnings": ["start 0 did not converge"],
+        },
         "provenance": {"seed": 7, "spec_path": str(SINGLE), "spec_sha256": "ab" * 32},
     }
     (out / "design.json").write_text(json.dumps(design))
@@ -150,9 +199,15 @@ def test_report_of_a_tuner_folder_uses_design_and_coefficients(tmp_path):
         assert f"{float(row[1]):.12g}" in html
     assert "from coefficients.json (exported)" in html and "tuning-history.png" in html
     doc = json.loads((tmp_path / "r" / "summary.json").read_text())
-    assert doc["stages"]["tune"]["status"] == doc["stages"]["export"]["status"] == "done" and doc["notes"] == []
+    assert (
+        doc["stages"]["tune"]["status"] == doc["stages"]["export"]["status"] == "done"
+        and doc["notes"] == []
+    )
     assert doc["provenance"]["seed"] == 7 and doc["tuning"]["status"] == "met"
-    assert doc["tuning"]["objective"]["value"] == 8.25 and doc["provenance"]["tuned_from"]["spec_sha256"] == "ab" * 32
+    assert (
+        doc["tuning"]["objective"]["value"] == 8.25
+        and doc["provenance"]["tuned_from"]["spec_sha256"] == "ab" * 32
+    )
     assert "tuning: start 0 did not converge" in doc["warnings"]
     assert "<code>max_low_freq_gain</code> (maximised) = 8.25" in html and "h.dws.gain.k" in html
     assert set(doc["provenance"]["inputs"]) == {"spec", "design", "coefficients"}

@@ -17,10 +17,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import pytest  # noqa: E402
+import pytest
 
-from nestdesign import report as rep  # noqa: E402
-from nestdesign.spec import load_spec  # noqa: E402
+from nestdesign import report as rep
+from nestdesign.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 SINGLE = ROOT / "specs" / "single-loop.yaml"
@@ -28,11 +28,21 @@ EXAMPLE = ROOT / "reports" / "grace-fo-nested" / "index.html"  # the committed e
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
-pytestmark = [pytest.mark.browser,
-              pytest.mark.skipif(CHROMIUM is None, reason="no chromium/chromium-browser binary")]
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(CHROMIUM is None, reason="no chromium/chromium-browser binary"),
+]
 
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--hide-scrollbars",
+]
 
 CHECK_SCRIPT = """
 <script>
@@ -53,15 +63,22 @@ window.addEventListener("load", function () {
 
 
 def _chromium(args: list[str], profile: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args], capture_output=True,
-                          text=True, timeout=180)
+    return subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    )
 
 
 def _probe(html: str, d: Path, name: str) -> subprocess.CompletedProcess:
     """Dump the DOM of a copy of the page with the image-checking script appended."""
     probe = d / f"{name}.html"  # the shipped page has no script; the copy does
     probe.write_text(html.replace("</body>", CHECK_SCRIPT + "</body>"), encoding="utf-8")
-    return _chromium(["--virtual-time-budget=10000", "--dump-dom", probe.as_uri()], d / f"profile-{name}")
+    return _chromium(
+        ["--virtual-time-budget=10000", "--dump-dom", probe.as_uri()], d / f"profile-{name}"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +88,10 @@ def rendered(tmp_path_factory):
     html = result.index_html.read_text(encoding="utf-8")
     dom = _probe(html, d, "fresh")
     shot = result.directory / "screenshot.png"
-    _chromium(["--window-size=1280,4000", f"--screenshot={shot}", result.index_html.as_uri()], d / "profile-shot")
+    _chromium(
+        ["--window-size=1280,4000", f"--screenshot={shot}", result.index_html.as_uri()],
+        d / "profile-shot",
+    )
     return result, html, dom, shot
 
 
@@ -86,7 +106,7 @@ def _image_check(html: str, dom: subprocess.CompletedProcess) -> int:
 
 
 def _summary_rows(dom: subprocess.CompletedProcess) -> str:
-    table = re.search(r'<table id="summary-table">(.*?)</table>', dom.stdout, re.S)
+    table = re.search(r'<table id="summary-table">(.*?)</table>', dom.stdout, re.DOTALL)
     assert table is not None
     return table.group(1)
 
@@ -99,7 +119,9 @@ def test_every_image_loads_in_chromium(rendered):
 def test_summary_table_is_rendered(rendered):
     _, _, dom, _ = rendered
     table = _summary_rows(dom)
-    assert len(re.findall(r"<tr[^>]*>", table)) == 1 + 6  # header + stable, UGF, PM, GM, modulus, s_bounds
+    assert (
+        len(re.findall(r"<tr[^>]*>", table)) == 1 + 6
+    )  # header + stable, UGF, PM, GM, modulus, s_bounds
     assert table.count("✓") == 6
 
 
@@ -115,4 +137,6 @@ def test_committed_example_report_renders(tmp_path):
     dom = _probe(html, tmp_path, "example")
     n = _image_check(html, dom)
     assert n == len(list((EXAMPLE.parent / "figures").glob("*.png")))
-    assert "all 20 goals met" in dom.stdout and len(re.findall(r"<tr", _summary_rows(dom))) == 1 + 20
+    assert (
+        "all 20 goals met" in dom.stdout and len(re.findall(r"<tr", _summary_rows(dom))) == 1 + 20
+    )

@@ -16,10 +16,22 @@ DESCRIPTION = (
 
 
 def add_arguments(p) -> None:
-    p.add_argument("source", metavar="DESIGN_OR_OUTDIR", help="tuner output folder, its design.json, or a spec YAML")
-    p.add_argument("-o", "--out", metavar="OUT", help="report folder (default: reports/<spec name>)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
-                   help="override a spec value (YAML-parsed), may be repeated")
+    p.add_argument(
+        "source",
+        metavar="DESIGN_OR_OUTDIR",
+        help="tuner output folder, its design.json, or a spec YAML",
+    )
+    p.add_argument(
+        "-o", "--out", metavar="OUT", help="report folder (default: reports/<spec name>)"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a spec value (YAML-parsed), may be repeated",
+    )
     p.add_argument("--no-raw", action="store_true", help="skip the raw-data view")
 
 
@@ -32,5 +44,7 @@ def run(args) -> int:
     result = write_report(inputs, out)
     for note in result.notes:
         sys.stderr.write(f"note: {note}\n")
-    print(f"report: {result.index_html} ({len(result.figures)} figures), summary: {result.summary_json}")
+    print(
+        f"report: {result.index_html} ({len(result.figures)} figures), summary: {result.summary_json}"
+    )
     return 0

@@ -19,16 +19,40 @@ DESCRIPTION = (
 
 def add_arguments(p) -> None:
     add_spec_arguments(p)
-    p.add_argument("-o", "--out", metavar="OUT", help="report folder (default: reports/<spec name>)")
-    p.add_argument("--no-tune", action="store_true", help="analyse the spec's own compensator values")
-    p.add_argument("--no-raw", action="store_true", help="skip raw-data views and raw-data verification")
-    p.add_argument("--starts", type=int, default=None, metavar="N", help="tuner: local solves per stage")
-    p.add_argument("--seed", type=int, default=None, metavar="N", help="tuner and fit seed (default: the spec's)")
-    p.add_argument("--backend", choices=("auto", "casadi", "cvxpy"), default=None, help="tuner backend")
-    p.add_argument("--formats", default="json", metavar="LIST",
-                   help="coefficient formats (json,csv,c,foton,fixed or all)")
-    p.add_argument("--cache-dir", metavar="DIR", default=None,
-                   help="fit cache (default $NESTDESIGN_CACHE_DIR or ~/.cache/nestdesign/fits)")
+    p.add_argument(
+        "-o", "--out", metavar="OUT", help="report folder (default: reports/<spec name>)"
+    )
+    p.add_argument(
+        "--no-tune", action="store_true", help="analyse the spec's own compensator values"
+    )
+    p.add_argument(
+        "--no-raw", action="store_true", help="skip raw-data views and raw-data verification"
+    )
+    p.add_argument(
+        "--starts", type=int, default=None, metavar="N", help="tuner: local solves per stage"
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        metavar="N",
+        help="tuner and fit seed (default: the spec's)",
+    )
+    p.add_argument(
+        "--backend", choices=("auto", "casadi", "cvxpy"), default=None, help="tuner backend"
+    )
+    p.add_argument(
+        "--formats",
+        default="json",
+        metavar="LIST",
+        help="coefficient formats (json,csv,c,foton,fixed or all)",
+    )
+    p.add_argument(
+        "--cache-dir",
+        metavar="DIR",
+        default=None,
+        help="fit cache (default $NESTDESIGN_CACHE_DIR or ~/.cache/nestdesign/fits)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -42,15 +66,29 @@ def run(args) -> int:
 
     console = Console(file=sys.stderr, highlight=False)
     formats = tuple(f.strip() for f in args.formats.split(",") if f.strip())
-    kw = dict(overrides=args.overrides, tune=not args.no_tune, raw=not args.no_raw, cache_dir=args.cache_dir,
-              starts=args.starts, seed=args.seed, backend=args.backend, formats=formats)
+    kw = dict(
+        overrides=args.overrides,
+        tune=not args.no_tune,
+        raw=not args.no_raw,
+        cache_dir=args.cache_dir,
+        starts=args.starts,
+        seed=args.seed,
+        backend=args.backend,
+        formats=formats,
+    )
     if args.quiet:
         result = run_pipeline(args.spec, args.out, **kw)
     else:
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        with Progress(TextColumn("{task.description:<9}"), BarColumn(), TextColumn("{task.fields[msg]}"),
-                      TimeElapsedColumn(), console=console, transient=True) as bar:
+        with Progress(
+            TextColumn("{task.description:<9}"),
+            BarColumn(),
+            TextColumn("{task.fields[msg]}"),
+            TimeElapsedColumn(),
+            console=console,
+            transient=True,
+        ) as bar:
             tasks = {s: bar.add_task(s, total=1.0, msg="waiting", start=False) for s in STAGES}
 
             def progress(stage: str, msg: str, frac: float | None) -> None:
@@ -66,6 +104,9 @@ def run(args) -> int:
 
             result = run_pipeline(args.spec, args.out, progress=progress, **kw)
     verdict = "all goals met" if result.all_goals_met else "NOT all goals met"
-    print(f"report: {result.index_html} ({verdict}"
-          + (f", tuning {result.tuning_status}" if result.tuning_status else "") + ")")
+    print(
+        f"report: {result.index_html} ({verdict}"
+        + (f", tuning {result.tuning_status}" if result.tuning_status else "")
+        + ")"
+    )
     return 0
