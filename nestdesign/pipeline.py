@@ -442,7 +442,7 @@ def run_pipeline(
         stages=stages,
         fits=fits,
         tuning_status=tuning_status,
-        all_goals_met=analysis.all_goals_met,
+        all_goals_met=json.loads((out / "summary.json").read_text())["all_goals_met"],
     )
 
 

@@ -524,7 +524,11 @@ def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
     for path, model in inputs.plants.items():
         meas = inputs.measurements.get(path)
         if meas is not None:
-            fig = _fit_figure(model, meas)
+            try:
+                fig = _fit_figure(model, meas)
+            except (NestDesignError, ValueError) as exc:  # an optional figure never sinks the report
+                inputs.notes.append(f"plant {path}: fit figure not drawn ({exc})")
+                fig = None
             if fig is not None:
                 figs[f"plant.{Path(path).stem}.png"] = fig
     return {name: plot.png_bytes(fig) for name, fig in figs.items()}
