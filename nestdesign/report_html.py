@@ -203,7 +203,38 @@ def _summary_section(inputs, summary: Mapping[str, Any]) -> str:
         "slack = 1 − normalised. Checked on the designated view of each loop (sampled-data when the loop "
         "has a controller rate), on a grid that reaches its Nyquist frequency.</p>"
     )
-    return f'<section id="summary"><h2>Summary</h2>{verdict}{table}{expl}</section>'
+    return (
+        f'<section id="summary"><h2>Summary</h2>{verdict}{table}{expl}'
+        f"<h3>Loops at a glance</h3>{_overview_table(inputs)}</section>"
+    )
+
+
+def _overview_table(inputs) -> str:
+    """One row per loop: rate, designated margins, the raw-data UGF/PM, goals met."""
+    rows = []
+    for lname, la in inputs.analysis.loops.items():
+        m, r = la.margins, la.margins_raw
+        n_ok = sum(g.met for g in la.goals)
+        rows.append(
+            [
+                f'<a href="#loop-{escape(lname)}">{escape(lname)}</a>',
+                "continuous" if la.fs_hz is None else format_hz(la.fs_hz, 6),
+                _hz(m.ugf_hz),
+                _num(m.phase_margin_deg, ".2f", "°"),
+                _num(m.gain_margin_db, ".2f", " dB"),
+                _num(m.modulus_margin, ".3f"),
+                "yes" if m.stable else "NO",
+                "-" if r is None else _hz(r.ugf_hz),
+                "-" if r is None else _num(r.phase_margin_deg, ".2f", "°"),
+                f"{OK if n_ok == len(la.goals) else BAD} {n_ok}/{len(la.goals)}",
+            ]
+        )
+    return _table(
+        ["loop", "rate", "UGF", "PM", "GM", "mod. margin", "stable", "raw UGF", "raw PM", "goals"],
+        rows,
+        num_cols=(2, 3, 4, 5, 7, 8),
+        table_id="overview-table",
+    )
 
 
 # ----------------------------------------------------------------------------- margins

@@ -271,3 +271,20 @@ def test_residuals_restored_for_a_model_loaded_from_yaml():
     st = rep.with_residuals(model, meas).stats
     assert st.f_hz[0] >= model.band_hz[0] and st.f_hz[-1] <= model.band_hz[1]
     assert np.sum(np.abs(st.residual / st.sigma) ** 2) == pytest.approx(model.stats.chi2, rel=1e-6)
+
+
+def test_violated_goal_is_flagged_in_the_page(tmp_path):
+    out = tmp_path / "r"
+    assert (
+        main(["report", str(SINGLE), "--set", "axes.h.dws.goals.pm_min_deg=80", "-o", str(out)])
+        == 0
+    )
+    html = (out / "index.html").read_text(encoding="utf-8")
+    doc = json.loads((out / "summary.json").read_text())
+    (bad,) = [g for g in doc["goals"] if not g["met"]]
+    assert bad["goal"] == "pm_min_deg" and bad["slack"] < 0 and doc["verdict"] == "violated"
+    assert f"✗ 1 of {len(doc['goals'])} goals violated" in html
+    row = re.search(r'<tr class="fail">(.*?)</tr>', html).group(1)
+    assert "pm_min_deg" in row and "≥ 80°" in row and f"{100 * bad['slack']:+.1f} %" in row
+    overview = html[html.index('id="overview-table"') :]
+    assert "5/6" in overview[: overview.index("</table>")]
