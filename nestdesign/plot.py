@@ -179,10 +179,10 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
         Lc = np.asarray(loop.L_continuous)
         phc = _align_phase(_phase_deg(Lc), f, ph, f)
         ax_m.semilogx(
-            f, mag_to_db(Lc), "--", color=COLORS["continuous"], lw=1.1, label="L continuous (tuned)"
+            f, mag_to_db(Lc), "--", color=COLORS["continuous"], lw=1.1, label="L continuous (design view)"
         )
         ax_p.semilogx(
-            f, phc, "--", color=COLORS["continuous"], lw=1.1, label="L continuous (tuned)"
+            f, phc, "--", color=COLORS["continuous"], lw=1.1, label="L continuous (design view)"
         )
     if loop.raw_f_hz is not None and loop.view != "raw":
         fr = np.asarray(loop.raw_f_hz)

@@ -293,7 +293,7 @@ def _margins_section(inputs, pngs: Mapping[str, bytes]) -> str:
             )
         ]
         if la.margins_continuous is not None:
-            views.append(("model, continuous (tuned view)", la.margins_continuous))
+            views.append(("model, continuous (design view)", la.margins_continuous))
         if la.margins_raw is not None and la.view != "raw":
             views.append(("raw measured data", la.margins_raw))
         rows = [[escape(label)] + [fn(m) for _, m in views] for label, fn in _MARGIN_ROWS]
