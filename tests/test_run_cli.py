@@ -127,12 +127,15 @@ def test_tuned_spec_reanalyses_to_the_reported_margins(full_run):
     assert coeffs["loops"]["h.dws"]["fs_hz"] == 19531.25
 
 
-def test_second_run_uses_the_fit_cache_and_default_out(full_run, tmp_path, monkeypatch):
+def test_second_run_uses_the_fit_cache_and_default_out(full_run, tmp_path, monkeypatch, capsys):
     _, spec, _, cache = full_run
     (cached,) = list(cache.glob("fsm-*.yaml"))
     mtime = cached.stat().st_mtime_ns
     monkeypatch.chdir(tmp_path)
-    assert main(["run", str(spec), "--no-tune", "--cache-dir", str(cache), "--quiet"]) == 0
+    assert main(["run", str(spec), "--no-tune", "--cache-dir", str(cache)]) == 0  # with progress display
+    err = capsys.readouterr().err
+    for line in ("✓ fit      cached: 1 cached", "– tune     skipped", "✓ report   done"):
+        assert line in err
     out = tmp_path / "reports" / "measured-loop"
     doc = json.loads((out / "summary.json").read_text())
     st = {k: v["status"] for k, v in doc["stages"].items()}
