@@ -173,3 +173,26 @@ def test_unknown_keyword_and_bad_backend():
 
     with pytest.raises(TuningError):
         tune(SINGLE, backend="nope")
+
+
+def test_soft_goal_does_not_block_met():
+    """A soft goal that cannot be met leaves the status 'met' (hard goals verified) and is reported unmet."""
+    spec = load_spec(SINGLE, overrides=["axes.h.dws.goals.modulus_margin_min=0.95",
+                                        "axes.h.dws.goals.soft=[modulus_margin_min]"])
+    r = tune(spec, starts=1)
+    assert r.status == "met"
+    mm = r.goal("h.dws", "modulus_margin_min")
+    assert not mm.hard and not mm.met
+    assert all(g.met for g in r.goals if g.hard)
+
+
+def test_bode_integral_bound_number():
+    """|S| <= -20 dB on 1-251 Hz of a 1 kHz loop and |S| <= 6 dB elsewhere: the integral bound is
+    (250/500) ln(0.1) + (250/500) ln(10^(6/20)) < 0, so the goals are provably infeasible."""
+    from nestdesign.tune.diagnose import bode_integral_bound
+
+    spec = load_spec(DELAY, overrides=["axes.h.dws.fs_hz=1000", "axes.h.dws.f_max_hz=null",
+                                       "axes.h.dws.goals.s_peak_max_db=6",
+                                       "axes.h.dws.goals.s_bounds=[{band_hz: [1, 251], max_db: -20}]"])
+    expected = 0.5 * np.log(0.1) + 0.5 * np.log(10 ** (6 / 20))
+    assert bode_integral_bound(spec, "h.dws") == pytest.approx(expected, rel=1e-12)

@@ -317,7 +317,7 @@ def tune(
         status = "infeasible" if diagnosis.proven or any(not np.isfinite(g.normalized) and g.goal == "stable"
                                                           for g in goals) else "best_effort"
     src = "model" if all(system.has_model_view(k) for k in with_tunables) else "raw"
-    full = compile_problem(spec, loops=with_tunables, params=params, source=src)
+    full = compile_problem(spec, loops=with_tunables, params=params, source=src, objective_only=True)
     j = float(full.objective_value(full.params(full.z_of(params))))
     objective = {"type": full.objective, "value": full.objective_display(j), "sense": full.objective_sense,
                  "loops": full.objective_loops,

@@ -500,6 +500,7 @@ def compile_problem(
     tighten: Mapping[str, Mapping[str, float]] | None = None,
     source: str = "model",
     wide_crossover: bool = False,
+    objective_only: bool = False,
 ) -> TuningProblem:
     """Compile ``spec`` into a :class:`TuningProblem`.
 
@@ -519,6 +520,8 @@ def compile_problem(
     wide_crossover : bool
         Fit the crossover data over three times the UGF range each way (best-effort and soft UGF
         goals let the crossover leave the range).
+    objective_only : bool
+        Only what :meth:`TuningProblem.objective_value` needs (no loop grids, no crossover fits).
     """
     params = dict(params or {})
     all_tun = tunable_parameters(spec)
@@ -552,10 +555,12 @@ def compile_problem(
         band = _ugf_band(system, lname)
         if source == "raw":
             f = _raw_grid(system, lname)
+        elif objective_only:
+            f = np.array(system.loop_band(lname), float)
         else:
             f = _tuning_grid(system, lname, band, (extra_freqs or {}).get(lname, ()))
         xfit = None
-        if band is not None:
+        if band is not None and not objective_only:
             wide = wide_crossover or "ugf_hz" in spec.loop(lname).goals.soft
             f_lo, f_hi = system.loop_band(lname)
             fit_band = (max(band[0] / 3, f_lo * 1.03), min(band[1] * 3, f_hi * 0.97 if spec.loop(lname).fs_hz is None
@@ -576,7 +581,8 @@ def compile_problem(
                     raise TuningError(f"{lname}: the objective band is outside the measured data "
                                       f"{f[0]:.4g}-{f[-1]:.4g} Hz")
             low = freq_set(system, ch, np.geomspace(lb[0], lb[1], 24), source)
-        plans[lname] = LoopPlan(lname, spec.loop(lname).fs_hz, freq_set(system, ch, f, source), band, xfit, low,
+        grid = freq_set(system, ch, f, source) if not objective_only else None
+        plans[lname] = LoopPlan(lname, spec.loop(lname).fs_hz, grid, band, xfit, low,
                                 spec.loop(lname).goals, dict((tighten or {}).get(lname, {})))
     pointing = _pointing_data(system, objective, source) if spec.requirements.pointing else {}
     if objective in ("min_pointing_rms", "min_ttl") and not pointing:

@@ -70,6 +70,7 @@ class _CachedSystem(NestedSystem):
     def __post_init__(self) -> None:
         super().__post_init__()
         self._ccache: dict[tuple[str, str], object] = {}
+        self.analyses: dict[tuple[str, bool], LoopAnalysis] = {}  # analyze_loop results at these params
 
     def compensator(self, lname: str):  # noqa: D102 - same as NestedSystem.compensator
         key = ("c", lname)
@@ -133,14 +134,18 @@ def verify_design(spec: Spec, params: Mapping[str, float], loops: Sequence[str] 
     errors: dict[str, str] = {}
     warn: list[str] = []
     for lname in names:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                la = analyze_loop(system, lname, raw=raw)
-            except (AnalysisError, np.linalg.LinAlgError, ValueError, ZeroDivisionError) as exc:
-                errors[lname] = str(exc)
-                continue
-        la.warnings.extend(str(w.message) for w in caught if str(w.message) not in la.warnings)
+        la = getattr(system, "analyses", {}).get((lname, raw))
+        if la is None:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    la = analyze_loop(system, lname, raw=raw)
+                except (AnalysisError, np.linalg.LinAlgError, ValueError, ZeroDivisionError) as exc:
+                    errors[lname] = str(exc)
+                    continue
+            la.warnings.extend(str(w.message) for w in caught if str(w.message) not in la.warnings)
+            if hasattr(system, "analyses"):
+                system.analyses[(lname, raw)] = la
         warn.extend(la.warnings)
         out_loops[lname] = la
         goals[lname] = list(la.goals)
