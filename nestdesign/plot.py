@@ -78,21 +78,10 @@ def _subplots(nrows: int = 1, ncols: int = 1, **kw: Any):
     return plt.subplots(nrows, ncols, **kw)
 
 
-def _phase_deg(
-    h: NDArray,
-    anchor_f: float | None = None,
-    anchor_deg: float | None = None,
-    f: NDArray | None = None,
-) -> NDArray:
-    """Unwrapped phase in degrees, shifted by a multiple of 360 so that it equals ``anchor_deg``
-    (mod 360) at ``anchor_f`` (or starts within (-360, 0] without an anchor)."""
+def _phase_deg(h: NDArray) -> NDArray:
+    """Unwrapped phase in degrees, starting within (-360, 0] at the lowest frequency."""
     ph = rad_to_deg(unwrap_rad(np.angle(h)))
-    if anchor_f is not None and anchor_deg is not None and f is not None:
-        at = float(np.interp(np.log(anchor_f), np.log(f), ph))
-        ph = ph - 360.0 * round((at - anchor_deg) / 360.0)
-    else:
-        ph = ph - 360.0 * math.ceil(ph[0] / 360.0)
-    return ph
+    return ph - 360.0 * math.ceil(ph[0] / 360.0)
 
 
 def _align_phase(ph: NDArray, f: NDArray, ref_ph: NDArray, ref_f: NDArray) -> NDArray:
@@ -120,18 +109,27 @@ def _view_label(loop) -> str:
     return loop.view
 
 
-def _bode_limits(ax_m, ax_p, db: NDArray, ph: NDArray, pm: float | None) -> None:
+def _bode_limits(ax_m, ax_p, db: NDArray, ph: NDArray, ref: float) -> None:
     """Magnitude: the curve without the hold's notch at Nyquist or hundreds of dB of integrator gain;
-    phase: down to one turn below -180 at most, so the PM arrow stays readable."""
+    phase: from the top of the curve down to half a turn below the -180 line the PM is measured
+    from, so the PM arrow stays readable while delays roll the phase off."""
     finite = db[np.isfinite(db)]
     if finite.size:
         lo = max(float(np.percentile(finite, 2)), -140.0)
         hi = min(float(np.max(finite)), 160.0)
         ax_m.set_ylim(lo - 10, hi + 10)
-    lo_p = max(float(np.min(ph)), -360.0 if pm is None or pm > -90 else -540.0)
-    hi_p = max(float(np.max(ph)), -90.0)
-    ax_p.set_yticks(np.arange(-720, 721, 45 if hi_p - lo_p <= 360 else 90))
+    lo_p = max(float(np.min(ph)), ref - 180.0)
+    hi_p = max(float(np.max(ph)), ref + 90.0)
+    ax_p.set_yticks(np.arange(-1800, 1801, 45 if hi_p - lo_p <= 360 else 90))
     ax_p.set_ylim(lo_p - 15, hi_p + 15)
+
+
+def _pm_reference(m, f: NDArray, ph: NDArray) -> float:
+    """The -180 (mod 360) line the phase margin is measured from at the UGF (-180 without a UGF)."""
+    if m.ugf_hz is None or m.phase_margin_deg is None:
+        return -180.0
+    at = float(np.interp(np.log(m.ugf_hz), np.log(f), ph))
+    return -180.0 + 360.0 * round((at + 180.0 - m.phase_margin_deg) / 360.0)
 
 
 def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
@@ -161,10 +159,8 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
     m = loop.margins
     f = np.asarray(loop.f_hz)
     L = np.asarray(loop.L)
-    pm_anchor = (
-        None if m.phase_margin_deg is None or m.ugf_hz is None else m.phase_margin_deg - 180.0
-    )
-    ph = _phase_deg(L, m.ugf_hz, pm_anchor, f)
+    ph = _phase_deg(L)
+    ref = _pm_reference(m, f, ph)
     main_label = {
         "sampled": "L sampled-data (discrete C, hold, delay)",
         "continuous": "L continuous",
@@ -179,7 +175,12 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
         Lc = np.asarray(loop.L_continuous)
         phc = _align_phase(_phase_deg(Lc), f, ph, f)
         ax_m.semilogx(
-            f, mag_to_db(Lc), "--", color=COLORS["continuous"], lw=1.1, label="L continuous (design view)"
+            f,
+            mag_to_db(Lc),
+            "--",
+            color=COLORS["continuous"],
+            lw=1.1,
+            label="L continuous (design view)",
         )
         ax_p.semilogx(
             f, phc, "--", color=COLORS["continuous"], lw=1.1, label="L continuous (design view)"
@@ -200,7 +201,11 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
                 label="L on raw measured data",
             )
     ax_m.axhline(0.0, color="k", lw=0.7)
-    ax_p.axhline(-180.0, color="k", lw=0.7)
+    for k in range(
+        -4, 3
+    ):  # every -180 (mod 360) line; the one the PM is measured from is drawn darker
+        c = -180.0 + 360.0 * k
+        ax_p.axhline(c, color="k", lw=0.8 if c == ref else 0.5, alpha=1.0 if c == ref else 0.5)
     if loop.fs_hz is not None and loop.view == "sampled":
         for ax in (ax_m, ax_p):
             ax.axvline(loop.fs_hz / 2.0, color="0.4", ls=":", lw=1.0)
@@ -238,14 +243,14 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
     if m.phase_margin_deg is not None and m.ugf_hz is not None:
         ax_p.annotate(
             "",
-            xy=(m.ugf_hz, m.phase_margin_deg - 180.0),
-            xytext=(m.ugf_hz, -180.0),
+            xy=(m.ugf_hz, ref + m.phase_margin_deg),
+            xytext=(m.ugf_hz, ref),
             arrowprops={"arrowstyle": "<->", "color": COLORS["goal"], "lw": 1.5},
             gid="pm-arrow",
         )
         ax_p.annotate(
             f"PM {m.phase_margin_deg:.1f}°",
-            xy=(m.ugf_hz, m.phase_margin_deg / 2.0 - 180.0),
+            xy=(m.ugf_hz, ref + m.phase_margin_deg / 2.0),
             xytext=(-6, 0),
             textcoords="offset points",
             fontsize=9,
@@ -273,7 +278,10 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
             va="bottom",
             bbox=_LABEL_BOX,
         )
-        ax_p.plot([f_pc], [-180.0], "x", color=COLORS["T"], ms=7)
+        ph_pc = float(np.interp(np.log(f_pc), np.log(f), ph))
+        ax_p.plot(
+            [f_pc], [-180.0 + 360.0 * round((ph_pc + 180.0) / 360.0)], "x", color=COLORS["T"], ms=7
+        )
     box = [
         f"UGF  {format_hz(m.ugf_hz)}",
         f"PM   {'-' if m.phase_margin_deg is None else f'{m.phase_margin_deg:.2f}°'}",
@@ -293,7 +301,7 @@ def plot_bode(loop, *, axes: Sequence | None = None, title: str | None = None):
         gid="margins-box",
         bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9},
     )
-    _bode_limits(ax_m, ax_p, mag_to_db(L), ph, m.phase_margin_deg)
+    _bode_limits(ax_m, ax_p, mag_to_db(L), ph, ref)
     ax_m.set_ylabel("|L| [dB]")
     ax_p.set_ylabel("phase of L [deg]")
     ax_p.set_xlabel("frequency [Hz]")
