@@ -196,3 +196,20 @@ def test_bode_integral_bound_number():
                                        "axes.h.dws.goals.s_bounds=[{band_hz: [1, 251], max_db: -20}]"])
     expected = 0.5 * np.log(0.1) + 0.5 * np.log(10 ** (6 / 20))
     assert bode_integral_bound(spec, "h.dws") == pytest.approx(expected, rel=1e-12)
+
+
+POINTING = ("requirements.pointing={mask: {level_rad_rthz: 1.0e-6, band_hz: [0.002, 0.1]}, rms_band_hz: [0.003, 0.05], "
+            "sources: {jitter: {asd: {model: grace_fo_jitter, a0: 5.0e-5}, through: [S.dws, S.aocs]}}}")
+
+
+def test_min_pointing_rms_objective_matches_verified_budget():
+    """Minimising the band-limited pointing rms gives a lower rms than maximising the loop gain
+    under the same goals, and the tuner's value agrees with the analysis's independent budget
+    (power-law integration on its own grid) to 1 %."""
+    gain = tune(load_spec(NESTED, overrides=["axes.v=null", POINTING]), starts=1)
+    spec = load_spec(NESTED, overrides=["axes.v=null", POINTING, "tuning.objective.type=min_pointing_rms"])
+    r = tune(spec, starts=1)
+    assert r.status == "met" and gain.status == "met"
+    verified = r.objective["verified_rms_rad"]["h"]
+    assert verified < analyze(spec, params=gain.params).pointing["h"].rms_rad
+    assert r.objective["value"] == pytest.approx(verified, rel=1e-2)

@@ -321,8 +321,9 @@ def tune(
     j = float(full.objective_value(full.params(full.z_of(params))))
     objective = {"type": full.objective, "value": full.objective_display(j), "sense": full.objective_sense,
                  "loops": full.objective_loops,
-                 "unit": {"max_low_freq_gain": "1 (geometric-mean |L| over the band)", "min_pointing_rms": "rad",
-                          "min_ttl": "m"}[full.objective]}
+                 "unit": {"max_low_freq_gain": "1 (geometric-mean |L| over the band)",
+                          "min_pointing_rms": "rad (band-limited rms, root-sum-square over axes)",
+                          "min_ttl": "m (band-limited rms of the linear TTL path length)"}[full.objective]}
     if full.objective == "max_low_freq_gain":
         objective["band_hz"] = {k: [float(full.plans[k].low_band.f_hz[0]), float(full.plans[k].low_band.f_hz[-1])]
                                 for k in full.objective_loops}

@@ -461,7 +461,7 @@ def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[st
     hi = max(band[1], req.mask.band_hz[1])
     out = {}
     for axis in spec.axes:
-        f = np.geomspace(lo, hi, 120)
+        f = np.unique(np.concatenate([np.geomspace(lo, hi, 160), band, req.mask.band_hz]))
         loops = loops_of_axis(spec, axis)
         sources = []
         for src in req.sources.values():
