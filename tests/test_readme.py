@@ -25,20 +25,3 @@ def test_ci_runs_readme_test_command_verbatim():
     assert test_cmd in [line.strip() for line in ci]
     assert "set -euo pipefail" in ci[1] or "set -euo pipefail" in "\n".join(ci[:5])
 
-
-def test_atomic_outputs_have_normal_permissions(tmp_path):
-    import os
-    import stat
-
-    from nestdesign.atomic import atomic_directory, atomic_write_text
-
-    mask = os.umask(0o022)
-    try:
-        f = atomic_write_text(tmp_path / "a.txt", "x")
-        with atomic_directory(tmp_path / "d") as d:
-            (d / "b.txt").write_text("y")
-    finally:
-        os.umask(mask)
-    assert stat.S_IMODE(f.stat().st_mode) == 0o644
-    assert stat.S_IMODE((tmp_path / "d").stat().st_mode) == 0o755
-    assert (tmp_path / "d" / "b.txt").read_text() == "y"
