@@ -100,6 +100,9 @@ requirements:
       dws_noise:   # DWS sensor noise (§8), followed by the DWS loop
         asd: {model: dws_noise, level: 3.0e-9, f_corner_hz: 2.0e-2}
         through: [T.dws]
+      dws_offset:  # SAA-dependent DWS offset: simulation.dws_offset_coupling x attitude (S.aocs x jitter)
+        asd: {model: grace_fo_jitter, a0: 5.0e-5, f0_hz: 1.0e-3, f_lo_hz: 5.0e-5, f2_hz: 2.0e-2, scale: 1.0e-4}
+        through: [S.aocs]
       ass_noise:   # ASS (strain gauge) noise read by the AOCS through Matrix2^-1 (x ~2), §8
         asd: {model: ass_noise, level: 3.0e-9, f_corner_hz: 1.0}
         through: [S.dws, T.aocs, 2.0]
