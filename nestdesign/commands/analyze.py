@@ -82,6 +82,7 @@ def run(args) -> int:
         export_responses(result, args.export_responses)
     if args.plot:
         from ..plot import write_analysis_figures
+        from ..report import fsm_only_budgets
 
-        write_analysis_figures(result, args.plot)
+        write_analysis_figures(result, args.plot, spec=spec, fsm_only=fsm_only_budgets(spec))
     return 0
