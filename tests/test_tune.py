@@ -213,3 +213,20 @@ def test_min_pointing_rms_objective_matches_verified_budget():
     verified = r.objective["verified_rms_rad"]["h"]
     assert verified < analyze(spec, params=gain.params).pointing["h"].rms_rad
     assert r.objective["value"] == pytest.approx(verified, rel=1e-2)
+
+
+def test_min_ttl_objective_against_analysis_budgets():
+    """TTL objective = rms of a1*alpha + b1*beta: sqrt(a1^2 rms_h^2 + b1^2 rms_v^2) from the analysis."""
+    from nestdesign.tune.problem import compile_problem
+
+    spec = load_spec(ROOT / "specs" / "grace-fo-nested-tune.yaml", overrides=["tuning.objective.type=min_ttl"])
+    prob = compile_problem(spec, objective_only=True)
+    got = prob.objective_display(float(prob.objective_value(prob.params(prob.z_start()))))
+    from nestdesign.analysis import pointing_budget
+    from nestdesign.loops import NestedSystem
+
+    system = NestedSystem(spec, {})
+    pb = {a: pointing_budget(system, a) for a in ("h", "v")}
+    ttl = spec.requirements.ttl
+    expected = np.hypot(ttl.a1_m_per_rad * pb["h"].rms_rad, ttl.b1_m_per_rad * pb["v"].rms_rad)
+    assert got == pytest.approx(expected, rel=1e-2)

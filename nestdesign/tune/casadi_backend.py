@@ -44,8 +44,8 @@ GM_WEDGE_DEG = 10.0
 MM_GUARD = 0.1
 #: constraint screening: rows whose slack at the start exceeds this (log units) are left out unless
 #: they fall on the sparse sample; rows violated at a solution are added back and the solve repeated
-SCREEN_SLACK = 1.5
-SCREEN_STRIDE = 6
+SCREEN_SLACK = 0.7
+SCREEN_STRIDE = 12
 SCREEN_ROUNDS = 5
 #: IPOPT iteration cap per local solve (converging starts need 30-90; the rest are cut short)
 MAX_ITER = 150

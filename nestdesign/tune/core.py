@@ -20,6 +20,8 @@ Best effort
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import time
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -66,13 +68,39 @@ def _critical_freqs(ver: Verification, lname: str) -> list[float]:
     return sorted({float(v) for x in pts for v in np.geomspace(x / 1.15, x * 1.15, 15)})
 
 
+_WORKER_SOLVER: Any = None
+
+
+def _solve_one(args: tuple[np.ndarray, int]) -> Any:
+    return _WORKER_SOLVER.solve(args[0], start=args[1])
+
+
+def _solve_starts(solver: Any, z_seed: Sequence[np.ndarray], jobs: int) -> list[Any]:
+    """Local solves from every start, in forked worker processes when ``jobs > 1``.
+
+    Each solve is deterministic and independent, so the results do not depend on ``jobs``.
+    """
+    global _WORKER_SOLVER
+    jobs = min(int(jobs), len(z_seed))
+    if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [solver.solve(z0, start=i) for i, z0 in enumerate(z_seed)]
+    _WORKER_SOLVER = solver
+    try:
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            return pool.map(_solve_one, [(z0, i) for i, z0 in enumerate(z_seed)], chunksize=1)
+    finally:
+        _WORKER_SOLVER = None
+
+
 class _Stage:
     """One stage (a set of loops solved together) with multi-start, verification and repair."""
 
     def __init__(self, spec: Spec, loops: list[str], label: str, *, starts: int, rng: np.random.Generator,
                  backend: str, raw: bool, max_repairs: int, ipopt_options: Mapping[str, Any] | None,
-                 history: list[StartRecord], stats: dict[str, Any], progress: Progress | None) -> None:
+                 history: list[StartRecord], stats: dict[str, Any], progress: Progress | None,
+                 jobs: int = 1) -> None:
         self.spec, self.loops, self.label = spec, loops, label
+        self.jobs = jobs
         self.starts, self.rng, self.backend, self.raw = starts, rng, backend, raw
         self.max_repairs, self.ipopt_options = max_repairs, ipopt_options
         self.history, self.stats, self.progress = history, stats, progress
@@ -113,8 +141,7 @@ class _Stage:
             if z_seed is None:
                 z_seed = [prob.z_of(params)] + [self.rng.uniform(size=prob.n) for _ in range(self.starts - 1)]
             results = []
-            for i, z0 in enumerate(z_seed):
-                r = solver.solve(z0, start=i)
+            for i, r in enumerate(_solve_starts(solver, z_seed, self.jobs)):
                 self.stats["iterations"] += r.iterations
                 self.stats["solve_s"] += r.wall_s
                 self.stats["statuses"][r.solver_status] = self.stats["statuses"].get(r.solver_status, 0) + 1
@@ -200,6 +227,8 @@ def tune(
     max_repairs: int = 2,
     ipopt_options: Mapping[str, Any] | None = None,
     progress: Progress | None = None,
+    jobs: int | None = None,
+    extra_plants: Mapping[str, Sequence[Any]] | None = None,
 ) -> TuningResult:
     """Tune the compensators of a spec against its goals and objective.
 
@@ -226,6 +255,12 @@ def tune(
         Extra IPOPT options.
     progress : callable, optional
         ``progress(message, advance, total)`` called after every local solve.
+    jobs : int, optional
+        Worker processes for the starts of a stage (default: one per CPU, at most ``starts``);
+        results do not depend on it.
+    extra_plants : mapping, optional
+        Per loop, further plant responses (complex arrays on the loop's raw/model grid, the loop
+        without its compensator) the cvxpy backend must also satisfy (robust design).
 
     Returns
     -------
@@ -248,6 +283,7 @@ def tune(
     if starts < 1:
         raise TuningError(f"starts={starts}: expected at least 1")
     seed = int(tcfg.seed if seed is None else seed)
+    jobs = max(1, int(os.cpu_count() or 1) if jobs is None else int(jobs))
     sequential = bool(tcfg.sequential if sequential is None else sequential)
     tun = tunable_parameters(spec)
     with_tunables = [k for k in spec.loop_names() if any(t.loop == k for t in tun)]
@@ -281,7 +317,7 @@ def tune(
         from .cvxpy_backend import tune_groups_cvxpy
 
         params, group_ok = tune_groups_cvxpy(spec, groups, params, history=history, stats=stats, raw=raw,
-                                             progress=progress)
+                                             progress=progress, extra_plants=extra_plants)
     if backend != "cvxpy":
         for gi, group in enumerate(groups):
             gname = group[0].partition(".")[0]
@@ -294,14 +330,14 @@ def tune(
                 rng = np.random.default_rng([seed, gi, si])
                 stage = _Stage(spec, st, label, starts=starts, rng=rng, backend=backend, raw=raw,
                                max_repairs=max_repairs, ipopt_options=ipopt_options, history=history,
-                               stats=stats, progress=progress)
+                               stats=stats, progress=progress, jobs=jobs)
                 new, ver, ok = stage.run(params)
                 params.update(new)
             if not ok:
                 rng = np.random.default_rng([seed, gi, 99])
                 stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts), rng=rng,
                                backend=backend, raw=raw, max_repairs=0, ipopt_options=ipopt_options,
-                               history=history, stats=stats, progress=progress)
+                               history=history, stats=stats, progress=progress, jobs=jobs)
                 new, ver, ok = stage.run(params, best_effort=True)
                 params.update(new)
             group_ok[gname] = ok
