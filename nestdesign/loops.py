@@ -31,7 +31,6 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
@@ -39,7 +38,7 @@ from numpy.typing import NDArray
 
 from .compensators import REGISTRY, block_zpk
 from .errors import AnalysisError, SpecError
-from .spec import LOOP_ORDER, CompBlock, LoopSpec, PlantBlock, Spec, Tunable
+from .spec import LOOP_ORDER, CompBlock, PlantBlock, Spec, Tunable
 from .units import TWO_PI
 from .zpk import Zpk
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy import stats
-from scipy.optimize import approx_fprime
 
 from nestdesign import FitError, FrequencyResponse
 from nestdesign.fit.delay import delay_grid, parse_delay

@@ -4,7 +4,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from scipy import signal
 
 from nestdesign.discretize import hold_response

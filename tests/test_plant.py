@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-import control
 from scipy import signal
 
 from nestdesign import SpecError
