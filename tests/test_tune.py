@@ -230,3 +230,15 @@ def test_min_ttl_objective_against_analysis_budgets():
     ttl = spec.requirements.ttl
     expected = np.hypot(ttl.a1_m_per_rad * pb["h"].rms_rad, ttl.b1_m_per_rad * pb["v"].rms_rad)
     assert got == pytest.approx(expected, rel=1e-2)
+
+
+def test_goals_verified_on_raw_data_too():
+    """With a model + measurement plant, every goal is also checked on the raw FRD (``<goal>@raw``)."""
+    r = tune(DATA / "tune_model_raw.yaml", starts=1)
+    assert r.status == "met"
+    raw = {g.goal: g for g in r.goals if g.goal.endswith("@raw")}
+    assert {"ugf_hz@raw", "pm_min_deg@raw", "gm_min_db@raw"} <= set(raw)
+    assert all(g.met and g.hard for g in raw.values())
+    m_raw = r.analysis.loops["h.dws"].margins_raw
+    assert raw["pm_min_deg@raw"].value == pytest.approx(m_raw.phase_margin_deg)
+    assert raw["pm_min_deg@raw"].value >= 45.0

@@ -179,7 +179,7 @@ class _Stage:
             for lname, g in ver.failing():
                 if lname not in self.loops:
                     continue
-                key = g.goal.split("[")[0]
+                key = g.goal.split("@")[0].split("[")[0]
                 if key in REPAIR_STEP:
                     extra_t.setdefault(lname, {})[key] = extra_t.get(lname, {}).get(key, 0.0) + REPAIR_STEP[key]
             for lname in self.loops:

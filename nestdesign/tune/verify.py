@@ -19,7 +19,7 @@ import numpy as np
 from ..analysis import LoopAnalysis, PointingBudget, analyze_loop, pointing_budget
 from ..errors import AnalysisError
 from ..loops import NestedSystem, tunable_parameters
-from ..requirements import GoalCheck
+from ..requirements import GoalCheck, check_goals
 from ..spec import Spec
 
 __all__ = ["Verification", "verify_design", "cached_system", "ACTIVE_TOL"]
@@ -107,6 +107,23 @@ def cached_system(spec: Spec, params: Mapping[str, float]) -> NestedSystem:
     return sys_
 
 
+def _raw_goals(system: NestedSystem, lname: str, la: LoopAnalysis) -> list[GoalCheck]:
+    """The loop's goals on its raw measured data (``<goal>@raw``) when the designated view is a model.
+
+    Stability is left to the model view (a measured grid rarely reaches the Nyquist frequency);
+    ``s_bounds`` outside the measured band are skipped.
+    """
+    if la.margins_raw is None or la.view == "raw" or la.raw_L is None:
+        return []
+    goals = system.spec.loop(lname).goals
+    f = la.raw_f_hz
+    keep = tuple(b for b in goals.s_bounds if (b.f_hz is not None and f[0] <= b.f_hz <= f[-1])
+                 or (b.band_hz is not None and np.any((f >= b.band_hz[0]) & (f <= b.band_hz[1]))))
+    checks = check_goals(goals.model_copy(update={"s_bounds": keep}), la.margins_raw, f, 1.0 / (1.0 + la.raw_L))
+    return [GoalCheck(f"{g.goal}@raw", g.value, g.limit, g.normalized, g.met, g.hard)
+            for g in checks if g.goal != "stable"]
+
+
 def _pointing_goal(pb: PointingBudget) -> GoalCheck:
     norm = float(10 ** (-pb.worst_margin_db / 20.0))
     return GoalCheck("pointing_mask", pb.worst_margin_db, 0.0, norm, norm <= 1.0, True)
@@ -148,7 +165,7 @@ def verify_design(spec: Spec, params: Mapping[str, float], loops: Sequence[str] 
                 system.analyses[(lname, raw)] = la
         warn.extend(la.warnings)
         out_loops[lname] = la
-        goals[lname] = list(la.goals)
+        goals[lname] = list(la.goals) + _raw_goals(system, lname, la)
     pointing: dict[str, PointingBudget] = {}
     req = spec.requirements.pointing
     if req is not None:
