@@ -179,16 +179,41 @@ class AnalysisResult:
         }
 
 
+def _origin_excess(z) -> int:
+    return int(np.sum(np.abs(z.poles) == 0) - np.sum(np.abs(z.zeros) == 0))
+
+
 def _integrators(system: NestedSystem, lname: str) -> int:
-    n = int(np.sum(np.abs(system.compensator(lname).poles) == 0) - np.sum(np.abs(system.compensator(lname).zeros) == 0))
+    """Net number of open-loop poles at s = 0 (compensator and rational plant blocks)."""
+    from .compensators import _roots_from_hz, block_zpk
+    from .zpk import Zpk
+
+    n = _origin_excess(system.compensator(lname))
     loop = system.spec.loop(lname)
     for b in loop.plant:
         if b.type == "model":
-            z = system.plant_model(b.path).to_zpk()
-            n += int(np.sum(np.abs(z.poles) == 0) - np.sum(np.abs(z.zeros) == 0))
-        elif b.type == "integrator":
-            n += int((b.params or {}).get("n", 1))
+            n += _origin_excess(system.plant_model(b.path).to_zpk())
+        elif b.type == "zpk":
+            n += _origin_excess(Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"),
+                                    _roots_from_hz(b.poles_hz or [], "poles_hz"), 1.0))
+        elif b.type in ("lowpass", "lead_lag", "notch", "integrator"):
+            n += _origin_excess(block_zpk(b.type, dict(b.params or {})))
     return max(n, 0)
+
+
+def _nudge_exact_zeros(f: NDArray, L_func) -> tuple[NDArray, NDArray]:
+    """Evaluate ``L`` on ``f``, moving any point where ``L`` is exactly 0 (an ideal notch or a
+    Tustin zero) by 1 ppm so the margin computation, which works on log |L|, sees a finite value."""
+    L = L_func(f)
+    bad = np.flatnonzero(L == 0)
+    for _ in range(3):
+        if bad.size == 0:
+            break
+        f = f.copy()
+        f[bad] *= 1.0 - 1e-6
+        L[bad] = L_func(f[bad])
+        bad = bad[L[bad] == 0]
+    return f, L
 
 
 def loop_grid_for(system: NestedSystem, lname: str, points_per_decade: int = 200) -> NDArray:
@@ -221,7 +246,7 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True) -> LoopA
         def L_func(ff: NDArray, _view: str = view) -> NDArray:
             return system.loop_response(lname, np.atleast_1d(ff), view=_view).L
 
-        L = L_func(f)
+        f, L = _nudge_exact_zeros(f, L_func)
         rational = system.rational_open_loop(lname)
         m = compute_margins(f, L, L_func=L_func, ugf_hint_hz=ugf_hint, integrators=n_int,
                             discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational)
@@ -229,8 +254,8 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True) -> LoopA
             def Lc_func(ff: NDArray) -> NDArray:
                 return system.loop_response(lname, np.atleast_1d(ff), view="continuous").L
 
-            L_cont = Lc_func(f)
-            m_cont = compute_margins(f, L_cont, L_func=Lc_func, ugf_hint_hz=ugf_hint, integrators=n_int)
+            f_c, L_cont = _nudge_exact_zeros(f, Lc_func)  # f_c differs from f by 1 ppm at most
+            m_cont = compute_margins(f_c, L_cont, L_func=Lc_func, ugf_hint_hz=ugf_hint, integrators=n_int)
         designated_f, designated_L = f, L
     else:
         m = None

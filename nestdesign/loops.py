@@ -193,6 +193,8 @@ class NestedSystem:
     _meas: dict = field(default_factory=dict, init=False, repr=False)
     _mats: dict = field(default_factory=dict, init=False, repr=False)
     _prewarp: dict = field(default_factory=dict, init=False, repr=False)
+    _comp: dict = field(default_factory=dict, init=False, repr=False)
+    _dcomp: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         known = {p.key for p in tunable_parameters(self.spec)}
@@ -256,11 +258,13 @@ class NestedSystem:
         return out
 
     def compensator(self, lname: str) -> Zpk:
-        """Continuous compensator of a loop as zpk (rad/s)."""
-        z = Zpk([], [], 1.0)
-        for _, btype, vals in self.compensator_values(lname):
-            z = z * block_zpk(btype, vals)
-        return z
+        """Continuous compensator of a loop as zpk (rad/s); cached (parameters are fixed per system)."""
+        if lname not in self._comp:
+            z = Zpk([], [], 1.0)
+            for _, btype, vals in self.compensator_values(lname):
+                z = z * block_zpk(btype, vals)
+            self._comp[lname] = z
+        return self._comp[lname]
 
     def ugf_goal_centre_hz(self, lname: str) -> float | None:
         """Geometric centre of a loop's UGF goal (its target), or None."""
@@ -304,7 +308,12 @@ class NestedSystem:
         return float(m.ugf_hz)
 
     def discrete_compensator(self, lname: str):
-        """The loop's compensator discretised at its ``fs_hz`` (a ``DiscreteController``)."""
+        """The loop's compensator discretised at its ``fs_hz`` (a ``DiscreteController``); cached."""
+        if lname not in self._dcomp:
+            self._dcomp[lname] = self._discretize(lname)
+        return self._dcomp[lname]
+
+    def _discretize(self, lname: str):
         from .discretize import discretize
 
         loop = self.spec.loop(lname)

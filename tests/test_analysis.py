@@ -136,3 +136,36 @@ def test_analyze_cli_bad_spec_exits_2(tmp_path, capsys):
     assert main(["analyze", str(p)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "axes.h.dws.fs_hz" in err and "Traceback" not in err
+
+
+def test_ideal_notch_and_zpk_integrators_are_handled():
+    # an ideal notch (depth 0) puts L exactly at 0 on a grid point; a double integrator given as a
+    # zpk plant block must be counted for the Nyquist test (k/s^2 with a lead is stable)
+    data = {
+        "axes": {
+            "h": {
+                "dws": {
+                    "plant": [{"type": "zpk", "poles_hz": [0, 0], "k": 1.0}],
+                    "compensator": [
+                        {"type": "gain", "k": 4000.0},
+                        {"type": "lead_lag", "f_zero_hz": 3.0, "f_pole_hz": 30.0},
+                        {"type": "notch", "f_hz": 200.0, "q": 5.0, "depth": 0.0},
+                    ],
+                    "f_min_hz": 0.01,
+                    "f_max_hz": 1e4,
+                }
+            }
+        }
+    }
+    res = analyze(load_spec_dict(data))
+    m = res.loops["h.dws"].margins
+    assert m.stable is True
+    # independent: |L| = 1 crossing of the same loop by brute force
+    f = np.geomspace(0.1, 1e3, 400001)
+    s = 1j * TWO_PI * f
+    wz, wp = TWO_PI * 3, TWO_PI * 30
+    L = 4000.0 / s**2 * (1 + s / wz) / (1 + s / wp) * (s**2 + (TWO_PI * 200) ** 2) / (
+        s**2 + TWO_PI * 200 / 5 * s + (TWO_PI * 200) ** 2)
+    i = np.flatnonzero(np.diff(np.sign(np.abs(L) - 1)))[-1]
+    assert m.ugf_hz == pytest.approx(f[i], rel=1e-4)
+    assert m.phase_margin_deg == pytest.approx(180 + np.degrees(np.angle(L[i])), abs=0.01)

@@ -17,14 +17,3 @@ from .._callable import make_module_callable as _make_callable  # noqa: E402
 
 _make_callable(__name__, tune)
 
-
-class _CallableModule(__import__("types").ModuleType):
-    """``nestdesign.tune`` is both this package and the function: the package attribute that the
-    import system sets on ``nestdesign`` shadows the lazy ``tune`` name, so calling the package
-    calls :func:`tune`."""
-
-    def __call__(self, *args, **kwargs):  # noqa: D102
-        return tune(*args, **kwargs)
-
-
-__import__("sys").modules[__name__].__class__ = _CallableModule
