@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import DiscretizationWarning, ExportError
 from .sos import sos_response, zpk_to_sos
 from .units import TWO_PI
-from .zpk import Zpk, pair_conjugates
+from .zpk import Zpk, pair_conjugates, zpk_response_z
 
 __all__ = [
     "METHODS",
@@ -80,13 +80,7 @@ class DiscreteController:
 
     def response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """Controller response at ``z = exp(2j pi f / fs)`` (product of root factors)."""
-        z = np.exp(1j * TWO_PI * np.asarray(f_hz, dtype=float) / self.fs_hz)
-        h = np.full(z.shape, complex(self.k))
-        for r in self.zeros_z:
-            h = h * (z - r)
-        for r in self.poles_z:
-            h = h / (z - r)
-        return h
+        return zpk_response_z(self.zeros_z, self.poles_z, self.k, f_hz, self.fs_hz)
 
     def sos_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """Response of the exported SOS rows (equals :meth:`response` to rounding)."""

@@ -279,7 +279,7 @@ def ttl_from_spec(spec: Any) -> Any:
     t = spec.requirements.ttl
     if t is None:
         return TtlCoefficients()
-    return TtlCoefficients(t.a1_m_per_rad, t.a2_m_per_rad2, t.b1_m_per_rad, t.b2_m_per_rad2, t.alpha_axis, t.beta_axis)
+    return t
 
 
 def with_coefficients(configs: Mapping[str, Any], coefficients: Any) -> dict[str, Any]:

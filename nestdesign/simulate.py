@@ -48,6 +48,7 @@ from .simkernel import (
     white_noise_fullrate,
 )
 from .sos import sos_response
+from .spec import TTL as TtlCoefficients  # LPS coefficients (paper eq. 4), one definition
 from .spectra import Spectrum, band_limited_rms, lpsd
 from .zpk import Zpk
 
@@ -257,26 +258,6 @@ def paper_axis_config(
         aocs_ugf_hz=p["ugf"],
         dws_offset_coupling=dws_offset_coupling,
     )
-
-
-@dataclass(frozen=True)
-class TtlCoefficients:
-    """LPS = a1 alpha + a2 alpha^2 + b1 beta + b2 beta^2 (m, rad); physics sheet §6 defaults."""
-
-    a1_m_per_rad: float = 50e-6
-    a2_m_per_rad2: float = 0.3
-    b1_m_per_rad: float = -30e-6
-    b2_m_per_rad2: float = 0.2
-    alpha_axis: str = "h"
-    beta_axis: str = "v"
-
-    def part(self, axis: str, saa: NDArray) -> NDArray[np.float64]:
-        """One axis' contribution to the LPS."""
-        if axis == self.alpha_axis:
-            return self.a1_m_per_rad * saa + self.a2_m_per_rad2 * saa**2
-        if axis == self.beta_axis:
-            return self.b1_m_per_rad * saa + self.b2_m_per_rad2 * saa**2
-        return np.zeros_like(saa)
 
 
 @dataclass(frozen=True)

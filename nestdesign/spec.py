@@ -404,6 +404,14 @@ class TTL(_Model):
     alpha_axis: str = "h"
     beta_axis: str = "v"
 
+    def part(self, axis: str, saa: Any) -> Any:
+        """One axis' contribution to the LPS (m) for its attitude angle ``saa`` (rad)."""
+        if axis == self.alpha_axis:
+            return self.a1_m_per_rad * saa + self.a2_m_per_rad2 * saa**2
+        if axis == self.beta_axis:
+            return self.b1_m_per_rad * saa + self.b2_m_per_rad2 * saa**2
+        return 0.0 * saa
+
 
 class Requirements(_Model):
     """Top-level requirements."""

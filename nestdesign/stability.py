@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import AnalysisError
 from .units import TWO_PI
-from .zpk import Zpk, pair_conjugates
+from .zpk import Zpk, pair_conjugates, zpk_response_z
 
 __all__ = [
     "DiscreteZpk",
@@ -88,14 +88,9 @@ class DiscreteZpk:
             raise AnalysisError(f"DiscreteZpk.delay_samples = {self.delay_samples}: expected >= 0")
 
     def response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Response at ``z = exp(2j pi f / fs)`` as a product of root factors."""
+        """Response at ``z = exp(2j pi f / fs)`` as a product of root factors, times ``z^-delay``."""
         z = np.exp(1j * TWO_PI * np.asarray(f_hz, dtype=float) / self.fs_hz)
-        h = np.full(z.shape, complex(self.k))
-        for r in self.zeros_z:
-            h = h * (z - r)
-        for r in self.poles_z:
-            h = h / (z - r)
-        return h * z ** (-self.delay_samples)
+        return zpk_response_z(self.zeros_z, self.poles_z, self.k, f_hz, self.fs_hz) * z ** (-self.delay_samples)
 
     @classmethod
     def from_controller(cls, c, delay_samples: int = 0) -> "DiscreteZpk":

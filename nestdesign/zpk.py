@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .units import TWO_PI
 
-__all__ = ["Zpk", "zpk_response", "pair_conjugates", "root_to_hz_q", "format_roots_hz"]
+__all__ = ["Zpk", "zpk_response", "zpk_response_z", "pair_conjugates", "root_to_hz_q", "format_roots_hz"]
 
 
 def zpk_response(
@@ -29,6 +29,19 @@ def zpk_response(
         h = h / (s - p)
     if delay_s:
         h = h * np.exp(-s * delay_s)
+    return h
+
+
+def zpk_response_z(
+    zeros_z: ArrayLike, poles_z: ArrayLike, k: float, f_hz: ArrayLike, fs_hz: float
+) -> NDArray[np.complex128]:
+    """Evaluate a discrete ``k * prod(z - z_i) / prod(z - p_j)`` at ``z = exp(2j pi f / fs)``."""
+    z = np.exp(1j * TWO_PI * np.asarray(f_hz, dtype=float) / fs_hz)
+    h = np.full(z.shape, complex(k), dtype=complex)
+    for r in np.atleast_1d(np.asarray(zeros_z, dtype=complex)):
+        h = h * (z - r)
+    for r in np.atleast_1d(np.asarray(poles_z, dtype=complex)):
+        h = h / (z - r)
     return h
 
 
