@@ -28,7 +28,6 @@ replaced by it).  A loop whose chain has a measurement-only block exists only in
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Iterable, Mapping
@@ -289,23 +288,29 @@ class NestedSystem:
         return self._prewarp[lname]
 
     def _continuous_ugf(self, lname: str) -> float | None:
-        from .grid import loop_grid
-        from .margins import compute_margins
+        """Gain crossover of the continuous view nearest the UGF goal (highest one without a goal)."""
+        from .grid import loop_grid, refine_crossings
 
-        f_min, f_max = self.loop_band(lname)
-        f = loop_grid(f_min, f_max, points_per_decade=40)
         if not self.has_model_view(lname):
             return self.ugf_goal_centre_hz(lname)
+        f_min, f_max = self.loop_band(lname)
+        f = loop_grid(f_min, f_max, points_per_decade=40)
 
-        def L_func(ff: NDArray) -> NDArray:
-            return self.loop_response(lname, np.atleast_1d(ff), view="continuous").L
+        def log_mag(ff: float) -> float:
+            return float(np.log(np.abs(self.loop_response(lname, np.array([ff]), view="continuous").L[0])))
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            m = compute_margins(f, L_func(f), L_func=L_func, ugf_hint_hz=self.ugf_goal_centre_hz(lname))
-        if m.ugf_hz is None or (self.spec.loop(lname).fs_hz and m.ugf_hz >= self.spec.loop(lname).fs_hz / 2):
+        with np.errstate(divide="ignore"):
+            v = np.log(np.abs(self.loop_response(lname, f, view="continuous").L))
+        v = np.where(np.isfinite(v), v, -700.0)
+        crossings = refine_crossings(log_mag, f, v, xtol=1e-10)
+        fs = self.spec.loop(lname).fs_hz
+        crossings = [c for c in crossings if fs is None or c < fs / 2]
+        if not crossings:
             return self.ugf_goal_centre_hz(lname)
-        return float(m.ugf_hz)
+        goal = self.ugf_goal_centre_hz(lname)
+        if goal is None:
+            return float(crossings[-1])
+        return float(min(crossings, key=lambda c: abs(np.log(c / goal))))
 
     def discrete_compensator(self, lname: str):
         """The loop's compensator discretised at its ``fs_hz`` (a ``DiscreteController``); cached."""
@@ -437,45 +442,71 @@ class NestedSystem:
             raise AnalysisError(f"loop {lname}: its measurements do not overlap in frequency")
         return base[(base >= lo) & (base <= hi)]
 
+    def _merged_matrices(self, lname: str) -> list[NDArray]:
+        """The loop's matrices with runs of adjacent matrix blocks multiplied out (signal order)."""
+        out: list[NDArray] = []
+        prev_matrix = False
+        for b in self.spec.loop(lname).plant:
+            if b.type == "matrix":
+                M = self._mat(b.name, b.inverse)
+                if prev_matrix:
+                    out[-1] = M @ out[-1]
+                else:
+                    out.append(M)
+            prev_matrix = b.type == "matrix"
+        return out
+
     def _stage_is_coupled(self, loop_name: str) -> bool:
+        """True when a product of adjacent matrices in some axis's chain is not diagonal.
+
+        Adjacent matrices are multiplied first, so an optical coupling followed by its decoupling
+        inverse (``M`` then ``M^-1``) leaves the stage SISO per axis, exactly.
+        """
         for a in self.axis_names:
-            lp = getattr(self.spec.axes[a], loop_name)
-            if lp is None:
+            if getattr(self.spec.axes[a], loop_name) is None:
                 continue
-            for b in lp.plant:
-                if b.type == "matrix":
-                    m = self.matrix(b.name)
-                    if np.any(np.abs(m - np.diag(np.diag(m))) > 0):
-                        return True
+            for M in self._merged_matrices(f"{a}.{loop_name}"):
+                off = M - np.diag(np.diag(M))
+                if np.any(np.abs(off) > 1e-12 * max(np.abs(M).max(), 1e-300)):
+                    return True
         return False
 
-    def _chain(self, lname: str, f: NDArray, view: str, source: str) -> list[NDArray | tuple[str, bool]]:
+    def _chain(self, lname: str, f: NDArray, view: str, source: str, *, closed_loops: bool = True) -> list:
+        """Block responses in signal order; runs of adjacent matrices become one ``("matrix", M)``."""
         loop = self.spec.loop(lname)
         out: list = []
         for i, b in enumerate(loop.plant):
-            r = self._scalar_block(lname, i, b, f, view, source)
-            out.append(("matrix", b.name, b.inverse) if r is None else r)
+            if b.type == "closed_loop" and not closed_loops:
+                continue
+            if b.type == "matrix":
+                M = self._mat(b.name, b.inverse)
+                if out and isinstance(out[-1], tuple):
+                    out[-1] = ("matrix", M @ out[-1][1])
+                else:
+                    out.append(("matrix", M))
+                continue
+            out.append(self._scalar_block(lname, i, b, f, view, source))
         return out
 
     def _mat(self, name: str, inverse: bool) -> NDArray:
         m = self.matrix(name)
         return np.linalg.inv(m) if inverse else m
 
-    def plant_response(self, lname: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model") -> NDArray:
-        """SISO plant of a loop: the product of its chain, matrices reduced to their own-axis element.
+    def plant_response(
+        self, lname: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model", closed_loops: bool = True
+    ) -> NDArray:
+        """SISO plant of a loop: the product of its chain, (merged) matrices reduced to their own-axis element.
 
         For coupled stages use :meth:`loop_response`, which assembles the MIMO stage; this is the plant
-        "seen by" the compensator when the matrices are diagonal.
+        "seen by" the compensator when the matrices are diagonal.  ``closed_loops=False`` leaves out
+        the inner closed loops (for callers that close them themselves).
         """
         f = np.asarray(f_hz, dtype=float)
         a = lname.partition(".")[0]
         i = self.axis_names.index(a)
         p = np.ones(f.shape, complex)
-        for item in self._chain(lname, f, view, source):
-            if isinstance(item, tuple):
-                p = p * self._mat(item[1], item[2])[i, i]
-            else:
-                p = p * item
+        for item in self._chain(lname, f, view, source, closed_loops=closed_loops):
+            p = p * (item[1][i, i] if isinstance(item, tuple) else item)
         return p
 
     def _stage_open_loop(self, loop_name: str, f: NDArray, view: str, source: str) -> NDArray:
@@ -487,10 +518,9 @@ class NestedSystem:
             if lp is None:
                 raise AnalysisError(f"stage {loop_name!r} is coupled by matrices but axis {a!r} has no such loop")
             chains.append(self._chain(f"{a}.{loop_name}", f, view, source))
-        shapes = [[isinstance(x, tuple) and x[:2] for x in c] for c in chains]
-        mats0 = [x for x in shapes[0] if x]
-        for c in shapes[1:]:
-            if [x for x in c if x] != mats0:
+        mats = [[x[1] for x in c if isinstance(x, tuple)] for c in chains]
+        for m in mats[1:]:
+            if len(m) != len(mats[0]) or any(not np.array_equal(x, y) for x, y in zip(m, mats[0])):
                 raise AnalysisError(f"stage {loop_name!r}: the axes' plant chains use different matrices")
         # controllers (diagonal)
         L = np.zeros((f.size, n, n), complex)
@@ -519,10 +549,9 @@ class NestedSystem:
             flush()
             if done:
                 break
-            item = chains[0][pos[0]]
-            M = self._mat(item[1], item[2])
+            M = chains[0][pos[0]][1]
             if M.shape != (n, n):
-                raise AnalysisError(f"matrix {item[1]!r} is {M.shape}, stage {loop_name!r} has {n} axes")
+                raise AnalysisError(f"a matrix of stage {loop_name!r} is {M.shape}; the stage has {n} axes")
             L = M[None, :, :] @ L
             pos = [p + 1 for p in pos]
         return L
@@ -604,9 +633,7 @@ class NestedSystem:
             elif b.type == "gain":
                 z = z * Zpk([], [], b.k)
             elif b.type == "matrix":
-                if self._stage_is_coupled(lname.partition(".")[2]):
-                    return None
-                z = z * Zpk([], [], self._mat(b.name, b.inverse)[i, i])
+                continue  # merged below
             elif b.type == "delay":
                 z = z * Zpk([], [], 1.0, b.delay_s)
             elif b.type == "zpk":
@@ -618,6 +645,10 @@ class NestedSystem:
                 z = z * block_zpk(b.type, dict(b.params or {}))
             else:
                 return None
+        if self._stage_is_coupled(lname.partition(".")[2]):
+            return None
+        for M in self._merged_matrices(lname):
+            z = z * Zpk([], [], M[i, i])
         return z
 
     def loop_band(self, lname: str) -> tuple[float, float]:

@@ -148,3 +148,20 @@ def test_closed_loop_factor_defaults_when_loop_missing():
     f = np.array([0.01, 1.0])
     np.testing.assert_array_equal(sysm.closed_loop_factor("h", "S.aocs", f), np.ones(2))
     np.testing.assert_array_equal(sysm.closed_loop_factor("h", "T.aocs", f), np.zeros(2))
+
+
+def test_adjacent_matrix_and_inverse_leave_the_stage_siso():
+    m = [[1.0, 0.2], [-0.1, 0.9]]
+
+    def axis(pole_hz, k):
+        return {"dws": {"plant": [{"type": "zpk", "poles_hz": [pole_hz], "k": TWO_PI * pole_hz},
+                                  {"type": "matrix", "name": "m"}, {"type": "matrix", "name": "m", "inverse": True}],
+                        "compensator": [{"type": "gain", "k": k}, {"type": "integrator"}]}}
+
+    spec = load_spec_dict({"axes": {"h": axis(300.0, 700.0), "v": axis(200.0, 500.0)}, "matrices": {"m": {"value": m}}})
+    sysm = NestedSystem(spec)
+    assert not sysm._stage_is_coupled("dws")
+    f = np.geomspace(1, 1e4, 50)
+    s = 1j * TWO_PI * f
+    np.testing.assert_allclose(sysm.loop_response("v.dws", f, view="continuous").L,
+                               500 / s * TWO_PI * 200 / (s + TWO_PI * 200), rtol=1e-12)

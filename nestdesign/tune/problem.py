@@ -339,15 +339,7 @@ def _fixed_part(system: NestedSystem, lname: str, f: NDArray, source: str) -> ND
                 inner = system.loop_response(f"{a}.{b.loop}", f, view="sampled", source=source)
                 out = out / (inner.T if b.function == "T" else inner.S)
         return out
-    i = system.axis_names.index(a)
-    for k, b in enumerate(loop.plant):
-        if b.type == "closed_loop":
-            continue
-        if b.type == "matrix":
-            out = out * system._mat(b.name, b.inverse)[i, i]
-            continue
-        out = out * system._scalar_block(lname, k, b, f, "sampled", source)
-    return out
+    return out * system.plant_response(lname, f, view="sampled", source=source, closed_loops=False)
 
 
 def _closures(spec: Spec) -> dict[str, list[tuple[str, str]]]:
