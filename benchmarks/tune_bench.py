@@ -39,7 +39,7 @@ from nestdesign.requirements import check_goals  # noqa: E402
 from nestdesign.spec import load_spec  # noqa: E402
 from nestdesign.tune import tune  # noqa: E402
 from nestdesign.tune.problem import compile_problem  # noqa: E402
-from nestdesign.tune.verify import verify_design  # noqa: E402
+from nestdesign.tune.verify import clear_cache, verify_design  # noqa: E402
 
 FS_DWS = 19531.25
 FS_AOCS = 2.384185791015625
@@ -205,6 +205,7 @@ def main(argv=None) -> int:
         for starts in (1, spec.tuning.starts):
             ws = []
             for _ in range(3):
+                clear_cache()  # cold: no verification memoised from an earlier run
                 t0 = time.perf_counter()
                 r = tune(spec, starts=starts)
                 ws.append(time.perf_counter() - t0)
@@ -231,7 +232,8 @@ def main(argv=None) -> int:
     lines += ["", "Full nested two-axis design (4 tuned loops, `tune(specs/grace-fo-nested-tune.yaml)`), "
               "3 runs each:", ""]
     for starts, (best, med, st) in timing.items():
-        lines.append(f"- starts = {starts}: best {best:.2f} s, median {med:.2f} s (status {st})")
+        lines.append(f"- starts = {starts}: best {best:.2f} s, median {med:.2f} s (status {st}; each run cold, "
+                     "the tuner's memoised analyses cleared first; imports excluded)")
     ok = all(r["ratio"] >= 0.99 and r["tune_verified"] for r in rows)
     lines += ["", f"All problems within 1 % of the brute-force optimum with every hard goal verified: **{ok}**", ""]
     Path(args.out).write_text("\n".join(lines))

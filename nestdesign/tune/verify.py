@@ -22,7 +22,7 @@ from ..loops import NestedSystem, tunable_parameters
 from ..requirements import GoalCheck, check_goals
 from ..spec import Spec
 
-__all__ = ["Verification", "verify_design", "cached_system", "ACTIVE_TOL"]
+__all__ = ["Verification", "verify_design", "cached_system", "clear_cache", "ACTIVE_TOL"]
 
 #: a verified goal whose normalised value is within this of 1 counts as active (binding)
 ACTIVE_TOL = 0.02
@@ -61,32 +61,24 @@ class Verification:
 
 
 class _CachedSystem(NestedSystem):
-    """A :class:`NestedSystem` whose per-loop compensators are computed once (its params are fixed).
+    """A :class:`NestedSystem` that also keeps the loop analyses made at its (fixed) parameters.
 
-    Pure memoisation: the analysis evaluates the same loop's controller thousands of times while
-    refining crossings; results are identical to the plain system's.
+    Pure memoisation (compensators are cached by :class:`NestedSystem` itself): stages and the
+    verification share one system per parameter vector, so reuse never changes results.
     """
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self._ccache: dict[tuple[str, str], object] = {}
         self.analyses: dict[tuple[str, bool], LoopAnalysis] = {}  # analyze_loop results at these params
-
-    def compensator(self, lname: str):  # noqa: D102 - same as NestedSystem.compensator
-        key = ("c", lname)
-        if key not in self._ccache:
-            self._ccache[key] = super().compensator(lname)
-        return self._ccache[key]
-
-    def discrete_compensator(self, lname: str):  # noqa: D102 - same as NestedSystem.discrete_compensator
-        key = ("d", lname)
-        if key not in self._ccache:
-            self._ccache[key] = super().discrete_compensator(lname)
-        return self._ccache[key]
 
 
 _SYSTEMS: "OrderedDict[tuple, _CachedSystem]" = OrderedDict()
 _MAX_SYSTEMS = 8
+
+
+def clear_cache() -> None:
+    """Forget every memoised system (e.g. to time a cold tuning run)."""
+    _SYSTEMS.clear()
 
 
 def cached_system(spec: Spec, params: Mapping[str, float]) -> NestedSystem:
