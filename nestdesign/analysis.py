@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._version import __version__
-from .errors import AnalysisError, MarginWarning
+from .errors import AnalysisError, DiscretizationWarning, MarginWarning
 from .grid import loop_grid
 from .loops import NestedSystem
 from .margins import Margins, compute_margins
@@ -84,11 +84,26 @@ class LoopAnalysis:
         """True when every hard goal is met."""
         return all(g.met for g in self.goals if g.hard)
 
+    def discretization(self) -> dict[str, Any] | None:
+        """Sampled-data minus continuous-design margins (UGF relative, PM deg, GM dB), or None."""
+        if self.margins_continuous is None or self.view != "sampled":
+            return None
+        from .discretize import margin_deltas
+
+        d_ugf, d_pm, d_gm, msgs = margin_deltas(self.margins_continuous, self.margins)
+
+        def fin(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {"delta_ugf_rel": fin(d_ugf), "delta_pm_deg": fin(d_pm), "delta_gm_db": fin(d_gm),
+                "exceeded": msgs}
+
     def to_dict(self) -> dict[str, Any]:
         """The ``analyze --json`` entry of this loop: designated margins at top level."""
         d = self.margins.to_dict()
         d.update(
             {
+                "discretization": self.discretization(),
                 "view": self.view,
                 "fs_hz": self.fs_hz,
                 "goals": [g.to_dict() for g in self.goals],
@@ -358,6 +373,11 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
             msg = msg if msg.startswith(lname) else f"{lname}: {msg}"
             if msg not in la.warnings:
                 la.warnings.append(msg)
+        disc = la.discretization()
+        for m in (disc or {}).get("exceeded", []):
+            msg = f"{lname}: discretisation at fs = {la.fs_hz} Hz: {m}"
+            la.warnings.append(msg)
+            warnings.warn(msg, DiscretizationWarning, stacklevel=2)
         loops[lname] = la
         all_warnings.extend(la.warnings)
     pointing = {}

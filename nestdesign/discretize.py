@@ -45,6 +45,7 @@ __all__ = [
     "nyquist_grid",
     "LoopDiscretizationReport",
     "compare_loops",
+    "margin_deltas",
 ]
 
 METHODS = ("tustin_prewarp", "tustin", "matched", "zoh")
@@ -416,6 +417,28 @@ def _finite_delta(a: float | None, b: float | None) -> float:
     return float("inf") if fa != fb else float("nan")
 
 
+def margin_deltas(
+    continuous: Any, discrete: Any, *, max_ugf_rel: float = 0.05, max_pm_deg: float = 5.0, max_gm_db: float = 2.0
+) -> tuple[float, float, float, list[str]]:
+    """UGF (relative), PM (deg) and GM (dB) changes from continuous to discrete margins.
+
+    Returns ``(d_ugf_rel, d_pm_deg, d_gm_db, messages)``; a message per delta beyond its limit
+    (NaN deltas — nothing to compare — never count).
+    """
+    ugf_c, ugf_d = getattr(continuous, "ugf_hz", None), getattr(discrete, "ugf_hz", None)
+    d_ugf = (_finite_delta(ugf_c, ugf_d) / ugf_c) if ugf_c else float("nan")
+    d_pm = _finite_delta(getattr(continuous, "phase_margin_deg", None), getattr(discrete, "phase_margin_deg", None))
+    d_gm = _finite_delta(getattr(continuous, "gain_margin_db", None), getattr(discrete, "gain_margin_db", None))
+    msgs = []
+    if abs(d_ugf) > max_ugf_rel:
+        msgs.append(f"UGF moved by {100 * d_ugf:+.2f} % (limit {100 * max_ugf_rel:.2f} %)")
+    if abs(d_pm) > max_pm_deg:
+        msgs.append(f"phase margin changed by {d_pm:+.2f} deg (limit {max_pm_deg} deg)")
+    if abs(d_gm) > max_gm_db:
+        msgs.append(f"gain margin changed by {d_gm:+.2f} dB (limit {max_gm_db} dB)")
+    return float(d_ugf), d_pm, d_gm, msgs
+
+
 def compare_loops(
     continuous: Zpk,
     controller: DiscreteController,
@@ -474,21 +497,12 @@ def compare_loops(
                                    computation_delay_samples=computation_delay_samples, hold=hold)
         mc = compute_margins(f_all, Lc, ugf_hint_hz=ugf_hint_hz, integrators="auto")
         md = compute_margins(f, Ld, ugf_hint_hz=ugf_hint_hz, integrators="auto", discrete_fs_hz=fs)
-    ugf_c, ugf_d = getattr(mc, "ugf_hz", None), getattr(md, "ugf_hz", None)
-    d_ugf = (_finite_delta(ugf_c, ugf_d) / ugf_c) if ugf_c else float("nan")
-    d_pm = _finite_delta(getattr(mc, "phase_margin_deg", None), getattr(md, "phase_margin_deg", None))
-    d_gm = _finite_delta(getattr(mc, "gain_margin_db", None), getattr(md, "gain_margin_db", None))
+    d_ugf, d_pm, d_gm, msgs = margin_deltas(mc, md, max_ugf_rel=max_ugf_rel, max_pm_deg=max_pm_deg,
+                                            max_gm_db=max_gm_db)
     band = f[f <= fs / 20.0]
     ratio = controller.response(band) / continuous.response(band) if band.size else np.ones(1)
     dev_db = float(np.max(np.abs(20 * np.log10(np.abs(ratio)))))
     dev_deg = float(np.max(np.abs(np.degrees(np.angle(ratio)))))
-    msgs = []
-    if abs(d_ugf) > max_ugf_rel:
-        msgs.append(f"UGF moved by {100 * d_ugf:+.2f} % (limit {100 * max_ugf_rel:.2f} %)")
-    if abs(d_pm) > max_pm_deg:
-        msgs.append(f"phase margin changed by {d_pm:+.2f} deg (limit {max_pm_deg} deg)")
-    if abs(d_gm) > max_gm_db:
-        msgs.append(f"gain margin changed by {d_gm:+.2f} dB (limit {max_gm_db} dB)")
     for m in msgs:
         warnings.warn(f"discretisation at fs = {fs} Hz ({controller.method}): {m}",
                       DiscretizationWarning, stacklevel=2)

@@ -169,3 +169,22 @@ def test_ideal_notch_and_zpk_integrators_are_handled():
     i = np.flatnonzero(np.diff(np.sign(np.abs(L) - 1)))[-1]
     assert m.ugf_hz == pytest.approx(f[i], rel=1e-4)
     assert m.phase_margin_deg == pytest.approx(180 + np.degrees(np.angle(L[i])), abs=0.01)
+
+
+def test_discretisation_deltas_reported_and_warned():
+    from nestdesign import DiscretizationWarning
+    from nestdesign.spec import load_spec
+
+    base = ROOT / "specs" / "single-loop.yaml"
+    exact = analyze(load_spec(base)).loops["h.dws"]
+    d = exact.discretization()
+    # Tustin prewarped at the loop's UGF: the crossover and its phase are exact
+    assert abs(d["delta_ugf_rel"]) < 1e-9 and abs(d["delta_pm_deg"]) < 1e-6
+    assert d == exact.to_dict()["discretization"]
+    coarse = ["axes.h.dws.fs_hz=1000", "axes.h.dws.discretization.method=matched", "axes.h.dws.compensator.2.f_hz=300"]
+    with pytest.warns(DiscretizationWarning, match="UGF moved by"):
+        la = analyze(load_spec(base, overrides=coarse)).loops["h.dws"]
+    d = la.discretization()
+    assert d["delta_ugf_rel"] == pytest.approx(la.margins.ugf_hz / la.margins_continuous.ugf_hz - 1, rel=1e-12)
+    assert d["delta_pm_deg"] == pytest.approx(la.margins.phase_margin_deg - la.margins_continuous.phase_margin_deg)
+    assert d["exceeded"] and any("discretisation" in w for w in la.warnings)
