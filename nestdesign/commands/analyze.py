@@ -28,14 +28,16 @@ def print_tables(result, out=None) -> None:
     console = Console(file=out or sys.stdout, width=160)
     t = Table(title=f"Loops of {result.spec_name}", show_lines=False)
     for col in ("loop", "view", "UGF [Hz]", "PM [deg]", "GM [dB]", "mod. margin", "delay margin [s]",
-                "stable", "raw UGF [Hz]", "raw PM [deg]", "goals"):
+                "stable", "raw UGF [Hz]", "raw PM [deg]", "ΔPM disc. [deg]", "goals"):
         t.add_column(col)
     for name, la in result.loops.items():
         m, r = la.margins, la.margins_raw
         goals = " ".join(f"{'✓' if g.met else '✗'}{g.goal}={fmt(g.value)}" for g in la.goals)
+        disc = la.discretization()
         t.add_row(name, la.view, fmt(m.ugf_hz, ".5g"), fmt(m.phase_margin_deg, ".4g"), fmt(m.gain_margin_db, ".3g"),
                   fmt(m.modulus_margin, ".3g"), fmt(m.delay_margin_s, ".3g"), fmt(m.stable),
-                  fmt(r.ugf_hz if r else None, ".5g"), fmt(r.phase_margin_deg if r else None, ".4g"), goals)
+                  fmt(r.ugf_hz if r else None, ".5g"), fmt(r.phase_margin_deg if r else None, ".4g"),
+                  fmt(disc["delta_pm_deg"] if disc else None, "+.2g"), goals)
     console.print(t)
     if result.pointing:
         p = Table(title="Pointing-error budget")
