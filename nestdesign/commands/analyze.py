@@ -23,16 +23,21 @@ def add_arguments(p) -> None:
 def print_tables(result, out=None) -> None:
     """Rich tables: one row per loop (model and raw side by side), goals, pointing budget."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     console = Console(file=out or sys.stdout, width=160)
     t = Table(title=f"Loops of {result.spec_name}", show_lines=False)
     for col in ("loop", "view", "UGF [Hz]", "PM [deg]", "GM [dB]", "mod. margin", "delay margin [s]",
                 "stable", "raw UGF [Hz]", "raw PM [deg]", "ΔPM disc. [deg]", "goals"):
-        t.add_column(col)
+        t.add_column(escape(col))
     for name, la in result.loops.items():
         m, r = la.margins, la.margins_raw
-        goals = " ".join(f"{'✓' if g.met else '✗'}{g.goal}={fmt(g.value)}" for g in la.goals)
+        failed = [g for g in la.goals if not g.met]
+        goals = f"✓ {len(la.goals)}/{len(la.goals)}" if not failed else (
+            f"✗ {len(la.goals) - len(failed)}/{len(la.goals)}: "
+            + ", ".join(f"{g.goal}={fmt(g.value)} (limit {fmt(g.limit) if not isinstance(g.limit, tuple) else g.limit})"
+                        for g in failed))
         disc = la.discretization()
         t.add_row(name, la.view, fmt(m.ugf_hz, ".5g"), fmt(m.phase_margin_deg, ".4g"), fmt(m.gain_margin_db, ".3g"),
                   fmt(m.modulus_margin, ".3g"), fmt(m.delay_margin_s, ".3g"), fmt(m.stable),
@@ -43,7 +48,7 @@ def print_tables(result, out=None) -> None:
         p = Table(title="Pointing-error budget")
         for col in ("axis", "band [Hz]", "worst margin to mask [dB]", "at [Hz]", "rms [rad]", "rms band [Hz]",
                     "meets mask"):
-            p.add_column(col)
+            p.add_column(escape(col))
         for axis, pb in result.pointing.items():
             p.add_row(axis, f"{pb.band_hz[0]:.3g}-{pb.band_hz[1]:.3g}", f"{pb.worst_margin_db:+.2f}",
                       f"{pb.worst_margin_hz:.3g}", fmt(pb.rms_rad, ".3e"),
