@@ -613,17 +613,19 @@ class NestedSystem:
         return r.S if fn == "S" else r.T
 
     def rational_open_loop(self, lname: str) -> Zpk | None:
-        """The continuous open loop as one zpk + delay when every block is rational (else None).
+        """The continuous open loop as one zpk + delay when every plant block is rational (else None).
 
-        Used for closed-loop pole checks (delay as Padé).  ZOH holds and decimators are not
-        rational, so loops with them (or with raw data) return None.
+        Used for closed-loop pole checks (delays as Padé).  For a sampled loop this is the
+        continuous design model with the hold replaced by its mean delay ``T/2`` (exact in phase,
+        ``sinc`` in magnitude, so a close approximation well below Nyquist): its poles are a
+        second opinion next to the exact Nyquist count of the sampled loop on its grid.
+        Decimators, raw data and coupled stages are not rational: None.
         """
         loop = self.spec.loop(lname)
-        if loop.fs_hz is not None and loop.hold == "zoh":
-            return None
         z = self.compensator(lname)
         if loop.fs_hz is not None:
-            z = z * Zpk([], [], 1.0, loop.computation_delay_samples / loop.fs_hz)
+            hold_s = 0.5 / loop.fs_hz if loop.hold == "zoh" else 0.0
+            z = z * Zpk([], [], 1.0, loop.computation_delay_samples / loop.fs_hz + hold_s)
         a = lname.partition(".")[0]
         i = self.axis_names.index(a)
         for b in loop.plant:

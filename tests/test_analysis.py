@@ -188,3 +188,17 @@ def test_discretisation_deltas_reported_and_warned():
     assert d["delta_ugf_rel"] == pytest.approx(la.margins.ugf_hz / la.margins_continuous.ugf_hz - 1, rel=1e-12)
     assert d["delta_pm_deg"] == pytest.approx(la.margins.phase_margin_deg - la.margins_continuous.phase_margin_deg)
     assert d["exceeded"] and any("discretisation" in w for w in la.warnings)
+
+
+def test_sampled_loops_get_closed_loop_poles_as_a_second_opinion():
+    from nestdesign.spec import load_spec
+
+    m = analyze(load_spec(ROOT / "specs" / "single-loop.yaml")).loops["h.dws"].margins
+    assert m.stability_method == "both" and m.stable is True
+    poles = np.asarray(m.closed_loop_poles)
+    assert poles.size > 0 and np.all(poles.real < 0)
+    # raising the gain past the delay limit: both verdicts say unstable
+    bad = analyze(load_spec(ROOT / "specs" / "single-loop.yaml", overrides=["axes.h.dws.compensator.0.k=5000"]))
+    mb = bad.loops["h.dws"].margins
+    assert mb.stable is False
+    assert np.any(np.asarray(mb.closed_loop_poles).real > 0)
