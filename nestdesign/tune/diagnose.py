@@ -26,7 +26,7 @@ import numpy as np
 from ..compensators import REGISTRY, block_zpk
 from ..loops import NestedSystem, tunable_parameters
 from ..spec import Spec
-from ..units import TWO_PI, wrap_deg
+from ..units import wrap_deg
 from .problem import _ctrl_w
 from .result import Diagnosis
 from .verify import Verification

@@ -30,7 +30,6 @@ def model(f_hz) -> np.ndarray:
 
 def _srmeasure(views, units, cols, extra_header=(), group='"Swept Sine" "Swept Sine"',
                meas='"Frequency Response" "Frequency Response"', rows=None, n=N) -> bytes:
-    f = grid(n)
     head = [
         "# SR785 Measurement - Timestamp: Mar 02 2026 - 10:11:12",
         "#---------- Measurement Setup ------------",
