@@ -31,7 +31,7 @@ from nestdesign import FrequencyResponse  # noqa: E402
 from nestdesign.fit import fit_plant  # noqa: E402
 from nestdesign.fit.nls import refine  # noqa: E402
 from nestdesign.fit.weights import data_weights  # noqa: E402
-from nestdesign.zpk import zpk_response  # noqa: E402
+from nestdesign.lti.zpk import zpk_response  # noqa: E402
 
 TWO_PI = 2 * np.pi
 

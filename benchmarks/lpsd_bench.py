@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from nestdesign.spectra import lpsd
+from nestdesign.lti.spectra import lpsd
 
 
 def main() -> None:

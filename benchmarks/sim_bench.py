@@ -24,8 +24,8 @@ import time
 import numpy as np
 from scipy import signal
 
-from nestdesign.jitter import JitterModel, synthesize_jitter
-from nestdesign.simulate import _loop, paper_axis_config, simulate_axis
+from nestdesign.sim.jitter import JitterModel, synthesize_jitter
+from nestdesign.sim.core import _loop, paper_axis_config, simulate_axis
 
 
 def _timeit(fn, repeat: int = 1) -> float:

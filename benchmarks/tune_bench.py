@@ -6,7 +6,7 @@ plants, delays and compensator structures):
 * ``tune`` (casadi backend, default settings) -> verified design, objective, wall time;
 * scipy ``differential_evolution`` over the same log-scaled box, large budget, on the same loop
   model (the tuner's problem evaluated numerically on its grids) with the goals evaluated by
-  ``nestdesign.margins.compute_margins`` + ``nestdesign.requirements.check_goals`` (exactly the
+  ``nestdesign.analysis.margins.compute_margins`` + ``nestdesign.analysis.requirements.check_goals`` (exactly the
   verification's goal semantics) and a penalty for every violated hard goal; its best point is then
   verified with the full analysis like the tuner's.
 
@@ -34,12 +34,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from nestdesign.analysis import _integrators  # noqa: E402
-from nestdesign.margins import compute_margins  # noqa: E402
-from nestdesign.requirements import check_goals  # noqa: E402
+from nestdesign.analysis.margins import compute_margins  # noqa: E402
+from nestdesign.analysis.requirements import check_goals  # noqa: E402
 from nestdesign.spec import load_spec  # noqa: E402
-from nestdesign.tune import tune  # noqa: E402
-from nestdesign.tune.problem import compile_problem  # noqa: E402
-from nestdesign.tune.verify import clear_cache, verify_design  # noqa: E402
+from nestdesign.tuning import tune  # noqa: E402
+from nestdesign.tuning.problem import compile_problem  # noqa: E402
+from nestdesign.tuning.verify import clear_cache, verify_design  # noqa: E402
 
 FS_DWS = 19531.25
 FS_AOCS = 2.384185791015625

@@ -1,16 +1,35 @@
 """nestdesign: design and tune nested precision-pointing control loops.
 
-Public names are imported lazily so that ``import nestdesign`` stays fast and a sub-package's
-heavy dependencies (casadi, cvxpy, matplotlib) load only when used.
+One subpackage per stage, imports pointing one way (checked by import-linter, see
+``pyproject.toml``)::
+
+    errors, units, atomic, jsonio, provenance     plumbing
+      < lti        zpk, sos, c2d, holds, stability, grids, spectra (functions of arrays)
+      < models     the paper's lab models and constants
+      < response, plant                           data: measured responses, fitted models
+      < io         readers per instrument family, the CSV writer
+      < fit        rational + delay fitting, coupling matrices, loop measurements
+      < spec       pydantic schema, YAML loading, compensator and plant-block registries
+      < analysis   loops, margins, goals, sampled-vs-continuous comparison, pointing budget
+      < export     the design document, coefficient sets, fixed point, file formats
+      < tuning     compile -> casadi / cvxpy -> verify
+      < sim        multirate time-domain simulation
+      < report     figures and the HTML report
+      < pipeline, cli, commands                   orchestration only
+
+The tuner's subpackage is ``nestdesign.tuning`` (not ``tune``) so that ``nestdesign.tune`` can
+be a plain function; likewise the c2d module is ``nestdesign.lti.c2d`` and ``discretize`` the
+function.  Public names are imported lazily so that ``import nestdesign`` stays fast and heavy
+dependencies (casadi, cvxpy, matplotlib) load only when used.
 """
 
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ._version import __version__
-from .errors import (
+from nestdesign._version import __version__
+from nestdesign.errors import (
     AnalysisError,
     DataQualityWarning,
     DiscretizationWarning,
@@ -25,19 +44,35 @@ from .errors import (
     SpecError,
     TuningError,
 )
-from .response import FrequencyResponse
+from nestdesign.response import FrequencyResponse
 
+#: public name -> module that defines it (imported on first use)
 _LAZY = {
     # readers
     "read_response": "nestdesign.io",
     "read_response_matrix": "nestdesign.io",
     "ResponseMatrix": "nestdesign.io",
     "register_reader": "nestdesign.io",
+    "write_csv": "nestdesign.io",
     # loop measurements
-    "open_loop_from_injection": "nestdesign.loopmeas",
-    "plant_from_open_loop": "nestdesign.loopmeas",
-    # zpk
-    "Zpk": "nestdesign.zpk",
+    "open_loop_from_injection": "nestdesign.fit.loopmeas",
+    "plant_from_open_loop": "nestdesign.fit.loopmeas",
+    # lti
+    "Zpk": "nestdesign.lti.zpk",
+    "DiscreteController": "nestdesign.lti.c2d",
+    "discretize": "nestdesign.lti.c2d",
+    "zpk_to_sos": "nestdesign.lti.sos",
+    "sos_response": "nestdesign.lti.sos",
+    "loop_grid": "nestdesign.lti.grid",
+    "feature_frequencies": "nestdesign.lti.grid",
+    "Spectrum": "nestdesign.lti.spectra",
+    "nsf": "nestdesign.lti.spectra",
+    "lpsd": "nestdesign.lti.spectra",
+    "welch_asd": "nestdesign.lti.spectra",
+    "band_limited_rms": "nestdesign.lti.spectra",
+    "DiscreteZpk": "nestdesign.lti.stability",
+    "nyquist_encirclements": "nestdesign.lti.stability",
+    "closed_loop_poles": "nestdesign.lti.stability",
     # fitting
     "fit_plant": "nestdesign.fit",
     "fit_coupling_matrix": "nestdesign.fit",
@@ -47,62 +82,100 @@ _LAZY = {
     "load_coupling_matrix": "nestdesign.plant",
     # spec / analysis
     "load_spec": "nestdesign.spec",
-    "analyze": "nestdesign.analysis",
-    "Margins": "nestdesign.margins",
-    "compute_margins": "nestdesign.margins",
-    "sensitivity": "nestdesign.margins",
-    "complementary": "nestdesign.margins",
-    "nyquist_encirclements": "nestdesign.margins",
-    "closed_loop_poles": "nestdesign.margins",
-    "DiscreteZpk": "nestdesign.margins",
-    "loop_grid": "nestdesign.grid",
-    "feature_frequencies": "nestdesign.grid",
-    "AnalysisResult": "nestdesign.analysis",
-    "NestedSystem": "nestdesign.loops",
     "Spec": "nestdesign.spec",
+    "analyze": "nestdesign.analysis",
+    "AnalysisResult": "nestdesign.analysis",
+    "NestedSystem": "nestdesign.analysis",
+    "Margins": "nestdesign.analysis",
+    "compute_margins": "nestdesign.analysis",
+    "sensitivity": "nestdesign.analysis",
+    "complementary": "nestdesign.analysis",
+    "sampled_loop_response": "nestdesign.analysis",
+    "compare_loops": "nestdesign.analysis",
     # tuning / export / simulation
-    "TuningResult": "nestdesign.tune",
-    "DiscreteController": "nestdesign.discretize",
-    "sampled_loop_response": "nestdesign.discretize",
-    "compare_loops": "nestdesign.discretize",
-    "zpk_to_sos": "nestdesign.sos",
-    "sos_response": "nestdesign.sos",
-    "quantise": "nestdesign.fixedpoint",
-    "check_quantised": "nestdesign.fixedpoint",
+    "tune": "nestdesign.tuning",
+    "TuningResult": "nestdesign.tuning",
+    "quantise": "nestdesign.export",
+    "check_quantised": "nestdesign.export",
     "write_coefficients": "nestdesign.export",
     "read_coefficients": "nestdesign.export",
-    "AxisSimConfig": "nestdesign.simulate",
-    "SimulationResult": "nestdesign.simulate",
-    "TtlCoefficients": "nestdesign.simulate",
-    "paper_axis_config": "nestdesign.simulate",
-    "Spectrum": "nestdesign.spectra",
-    "nsf": "nestdesign.spectra",
-    "JitterModel": "nestdesign.jitter",
-    "synthesize_jitter": "nestdesign.jitter",
-    "HexapodModel": "nestdesign.hexapod",
+    "simulate": "nestdesign.sim",
+    "AxisSimConfig": "nestdesign.sim",
+    "SimulationResult": "nestdesign.sim",
+    "TtlCoefficients": "nestdesign.sim",
+    "paper_axis_config": "nestdesign.sim",
+    "JitterModel": "nestdesign.sim",
+    "synthesize_jitter": "nestdesign.sim",
+    "HexapodModel": "nestdesign.sim",
     # figures, reports, the whole chain
-    "write_analysis_figures": "nestdesign.plot",
-    "plot_bode": "nestdesign.plot",
-    "plot_nyquist": "nestdesign.plot",
-    "plot_sensitivity": "nestdesign.plot",
-    "plot_pointing_budget": "nestdesign.plot",
-    "plot_tuning_history": "nestdesign.plot",
-    "plot_fit": "nestdesign.plot_fit",
+    "write_analysis_figures": "nestdesign.report.plots",
+    "plot_bode": "nestdesign.report.plots",
+    "plot_nyquist": "nestdesign.report.plots",
+    "plot_sensitivity": "nestdesign.report.plots",
+    "plot_pointing_budget": "nestdesign.report.plots",
+    "plot_tuning_history": "nestdesign.report.plots",
+    "plot_fit": "nestdesign.report.plots",
     "write_report": "nestdesign.report",
     "collect_inputs": "nestdesign.report",
     "assemble_inputs": "nestdesign.report",
     "run_pipeline": "nestdesign.pipeline",
-    "lpsd": "nestdesign.spectra",
-    "welch_asd": "nestdesign.spectra",
-    "band_limited_rms": "nestdesign.spectra",
 }
 
-#: sub-modules that are also callable as the package's main function of the same name
-_CALLABLE_MODULES = {"tune": "nestdesign.tune", "simulate": "nestdesign.simulate", "discretize": "nestdesign.discretize"}
+if TYPE_CHECKING:  # editors and type checkers resolve the lazy names from here
+    from nestdesign.analysis import (
+        AnalysisResult,
+        Margins,
+        NestedSystem,
+        analyze,
+        compare_loops,
+        complementary,
+        compute_margins,
+        sampled_loop_response,
+        sensitivity,
+    )
+    from nestdesign.export import check_quantised, quantise, read_coefficients, write_coefficients
+    from nestdesign.fit import fit_coupling_matrix, fit_plant
+    from nestdesign.fit.loopmeas import open_loop_from_injection, plant_from_open_loop
+    from nestdesign.io import (
+        ResponseMatrix,
+        read_response,
+        read_response_matrix,
+        register_reader,
+        write_csv,
+    )
+    from nestdesign.lti.c2d import DiscreteController, discretize
+    from nestdesign.lti.grid import feature_frequencies, loop_grid
+    from nestdesign.lti.sos import sos_response, zpk_to_sos
+    from nestdesign.lti.spectra import Spectrum, band_limited_rms, lpsd, nsf, welch_asd
+    from nestdesign.lti.stability import DiscreteZpk, closed_loop_poles, nyquist_encirclements
+    from nestdesign.lti.zpk import Zpk
+    from nestdesign.pipeline import run_pipeline
+    from nestdesign.plant import CouplingMatrix, PlantModel, load_coupling_matrix, load_plant
+    from nestdesign.report import assemble_inputs, collect_inputs, write_report
+    from nestdesign.report.plots import (
+        plot_bode,
+        plot_fit,
+        plot_nyquist,
+        plot_pointing_budget,
+        plot_sensitivity,
+        plot_tuning_history,
+        write_analysis_figures,
+    )
+    from nestdesign.sim import (
+        AxisSimConfig,
+        HexapodModel,
+        JitterModel,
+        SimulationResult,
+        TtlCoefficients,
+        paper_axis_config,
+        simulate,
+        synthesize_jitter,
+    )
+    from nestdesign.spec import Spec, load_spec
+    from nestdesign.tuning import TuningResult, tune
 
 __all__ = [
     "__version__",
-    *_CALLABLE_MODULES,
     "FrequencyResponse",
     "NestDesignError",
     "MeasurementFormatError",
@@ -122,8 +195,6 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    if name in _CALLABLE_MODULES:
-        return importlib.import_module(_CALLABLE_MODULES[name])
     mod = _LAZY.get(name)
     if mod is None:
         raise AttributeError(f"module 'nestdesign' has no attribute {name!r}")

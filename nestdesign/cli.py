@@ -17,8 +17,9 @@ import sys
 import warnings
 from typing import Sequence
 
-from ._version import __version__
-from .errors import NestDesignError
+from nestdesign import commands
+from nestdesign._version import __version__
+from nestdesign.errors import NestDesignError
 
 __all__ = ["main", "build_parser"]
 
@@ -26,7 +27,6 @@ USER_ERROR = 2
 
 
 def _command_modules() -> list:
-    from . import commands
 
     mods = []
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):

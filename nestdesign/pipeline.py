@@ -34,8 +34,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ._version import __version__
-from .atomic import atomic_directory, atomic_write_text
+from nestdesign._version import __version__
+from nestdesign.analysis.core import analyze
+from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.atomic import atomic_directory, atomic_write_text
+from nestdesign.export.coefficients import write_coefficients
+from nestdesign.fit import fit_plant
+from nestdesign.io import read_response
+from nestdesign.plant import load_plant
+from nestdesign.report.core import assemble_inputs, check_replaceable, write_report_files
+from nestdesign.response import sha256_of
+from nestdesign.spec.schema import load_spec
+from nestdesign.tuning import tune as tune_fn
+from nestdesign.tuning.output import write_outputs
 
 __all__ = [
     "STAGES",
@@ -117,10 +128,6 @@ def _provenance_sha(model) -> str | None:
 
 def _fit_one(meas_path: Path, cache_dir: Path, seed: int) -> tuple[Path, Any, str]:
     """(cached YAML path, model, "cached"|"fitted") for one measurement file."""
-    from .fit import fit_plant
-    from .io import read_response
-    from .plant import load_plant
-    from .response import sha256_of
 
     sha = sha256_of(meas_path)
     target = cache_dir / f"{meas_path.stem}-{_fit_key(sha, seed)}.yaml"
@@ -151,8 +158,6 @@ def fit_spec_plants(spec, *, cache_dir: str | Path | None = None, seed: int = 0)
         The spec with ``model`` blocks pointing at up-to-date models (unchanged when nothing was
         fitted), and one record per plant block with raw data.
     """
-    from .plant import load_plant
-    from .response import sha256_of
 
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     records: list[FitRecord] = []
@@ -194,7 +199,6 @@ def fit_spec_plants(spec, *, cache_dir: str | Path | None = None, seed: int = 0)
 
 
 def _has_tunables(spec) -> bool:
-    from .loops import tunable_parameters
 
     return bool(tunable_parameters(spec))
 
@@ -212,7 +216,6 @@ def _portable(path: str | None) -> str | None:
 
 def _fixed_design(spec, analysis) -> dict[str, Any]:
     """A ``nestdesign-design`` document of the spec's fixed compensators (sampled loops), for export."""
-    from .loops import NestedSystem
 
     system = NestedSystem(spec, dict(analysis.params))
     comps = {}
@@ -311,9 +314,6 @@ def run_pipeline(
     -------
     RunResult
     """
-    from .analysis import analyze
-    from .report import assemble_inputs, check_replaceable, write_report_files
-    from .spec import load_spec
 
     spec = load_spec(spec_path, overrides=list(overrides))
     out = Path(out_dir) if out_dir is not None else Path("reports") / spec.name
@@ -351,8 +351,6 @@ def run_pipeline(
             elif not _has_tunables(spec):
                 t.done("skipped", "no tunable parameters in the spec (fixed compensators)")
             else:
-                from .tune import tune as tune_fn
-                from .tune.output import write_outputs
 
                 done_solves = [0]
 
@@ -396,7 +394,6 @@ def run_pipeline(
             elif not any(tuned_spec.loop(k).fs_hz for k in tuned_spec.loop_names()):
                 t.done("skipped", "no sampled loop (no fs_hz): nothing to export")
             else:
-                from .export import write_coefficients
 
                 write_coefficients(
                     _fixed_design(tuned_spec, analysis), design_dir, formats=tuple(formats)

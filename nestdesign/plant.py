@@ -9,7 +9,6 @@ f_hz = 0 a root at s = 0).  Spec files load them with ``load_plant(path).respons
 
 from __future__ import annotations
 
-import datetime as _dt
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -18,11 +17,12 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
-from ._version import __version__
-from .atomic import atomic_write_text
-from .errors import SpecError
-from .units import TWO_PI
-from .zpk import Zpk, format_roots_hz, pair_conjugates, root_to_hz_q, zpk_response
+from nestdesign.atomic import atomic_write_text
+from nestdesign.errors import SpecError
+from nestdesign.lti.zpk import Zpk, format_roots_hz, pair_conjugates, root_to_hz_q, zpk_response
+from nestdesign.provenance import now_utc as _now
+from nestdesign.provenance import plain
+from nestdesign.units import TWO_PI
 
 __all__ = [
     "FitStats",
@@ -37,10 +37,6 @@ __all__ = [
 PLANT_SCHEMA = "nestdesign-plant"
 MATRIX_SCHEMA = "nestdesign-matrix"
 SCHEMA_VERSION = 1
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
 
 
 @dataclass(frozen=True)
@@ -308,7 +304,7 @@ class PlantModel:
             d["band_hz"] = [float(self.band_hz[0]), float(self.band_hz[1])]
         if self.stats is not None:
             d["stats"] = self.stats.to_dict()
-        d["provenance"] = _plain(dict(self.provenance))
+        d["provenance"] = plain(dict(self.provenance))
         return d
 
     def save(self, path: str | Path) -> Path:
@@ -377,22 +373,6 @@ def load_plant(path: str | Path) -> PlantModel:
     return PlantModel.from_dict(_read_yaml(path), where=str(path))
 
 
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _plain(obj.tolist())
-    if isinstance(obj, (np.floating,)):
-        return float(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, complex):
-        return [obj.real, obj.imag]
-    return obj
-
-
 # ====================================================================== coupling matrices
 @dataclass(frozen=True, eq=False)
 class CouplingMatrix:
@@ -454,7 +434,7 @@ class CouplingMatrix:
 
     def to_dict(self) -> dict[str, Any]:
         """The YAML document as a plain dict."""
-        return _plain({
+        return plain({
             "schema": MATRIX_SCHEMA,
             "schema_version": SCHEMA_VERSION,
             "name": self.name,
@@ -524,14 +504,3 @@ class CouplingMatrix:
 def load_coupling_matrix(path: str | Path) -> CouplingMatrix:
     """Read a ``nestdesign-matrix`` YAML file (raises :class:`SpecError` naming file and key)."""
     return CouplingMatrix.from_dict(_read_yaml(path), where=str(path))
-
-
-def provenance_record(source: Any, settings: Mapping[str, Any], seed: int | None) -> dict[str, Any]:
-    """Provenance block shared by fitted outputs."""
-    rec: dict[str, Any] = {"tool": "nestdesign", "version": __version__, "date": _now()}
-    if source is not None:
-        rec["source"] = source.to_dict() if hasattr(source, "to_dict") else source
-    rec["settings"] = _plain(dict(settings))
-    if seed is not None:
-        rec["seed"] = int(seed)
-    return rec

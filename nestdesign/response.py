@@ -18,8 +18,8 @@ Quality figures are named for what they are:
     (SR785 manual, swept-sine measurements), so it is *not* a relative variance: it is shown by
     ``inspect`` and plotted, but not used as a fit weight.
 
-CSV format written by :meth:`FrequencyResponse.save_csv` (and read back by
-:meth:`FrequencyResponse.load_csv` and by the generic reader)::
+CSV format written by :func:`nestdesign.io.write_csv` (and read back by
+:func:`nestdesign.io.read_response` with its generic reader)::
 
     # nestdesign-frequency-response: 1
     # averages: 10
@@ -32,8 +32,6 @@ CSV format written by :meth:`FrequencyResponse.save_csv` (and read back by
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -41,22 +39,14 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import MeasurementFormatError
-from .units import TWO_PI, mag_to_db, rad_to_deg, unwrap_rad
+from nestdesign.errors import MeasurementFormatError
+from nestdesign.provenance import sha256_of
+from nestdesign.units import TWO_PI, mag_to_db, rad_to_deg, unwrap_rad
 
 __all__ = ["FrequencyResponse", "Source", "sha256_of"]
 
 CSV_SCHEMA = "nestdesign-frequency-response"
 CSV_SCHEMA_VERSION = 1
-
-
-def sha256_of(path: str | Path) -> str:
-    """Return the hex sha256 digest of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 16), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -347,44 +337,6 @@ class FrequencyResponse:
                 )
             resp = resp[0, 0]
         return cls(f_hz=omega / TWO_PI, h=resp, name=name, **kwargs)
-
-    # ------------------------------------------------------------------ CSV round trip
-    def save_csv(self, path: str | Path) -> Path:
-        """Write the documented plain CSV (see the module docstring); atomic replace."""
-        path = Path(path)
-        cols = [("freq_hz", self.f_hz), ("re", self.h.real), ("im", self.h.imag)]
-        if self.coherence is not None:
-            cols.append(("coherence", self.coherence))
-        if self.variance is not None:
-            cols.append(("variance", self.variance))
-        if self.normalized_variance is not None:
-            cols.append(("normalized_variance", self.normalized_variance))
-        for k, c in enumerate(self.normalized_variance_channels, start=1):
-            cols.append((f"normalized_variance_{k}", c))
-        lines = [f"# {CSV_SCHEMA}: {CSV_SCHEMA_VERSION}"]
-        if self.name:
-            lines.append(f"# name: {self.name}")
-        if self.averages is not None:
-            lines.append(f"# averages: {self.averages}")
-        if self.source is not None:
-            lines.append(f"# source_path: {self.source.path}")
-            lines.append(f"# source_sha256: {self.source.sha256}")
-        for key, value in self.metadata.items():
-            lines.append(f"# meta.{key}: {json.dumps(value, default=str)}")
-        lines.append(",".join(c[0] for c in cols))
-        data = np.column_stack([c[1] for c in cols])
-        lines.extend(",".join(f"{v:.17e}" for v in row) for row in data)
-        from .atomic import atomic_write_text
-
-        atomic_write_text(path, "\n".join(lines) + "\n")
-        return path
-
-    @classmethod
-    def load_csv(cls, path: str | Path) -> "FrequencyResponse":
-        """Read a CSV written by :meth:`save_csv` (or any generic CSV the generic reader accepts)."""
-        from .io import read_response
-
-        return read_response(path, format="csv")
 
     def __repr__(self) -> str:
         q = [n for n in ("coherence", "variance", "normalized_variance") if getattr(self, n) is not None]

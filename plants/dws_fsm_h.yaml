@@ -51,8 +51,8 @@ stats:
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:29:03+00:00'
-  source: {path: plants/dws_fsm_h.txt, sha256: c4811c7e789a9e8b903f3fadac0b4b664f7c7f9f9299931bf4b5fc459587cae8}
+  date: '2026-12-16T13:59:33+00:00'
+  source: {path: plants/dws_fsm_h.txt, sha256: da7a58e659cddc99cc416890dd2d0c0030454a7177631ae7c1bef5ab71544694}
   settings:
     band_hz: [1.0, 3000.0]
     order: auto

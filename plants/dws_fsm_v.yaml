@@ -49,8 +49,8 @@ stats:
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:29:05+00:00'
-  source: {path: plants/dws_fsm_v.txt, sha256: 20e233ea289197204ad75fe826e8c8d5dd6dee7d994151e7163389a3182dc441}
+  date: '2026-12-16T13:59:35+00:00'
+  source: {path: plants/dws_fsm_v.txt, sha256: 70f902caa9fe1d51d96f24cd86758e6ee7a489e5acaa1c358779dd970d317432}
   settings:
     band_hz: [1.0, 3000.0]
     order: auto

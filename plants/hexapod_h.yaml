@@ -29,8 +29,8 @@ stats:
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:29:02+00:00'
-  source: {path: plants/hexapod_h.txt, sha256: 35923c63f1e165f10e9a4b980320246fbed9fd0a10621de42e28800418ef8ba6}
+  date: '2026-12-16T13:59:32+00:00'
+  source: {path: plants/hexapod_h.txt, sha256: f0c6a3ef3c780bb48e3de2059aebb2c5b0df652a134f2f67a3b1501bcd9f99be}
   settings:
     band_hz: null
     order: auto

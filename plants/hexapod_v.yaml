@@ -29,8 +29,8 @@ stats:
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:29:02+00:00'
-  source: {path: plants/hexapod_v.txt, sha256: 1fff068c085f6b051f708740f1bdaf381ecdcafa3829d6c5914a0c743f9b27d7}
+  date: '2026-12-16T13:59:32+00:00'
+  source: {path: plants/hexapod_v.txt, sha256: 1e0f94312dd4efed155a1cc4b7fa776b2196cc5e23e5c61e9ed3d6a88ee61fc0}
   settings:
     band_hz: null
     order: auto

@@ -7,7 +7,7 @@ Usage::
 
 Every file is an SR785 "SRmeasure" swept-sine export (``# SR785 Measurement`` header, latin-1,
 dB/deg columns, numbers like ``+1.0000000e+001``) whose header says SYNTHETIC, names the
-generating model of :mod:`nestdesign.labmodels` and the seed.  Same seed, same bytes.
+generating model of :mod:`nestdesign.models.lab` and the seed.  Same seed, same bytes.
 
 Noise law (stated in each header).  Each point is ``h_meas = h * (1 + sigma * (a + i b))`` with
 ``a, b ~ N(0, 1)`` independent, i.e. a relative magnitude error and a phase error (rad) of
@@ -29,7 +29,7 @@ from typing import Callable
 import numpy as np
 
 from nestdesign import __version__
-from nestdesign import labmodels as lm
+from nestdesign.models import lab as lm
 from nestdesign.atomic import atomic_write_bytes
 from nestdesign.io.sr785 import format_srmeasure
 
@@ -61,10 +61,10 @@ def examples() -> list[Example]:
     """The example set (order fixes each file's random stream)."""
     out = []
     for ax in "hv":
-        out.append(Example(f"dws_fsm_{ax}.txt", f"nestdesign.labmodels.dws_plant(axis='{ax}')",
+        out.append(Example(f"dws_fsm_{ax}.txt", f"nestdesign.models.lab.dws_plant(axis='{ax}')",
                            lambda f, a=ax: lm.dws_plant(a, f), 1.0, 1e4, 200, 20, 1000.0, 1.0))
     for ax in "hv":
-        out.append(Example(f"hexapod_{ax}.txt", f"nestdesign.labmodels.hexapod_plant(axis='{ax}')",
+        out.append(Example(f"hexapod_{ax}.txt", f"nestdesign.models.lab.hexapod_plant(axis='{ax}')",
                            lambda f, a=ax: lm.hexapod_plant(a, f), 1e-3, 1.0, 100, 10, 100.0, 1.0))
     axes = "hv"
     m_ref = float(np.max(np.abs(lm.M_DWS)))
@@ -72,7 +72,7 @@ def examples() -> list[Example]:
         for j in range(2):
             out.append(Example(
                 f"dws_coupling_{axes[i]}{axes[j]}.txt",
-                f"nestdesign.labmodels.M_DWS[{i},{j}] * fsm_ass_closed_loop(axis='{axes[j]}')",
+                f"nestdesign.models.lab.M_DWS[{i},{j}] * fsm_ass_closed_loop(axis='{axes[j]}')",
                 lambda f, i=i, j=j: lm.M_DWS[i, j] * lm.fsm_ass_closed_loop(axes[j], f),
                 1.0, 100.0, 50, 20, 300.0, m_ref))
     h_ref = float(np.max(np.abs(lm.M_FSM_FROM_HEX)))
@@ -80,7 +80,7 @@ def examples() -> list[Example]:
         for j in range(2):
             out.append(Example(
                 f"fsm_from_hex_{axes[i]}{axes[j]}.txt",
-                f"nestdesign.labmodels.M_FSM_FROM_HEX[{i},{j}] (flat)",
+                f"nestdesign.models.lab.M_FSM_FROM_HEX[{i},{j}] (flat)",
                 _const(lm.M_FSM_FROM_HEX[i, j]), 1e-3, 0.3, 50, 10, 300.0, h_ref))
     return out
 

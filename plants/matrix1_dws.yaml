@@ -23,11 +23,11 @@ chi2_dof: null
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:29:05+00:00'
+  date: '2026-12-16T13:59:35+00:00'
   settings:
     band_hz: [1.0, 10.0]
   sources:
-    '00': {path: plants/dws_coupling_hh.txt, sha256: 9a28aa0665301fd2689190c3277b659966a760ea553947fda7e2cae718398e46}
-    '01': {path: plants/dws_coupling_hv.txt, sha256: b3053cfb813268bdbfa716ce631faec454c8b55ae82131558dafb559cc4b1b9c}
-    '10': {path: plants/dws_coupling_vh.txt, sha256: 1cd9983ead8de9cd22a88d5004fdfcbdde305d886458aac3b19425ff8680c91a}
-    '11': {path: plants/dws_coupling_vv.txt, sha256: 6aa70ee24d24eb455b9409c14397fde3ac6545526e39336311525af96dbd91f4}
+    '00': {path: plants/dws_coupling_hh.txt, sha256: 326eb0c639d7c39be396529356e8b2f9a8b45e912d0ac6b984fddad94ecf5efb}
+    '01': {path: plants/dws_coupling_hv.txt, sha256: 506a32638197716e6a3e1b005a7bff1db1099732a693fdffc84534bfa08aa3f3}
+    '10': {path: plants/dws_coupling_vh.txt, sha256: b1f96d88f2ed9bcca07569426b1092bcccc53460bcf54ee3e6a1bf229f88583f}
+    '11': {path: plants/dws_coupling_vv.txt, sha256: c9f6ff004a8c729d93b9fa406a82e4aebac7eee2162e39351bf086462da63eec}

@@ -23,10 +23,10 @@ chi2_dof: null
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-14T01:29:05+00:00'
+  date: '2026-12-16T13:59:35+00:00'
   settings: {band_hz: null}
   sources:
-    '00': {path: plants/fsm_from_hex_hh.txt, sha256: 25a216b7bc1b40252c2ac60f6d9dc974e34b2db86f3927cf3ad8f679c7741c5f}
-    '01': {path: plants/fsm_from_hex_hv.txt, sha256: 1c21205b4ab53338ee25adb53424429e808ee30bba10702b3f76ec8ca3538db6}
-    '10': {path: plants/fsm_from_hex_vh.txt, sha256: 37e7044ebf98cb4413c1442903979783f9836d3fe04f5c8d7898752da2daba8e}
-    '11': {path: plants/fsm_from_hex_vv.txt, sha256: 0196f6ebb6f0b877c6bf0fd4ea508948aec9272f44d7f1d1397e8c105cd4249c}
+    '00': {path: plants/fsm_from_hex_hh.txt, sha256: 1eb343b62258ccc3acebcbf96b90086ff1d33e07fd7180fa765e45db54075fa6}
+    '01': {path: plants/fsm_from_hex_hv.txt, sha256: e63d4a2166c20ea8787c0b54ac4cc8929c80a005343673f6de21e48c6d8f1565}
+    '10': {path: plants/fsm_from_hex_vh.txt, sha256: 72870b8aacaf87509a59c2ff0540d28a1a9ad9f61edb9e2403ef62e3fe4a37ba}
+    '11': {path: plants/fsm_from_hex_vv.txt, sha256: 5d0797ac3f72d416297b5d7fc8d25b898a8f74f6e54f4538380a3501075e3235}

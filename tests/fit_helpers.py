@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from nestdesign import FrequencyResponse
-from nestdesign.zpk import zpk_response
+from nestdesign.lti.zpk import zpk_response
 
 TWO_PI = 2 * np.pi
 

@@ -8,14 +8,11 @@ import numpy as np
 import pytest
 import scipy.signal as sg
 
-from nestdesign.discretize import (
-    DiscreteController,
-    discretize,
-    hold_response,
-    sampled_loop_response,
-)
+from nestdesign.analysis.sampled import sampled_loop_response
+from nestdesign.lti.c2d import DiscreteController, discretize
+from nestdesign.lti.hold import hold_response
 from nestdesign.errors import ExportError
-from nestdesign.zpk import Zpk
+from nestdesign.lti.zpk import Zpk
 
 W = 2 * np.pi
 FS = 19531.25
@@ -184,7 +181,7 @@ def _dws_plant(x):
 
 
 def test_compare_loops_pm_loss_is_the_hold_lag_at_the_ugf():
-    from nestdesign.discretize import compare_loops
+    from nestdesign.analysis import compare_loops
 
     c = Zpk([], [0.0], 703.5)
     ugf = 703.5 / W  # |C P| ~ 1 there (plant ~ 1 at 112 Hz)
@@ -207,7 +204,7 @@ def test_compare_loops_pm_loss_is_the_hold_lag_at_the_ugf():
 
 
 def test_compare_loops_sampled_plant_and_grid_errors():
-    from nestdesign.discretize import compare_loops
+    from nestdesign.analysis import compare_loops
 
     c = Zpk([], [0.0], 703.5)
     d = discretize(c, FS, prewarp_hz=112.0)

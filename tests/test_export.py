@@ -9,7 +9,7 @@ import pytest
 import scipy.signal as sg
 
 from nestdesign.cli import main
-from nestdesign.discretize import discretize
+from nestdesign.lti.c2d import discretize
 from nestdesign.errors import ExportError
 from nestdesign.export import (
     FILE_NAMES,
@@ -22,8 +22,8 @@ from nestdesign.export import (
     render_foton,
     write_coefficients,
 )
-from nestdesign.sos import sos_response
-from nestdesign.zpk import Zpk
+from nestdesign.lti.sos import sos_response
+from nestdesign.lti.zpk import Zpk
 
 DESIGN_PATH = Path(__file__).parent / "data" / "design_example.json"
 DESIGN = json.loads(DESIGN_PATH.read_text())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from nestdesign.io import write_csv
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,7 @@ from fit_helpers import TWO_PI, synthetic
 
 def _csv(tmp_path, name, zeros, poles, k, f, **kw):
     resp, _ = synthetic(zeros, poles, k, f, **kw)
-    return str(resp.save_csv(tmp_path / f"{name}.csv"))
+    return str(write_csv(resp, tmp_path / f"{name}.csv"))
 
 
 def test_fit_writes_yaml_and_plot(tmp_path, capsys):

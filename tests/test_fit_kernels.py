@@ -13,7 +13,7 @@ from nestdesign.fit.nls import refine
 from nestdesign.fit.order import Candidate, choose, runs_z
 from nestdesign.fit.vectfit import numerator_for_poles, vectfit_poles
 from nestdesign.fit.weights import data_weights, estimate_noise_sigma
-from nestdesign.zpk import zpk_response
+from nestdesign.lti.zpk import zpk_response
 
 from fit_helpers import TWO_PI, pair
 

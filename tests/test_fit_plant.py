@@ -162,7 +162,7 @@ def test_normalized_variance_weights_reach_the_floor():
     poles = [-TWO_PI * 20.0] + pair(300.0, 10.0)
     f = F
     rng = np.random.default_rng(9)
-    from nestdesign.zpk import zpk_response
+    from nestdesign.lti.zpk import zpk_response
 
     h = zpk_response([], poles, 1e7, f)
     nv = np.full(f.size, 2e-4)  # E|dh/h|^2 -> 1e-2 per quadrature

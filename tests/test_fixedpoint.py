@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import scipy.signal as sg
 
-from nestdesign.discretize import discretize
+from nestdesign.lti.c2d import discretize
 from nestdesign.errors import ExportError
-from nestdesign.fixedpoint import (
+from nestdesign.export.fixedpoint import (
     FORMS,
     check_quantised,
     filter_form,
@@ -20,8 +20,8 @@ from nestdesign.fixedpoint import (
     section_poles,
     to_form,
 )
-from nestdesign.sos import sos_response
-from nestdesign.zpk import Zpk
+from nestdesign.lti.sos import sos_response
+from nestdesign.lti.zpk import Zpk
 
 W = 2 * np.pi
 DESIGN = json.loads((Path(__file__).parent / "data" / "design_example.json").read_text())

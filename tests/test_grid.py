@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from nestdesign.errors import AnalysisError
-from nestdesign.grid import (
+from nestdesign.lti.grid import (
     check_grid,
     densify,
     feature_frequencies,
@@ -16,7 +16,7 @@ from nestdesign.grid import (
     refine_crossings,
     refine_extrema,
 )
-from nestdesign.zpk import Zpk
+from nestdesign.lti.zpk import Zpk
 
 TWO_PI = 2 * math.pi
 

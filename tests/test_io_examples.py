@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from nestdesign import read_response, read_response_matrix
-from nestdesign import labmodels as lm
+from nestdesign.models import lab as lm
 
 PLANTS = Path(__file__).resolve().parents[1] / "plants"
 _spec = importlib.util.spec_from_file_location("_nd_make_examples", PLANTS / "make_examples.py")

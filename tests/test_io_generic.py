@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from nestdesign.io import write_csv
+
 import numpy as np
 import pytest
 
@@ -57,8 +59,8 @@ def test_save_csv_round_trip(tmp_path):
         F, H, normalized_variance=nv, normalized_variance_channels=(nv / 2, nv / 2),
         averages=5, metadata={"axis": "h", "n": [1, 2]}, name="dws_h",
     )
-    p = r0.save_csv(tmp_path / "r.csv")
-    r1 = FrequencyResponse.load_csv(p)
+    p = write_csv(r0, tmp_path / "r.csv")
+    r1 = read_response(p, format="csv")
     np.testing.assert_array_equal(r1.f_hz, r0.f_hz)
     np.testing.assert_array_equal(r1.h, r0.h)
     np.testing.assert_array_equal(r1.normalized_variance, nv)

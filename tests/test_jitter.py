@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from nestdesign.errors import SimulationError
-from nestdesign.hexapod import HexapodModel, HexapodNonlinearity
-from nestdesign.jitter import JitterModel, grace_fo_jitter_asd, read_jitter_file, synthesize_jitter
-from nestdesign.spectra import lpsd
+from nestdesign.sim.hexapod import HexapodModel, HexapodNonlinearity
+from nestdesign.sim.jitter import JitterModel, grace_fo_jitter_asd, read_jitter_file, synthesize_jitter
+from nestdesign.lti.spectra import lpsd
 
 
 def test_asd_anchor_values_of_the_physics_sheet():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from nestdesign import SpecError
-from nestdesign import labmodels as lm
+from nestdesign.models import lab as lm
 from nestdesign.units import TWO_PI
 
 

@@ -17,8 +17,8 @@ import pytest
 from scipy.special import lambertw
 
 from nestdesign.errors import AnalysisError, MarginWarning
-from nestdesign.grid import loop_grid
-from nestdesign.margins import (
+from nestdesign.lti.grid import loop_grid
+from nestdesign.analysis.margins import (
     MARGIN_KEYS,
     DiscreteZpk,
     Margins,
@@ -32,7 +32,7 @@ from nestdesign.margins import (
     pade_zpk,
     sensitivity,
 )
-from nestdesign.zpk import Zpk
+from nestdesign.lti.zpk import Zpk
 
 TWO_PI = 2 * math.pi
 
@@ -687,7 +687,7 @@ def _random_continuous_loop(rng):
 
 def test_random_continuous_loops_grid_verdict_matches_characteristic_roots():
     """Nyquist count (integrators, RHP open-loop poles, negative gains) vs numpy.roots."""
-    from nestdesign.grid import feature_frequencies
+    from nestdesign.lti.grid import feature_frequencies
 
     rng = np.random.default_rng(20261214)
     checked = n_unstable = 0

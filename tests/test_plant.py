@@ -113,7 +113,7 @@ def test_coupling_matrix_yaml_round_trip(tmp_path):
 def test_shipped_example_plants_load_and_match_their_generating_models():
     from pathlib import Path
 
-    from nestdesign import labmodels as lm
+    from nestdesign.models import lab as lm
 
     root = Path(__file__).resolve().parents[1] / "plants"
     f = np.geomspace(1e-3, 1.0, 40)

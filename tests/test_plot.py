@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from nestdesign import plot
+from nestdesign.report.plots import analysis as plot
 from nestdesign.analysis import analyze
 from nestdesign.cli import main
 from nestdesign.spec import load_spec, load_spec_dict

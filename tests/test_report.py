@@ -15,11 +15,11 @@ matplotlib.use("Agg")
 import numpy as np
 import pytest
 
-from nestdesign import report as rep
+from nestdesign.report import core as rep
 from nestdesign.analysis import analyze
 from nestdesign.cli import main
 from nestdesign.errors import NestDesignError
-from nestdesign.loops import NestedSystem
+from nestdesign.analysis.loops import NestedSystem
 from nestdesign.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,7 +67,7 @@ def test_summary_table_lists_every_goal_with_value_and_verdict(nested_report):
     assert len(rows) == n_goals
     la = inputs.analysis.loops["h.dws"]
     ugf_row = next(r for r in rows if "h.dws" in r and "ugf_hz" in r)
-    from nestdesign.plot import format_hz
+    from nestdesign.report.plots.analysis import format_hz
 
     assert (
         format_hz(la.margins.ugf_hz) in ugf_row and "90 Hz – 115 Hz" in ugf_row and "✓" in ugf_row

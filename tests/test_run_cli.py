@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from nestdesign.io import write_csv
+
 import json
 from pathlib import Path
 
@@ -37,7 +39,7 @@ def write_case(folder: Path, *, tunable: bool = True) -> Path:
     h = true_plant(f) * (
         1 + 1e-3 * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
     )
-    FrequencyResponse(f, h, coherence=np.full(f.size, 0.9999), averages=10, name="fsm").save_csv(
+    write_csv(FrequencyResponse(f, h, coherence=np.full(f.size, 0.9999), averages=10, name="fsm"), 
         folder / "fsm.csv"
     )
     k = {"value": 700.0, "min": 100.0, "max": 3000.0} if tunable else 700.0

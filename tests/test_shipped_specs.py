@@ -45,7 +45,7 @@ def test_dws_sensitivity_at_1hz_and_aocs_suppression(nested):
     # physics sheet §8 consistency checks: |S_dws(1 Hz)| ~ 9e-3, |S_aocs| ~ 0.09 at 6 mHz, ~0.007 at 0.45 mHz
     import numpy as np
 
-    from nestdesign.loops import NestedSystem
+    from nestdesign.analysis.loops import NestedSystem
 
     sysm = NestedSystem(load_spec(ROOT / "specs" / "grace-fo-nested.yaml"))
     s1 = abs(sysm.loop_response("h.dws", np.array([1.0])).S[0])
@@ -65,7 +65,7 @@ def test_fsm_only_variant_inherits_without_aocs():
 
 
 def test_tuning_variant_has_tunables_and_goals():
-    from nestdesign.loops import tunable_parameters
+    from nestdesign.analysis.loops import tunable_parameters
 
     spec = load_spec(ROOT / "specs" / "grace-fo-nested-tune.yaml")
     keys = {p.key for p in tunable_parameters(spec)}

@@ -10,15 +10,15 @@ import pytest
 from scipy import signal
 
 from nestdesign.errors import SimulationError
-from nestdesign.hexapod import HexapodModel, HexapodNonlinearity
-from nestdesign.jitter import JitterModel, JitterSeries, synthesize_jitter
-from nestdesign.simkernel import (
+from nestdesign.sim.hexapod import HexapodModel, HexapodNonlinearity
+from nestdesign.sim.jitter import JitterModel, JitterSeries, synthesize_jitter
+from nestdesign.sim.engines import (
     build_closed_dws_loop,
     cic_decimate,
     cic_kernel,
     white_noise_fullrate,
 )
-from nestdesign.simulate import (
+from nestdesign.sim.core import (
     AxisSimConfig,
     aocs_loop_response,
     paper_axis_config,
@@ -26,9 +26,9 @@ from nestdesign.simulate import (
     simulate,
     simulate_axis,
 )
-from nestdesign.sos import sos_response
-from nestdesign.spectra import lpsd
-from nestdesign.zpk import Zpk
+from nestdesign.lti.sos import sos_response
+from nestdesign.lti.spectra import lpsd
+from nestdesign.lti.zpk import Zpk
 
 FS_LOW = 80e6 / 2**15  # 2441.4 Hz, R = 1024 -> the AOCS rate 2.384 Hz
 
@@ -276,7 +276,7 @@ def test_seed_determinism_and_errors():
 
 
 def test_streamed_fullrate_noise_equals_one_shot_filtering():
-    from nestdesign.simkernel import fullrate_noise_outputs
+    from nestdesign.sim.engines import fullrate_noise_outputs
 
     cfg = paper_axis_config("v", fs_dws_hz=FS_LOW)
     loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1)

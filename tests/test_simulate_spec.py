@@ -1,6 +1,8 @@
-"""AxisSimConfig.from_spec: a spec with literal plant blocks maps onto the paper's simulation."""
+"""axis_config_from_spec: a spec with literal plant blocks maps onto the paper's simulation."""
 
 from __future__ import annotations
+
+from nestdesign.sim.from_spec import axis_config_from_spec
 
 from pathlib import Path
 
@@ -8,7 +10,7 @@ import numpy as np
 import pytest
 
 from nestdesign.errors import SimulationError
-from nestdesign.simulate import AxisSimConfig, paper_axis_config, simulate
+from nestdesign.sim.core import AxisSimConfig, paper_axis_config, simulate
 from nestdesign.spec import load_spec_dict
 
 FS = 80e6 / 2**15
@@ -58,7 +60,7 @@ def _spec(hexapod_poles=None):
 
 def test_from_spec_matches_the_paper_config():
     spec = _spec()
-    cfg = AxisSimConfig.from_spec(spec, "h")
+    cfg = axis_config_from_spec(spec, "h")
     ref = paper_axis_config("h", fs_dws_hz=FS)
     assert cfg.decimation == ref.decimation == 1024
     assert cfg.computation_delay_samples == 1
@@ -80,9 +82,9 @@ def test_from_spec_matches_the_paper_config():
 
 def test_from_spec_rejects_a_hexapod_that_is_not_a_lag():
     with pytest.raises(SimulationError, match="first-order lag"):
-        AxisSimConfig.from_spec(_spec([0.2, 0.3]), "h")
+        axis_config_from_spec(_spec([0.2, 0.3]), "h")
     with pytest.raises(SimulationError, match="no axis"):
-        AxisSimConfig.from_spec(_spec(), "v")
+        axis_config_from_spec(_spec(), "v")
 
 
 SHIPPED = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested.yaml"
@@ -91,7 +93,7 @@ SHIPPED = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested.yaml"
 def test_shipped_spec_builds_when_its_plants_exist():
     if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
         pytest.skip("fitted plant files not present yet")
-    cfgs = {a: AxisSimConfig.from_spec(str(SHIPPED), a, inner_rate_hz=FS) for a in ("h", "v")}
+    cfgs = {a: axis_config_from_spec(str(SHIPPED), a, inner_rate_hz=FS) for a in ("h", "v")}
     for a, c in cfgs.items():
         assert c.decimation == 1024
         assert abs(c.g_meas - 1.0) < 0.05
@@ -102,11 +104,11 @@ def test_linear_simulation_matches_the_analysis_pointing_budget():
     if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
         pytest.skip("fitted plant files not present yet")
     from nestdesign.analysis import pointing_budget
-    from nestdesign.loops import NestedSystem
+    from nestdesign.analysis.loops import NestedSystem
     from nestdesign.spec import load_spec
-    from nestdesign.spectra import lpsd
+    from nestdesign.lti.spectra import lpsd
 
-    from nestdesign.simspec import jitter_from_spec
+    from nestdesign.sim.from_spec import jitter_from_spec
 
     spec = load_spec(SHIPPED)
     # like for like: the budget's jitter source is the broadband ASD only (no orbital lines or

@@ -5,7 +5,7 @@ import pytest
 import scipy.signal as sg
 
 from nestdesign.errors import ExportError
-from nestdesign.sos import group_roots, sos_response, sos_to_zpk, zpk_to_sos
+from nestdesign.lti.sos import group_roots, sos_response, sos_to_zpk, zpk_to_sos
 
 FS = 1000.0
 F = np.geomspace(0.01, 499.0, 300)

@@ -10,10 +10,10 @@ import pytest
 import yaml
 
 from nestdesign.analysis import analyze
-from nestdesign.compensators import REGISTRY, block_zpk
+from nestdesign.spec.compensators import REGISTRY, block_zpk
 from nestdesign.spec import load_spec
-from nestdesign.tune import TuningResult, tune
-from nestdesign.tune.blocks import CX, block_response
+from nestdesign.tuning import TuningResult, tune
+from nestdesign.tuning.blocks import CX, block_response
 
 DATA = Path(__file__).resolve().parent / "data"
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,7 +69,7 @@ def test_analytic_delay_integrator_optimum():
 
 
 def test_single_loop_met_and_outputs(tmp_path):
-    from nestdesign.tune.output import write_outputs
+    from nestdesign.tuning.output import write_outputs
 
     spec = load_spec(SINGLE)
     r = tune(spec, starts=2, seed=3)
@@ -132,7 +132,7 @@ def test_infeasible_delay_limit_diagnosis():
 
 def test_claimed_success_on_unstable_loop_is_caught(monkeypatch):
     """An optimiser that reports success on an unstable design is refuted by the verification."""
-    from nestdesign.tune import casadi_backend
+    from nestdesign.tuning import casadi_backend
 
     spec = load_spec(SINGLE, overrides=["axes.h.dws.goals.ugf_hz=[100, 115]"])
     bad = {"h.dws.gain.k": 5000.0, "h.dws.lowpass.f_hz": 9000.0}
@@ -189,7 +189,7 @@ def test_soft_goal_does_not_block_met():
 def test_bode_integral_bound_number():
     """|S| <= -20 dB on 1-251 Hz of a 1 kHz loop and |S| <= 6 dB elsewhere: the integral bound is
     (250/500) ln(0.1) + (250/500) ln(10^(6/20)) < 0, so the goals are provably infeasible."""
-    from nestdesign.tune.diagnose import bode_integral_bound
+    from nestdesign.tuning.diagnose import bode_integral_bound
 
     spec = load_spec(DELAY, overrides=["axes.h.dws.fs_hz=1000", "axes.h.dws.f_max_hz=null",
                                        "axes.h.dws.goals.s_peak_max_db=6",
@@ -217,13 +217,13 @@ def test_min_pointing_rms_objective_matches_verified_budget():
 
 def test_min_ttl_objective_against_analysis_budgets():
     """TTL objective = rms of a1*alpha + b1*beta: sqrt(a1^2 rms_h^2 + b1^2 rms_v^2) from the analysis."""
-    from nestdesign.tune.problem import compile_problem
+    from nestdesign.tuning.problem import compile_problem
 
     spec = load_spec(ROOT / "specs" / "grace-fo-nested-tune.yaml", overrides=["tuning.objective.type=min_ttl"])
     prob = compile_problem(spec, objective_only=True)
     got = prob.objective_display(float(prob.objective_value(prob.params(prob.z_start()))))
     from nestdesign.analysis import pointing_budget
-    from nestdesign.loops import NestedSystem
+    from nestdesign.analysis.loops import NestedSystem
 
     system = NestedSystem(spec, {})
     pb = {a: pointing_budget(system, a) for a in ("h", "v")}

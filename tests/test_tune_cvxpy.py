@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nestdesign.grid import loop_grid
-from nestdesign.loops import hold_and_delay
-from nestdesign.margins import compute_margins
-from nestdesign.tune import tune
-from nestdesign.tune.cvxpy_backend import XYController, datadriven_tune
-from nestdesign.zpk import Zpk
+from nestdesign.lti.grid import loop_grid
+from nestdesign.lti.hold import hold_and_delay
+from nestdesign.analysis.margins import compute_margins
+from nestdesign.tuning import tune
+from nestdesign.tuning.cvxpy_backend import XYController, datadriven_tune
+from nestdesign.lti.zpk import Zpk
 
 DATA = Path(__file__).resolve().parent / "data"
 FS = 19531.25

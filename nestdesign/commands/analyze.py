@@ -5,7 +5,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._common import add_spec_arguments, fmt, load_spec_from_args, write_json
+from nestdesign.analysis.core import analyze
+from nestdesign.atomic import atomic_write_text
+from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
+from nestdesign.report.core import fsm_only_budgets
+from nestdesign.report.plots.analysis import write_analysis_figures
 
 NAME = "analyze"
 HELP = "margins, goals and pointing budget of every loop of a spec"
@@ -63,7 +67,6 @@ def export_responses(result, directory: str | Path) -> list[Path]:
     """Write ``<loop>.csv`` (designated view) and ``<loop>.raw.csv`` (raw data) with f_hz,re,im."""
     import numpy as np
 
-    from ..atomic import atomic_write_text
 
     out = []
     d = Path(directory)
@@ -78,7 +81,6 @@ def export_responses(result, directory: str | Path) -> list[Path]:
 
 
 def run(args) -> int:
-    from ..analysis import analyze
 
     spec = load_spec_from_args(args)
     result = analyze(spec, raw=not args.no_raw)
@@ -88,8 +90,6 @@ def run(args) -> int:
     if args.export_responses:
         export_responses(result, args.export_responses)
     if args.plot:
-        from ..plot import write_analysis_figures
-        from ..report import fsm_only_budgets
 
         write_analysis_figures(result, args.plot, spec=spec, fsm_only=fsm_only_budgets(spec))
     return 0

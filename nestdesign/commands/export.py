@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import sys
 
-from ._common import fmt
+from nestdesign.commands._common import fmt
+from nestdesign.errors import ExportError
+from nestdesign.export.coefficients import FORMATS, write_coefficients
+from nestdesign.export.fixedpoint import FORMS
+from nestdesign.lti.c2d import METHODS
 
 NAME = "export"
 HELP = "discretise a design and write coefficient files (json, csv, C, foton, fixed point)"
@@ -16,9 +20,6 @@ DESCRIPTION = (
 
 
 def add_arguments(p) -> None:
-    from ..discretize import METHODS
-    from ..export import FORMATS
-    from ..fixedpoint import FORMS
 
     p.add_argument("design", metavar="DESIGN.json", help="design file written by 'nestdesign tune'")
     p.add_argument("-o", "--out", required=True, metavar="OUT", help="output folder")
@@ -43,8 +44,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..errors import ExportError
-    from ..export import write_coefficients
 
     if (args.word_bits is None) != (args.frac_bits is None):
         raise ExportError("--word-bits and --frac-bits go together")

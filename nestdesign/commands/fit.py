@@ -6,7 +6,11 @@ import argparse
 import io
 from pathlib import Path
 
-from ..errors import FitError
+from nestdesign.atomic import atomic_write_bytes
+from nestdesign.errors import FitError
+from nestdesign.fit import fit_plant
+from nestdesign.io import read_response
+from nestdesign.report.plots.fit import plot_fit
 
 NAME = "fit"
 HELP = "fit a zpk + delay model to a measured frequency response"
@@ -69,8 +73,6 @@ def parse_delay(text: str):
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from ..fit import fit_plant
-    from ..io import read_response
 
     resp = read_response(args.file, args.format)
     name = args.name or Path(resp.source.path if resp.source else args.file).stem
@@ -95,8 +97,6 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         import matplotlib.pyplot as plt
 
-        from ..atomic import atomic_write_bytes
-        from ..plot_fit import plot_fit
 
         fig = plot_fit(resp.band(*args.band) if args.band else resp, model)
         buf = io.BytesIO()

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from nestdesign.fit import fit_coupling_matrix
+from nestdesign.io import read_response_matrix
+
 NAME = "fit-matrix"
 HELP = "estimate a frequency-flat 2x2 coupling matrix from four element measurements"
 DESCRIPTION = (
@@ -24,8 +27,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..fit import fit_coupling_matrix
-    from ..io import read_response_matrix
 
     keys = [(0, 0), (0, 1), (1, 0), (1, 1)]
     rm = read_response_matrix(dict(zip(keys, args.files)), interpolate=args.interpolate)

@@ -10,9 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataQualityWarning, MeasurementFormatError
-from ..io._raw import row_ranges
-from ..response import FrequencyResponse
+from nestdesign.atomic import atomic_write_bytes
+from nestdesign.errors import DataQualityWarning, MeasurementFormatError
+from nestdesign.io import measurement_path, read_response
+from nestdesign.io._raw import row_ranges
+from nestdesign.report.plots.raw import bode_raw
+from nestdesign.response import FrequencyResponse
 
 NAME = "inspect"
 HELP = "report format, points, band, dropped rows and quality of measurement files"
@@ -93,7 +96,6 @@ def report(resp: FrequencyResponse) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io import measurement_path, read_response
 
     seen: set[str] = set()
     ok: list[FrequencyResponse] = []
@@ -122,8 +124,6 @@ def run(args: argparse.Namespace) -> int:
         if not ok:
             sys.stderr.write(f"error: {args.plot}: no readable file to plot\n")
             return 2
-        from ..atomic import atomic_write_bytes
-        from ..plot_raw import bode_raw
         import matplotlib.pyplot as plt
 
         fig = bode_raw(ok)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from nestdesign.report.core import check_out_dir, collect_inputs, write_report
+
 NAME = "report"
 HELP = "write the HTML/JSON/PNG design report of a tuner output folder, design.json or spec"
 DESCRIPTION = (
@@ -36,7 +38,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..report import check_out_dir, collect_inputs, write_report
 
     inputs = collect_inputs(args.source, overrides=args.overrides, raw=not args.no_raw)
     out = Path(args.out) if args.out else Path("reports") / inputs.spec.name

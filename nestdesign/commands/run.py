@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from ._common import add_spec_arguments
+from nestdesign.commands._common import add_spec_arguments
+from nestdesign.pipeline import STAGES, run_pipeline
 
 NAME = "run"
 HELP = "the whole chain for a spec: fit raw plants, tune, export, analyse, write the report"
@@ -62,7 +63,6 @@ _MARK = {"done": "[green]✓[/]", "cached": "[green]✓[/]", "skipped": "[yellow
 def run(args) -> int:
     from rich.console import Console
 
-    from ..pipeline import STAGES, run_pipeline
 
     console = Console(file=sys.stderr, highlight=False)
     formats = tuple(f.strip() for f in args.formats.split(",") if f.strip())

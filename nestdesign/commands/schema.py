@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import sys
 
-from ._common import dumps_json
+from nestdesign.atomic import atomic_write_text
+from nestdesign.commands._common import dumps_json
+from nestdesign.spec.schema import json_schema
 
 NAME = "schema"
 HELP = "print (or write) the JSON Schema of the spec format"
@@ -15,8 +17,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..atomic import atomic_write_text
-    from ..spec import json_schema
 
     text = dumps_json(json_schema()) + "\n"
     if args.output:

@@ -6,7 +6,7 @@ import sys
 
 import yaml
 
-from ._common import add_spec_arguments, load_spec_from_args
+from nestdesign.commands._common import add_spec_arguments, load_spec_from_args
 
 NAME = "show"
 HELP = "print the resolved spec (after +inherit and --set)"

@@ -5,7 +5,10 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ._common import add_spec_arguments, fmt, write_json
+from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
+from nestdesign.errors import SimulationError
+from nestdesign.report.plots.sim import save_figures
+from nestdesign.sim.core import parse_duration, simulate
 
 NAME = "simulate"
 HELP = "time-domain simulation of the nested loops (jitter, noise, hexapod nonlinearity, TTL)"
@@ -36,7 +39,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..simulate import parse_duration, simulate
 
     if args.spec == "paper":
         spec = "paper"
@@ -44,11 +46,9 @@ def run(args) -> int:
         seed = 0 if args.seed is None else args.seed
         mask = (100e-9, 3e-3)
         if args.overrides:
-            from ..errors import SimulationError
 
             raise SimulationError("--set needs a spec file, not 'paper'")
     else:
-        from ._common import load_spec_from_args
 
         spec = load_spec_from_args(args)
         duration = args.duration or spec.simulation.duration_s
@@ -65,7 +65,6 @@ def run(args) -> int:
     doc["provenance"]["elapsed_s"] = round(elapsed, 3)
     write_json(out / "simulation.json", doc)
     if not args.no_figures:
-        from ..plot_sim import save_figures
 
         save_figures(res, out, mask_level_rad_rthz=mask[0], f_c_hz=mask[1])
     for ax, m in doc["axes"].items():

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import sys
 
-from ._common import add_spec_arguments, fmt, load_spec_from_args
+from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args
+from nestdesign.tuning import tune
+from nestdesign.tuning.output import write_outputs
 
 NAME = "tune"
 HELP = "tune the compensators of a spec against its goals; write design.json, tuned.yaml, coefficients"
@@ -58,8 +60,6 @@ def print_result(result, out=None) -> None:
 
 
 def run(args) -> int:
-    from ..tune import tune
-    from ..tune.output import write_outputs
 
     spec = load_spec_from_args(args)
     kw = dict(backend=args.backend, starts=args.starts, seed=args.seed, sequential=args.sequential,

@@ -5,7 +5,7 @@ Kernels (pure functions of frequency-normalised arrays) live in :mod:`.vectfit`,
 :func:`fit_coupling_matrix` orchestrate them.
 """
 
-from .core import fit_plant
-from .coupling import fit_coupling_matrix
+from nestdesign.fit.core import fit_plant
+from nestdesign.fit.coupling import fit_coupling_matrix
 
 __all__ = ["fit_plant", "fit_coupling_matrix"]

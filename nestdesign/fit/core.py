@@ -23,15 +23,16 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import FitError, FitQualityWarning
-from ..plant import FitStats, PlantModel, provenance_record
-from ..response import FrequencyResponse
-from .delay import DelaySpec, delay_grid, parse_delay
-from .nls import NlsResult, log_residual, refine
-from ..zpk import pair_conjugates
-from .order import Candidate, choose, whiteness_z
-from .vectfit import numerator_for_poles, split_real_complex, vectfit_poles
-from .weights import Weights, data_weights
+from nestdesign.errors import FitError, FitQualityWarning
+from nestdesign.fit.delay import DelaySpec, delay_grid, parse_delay
+from nestdesign.fit.nls import NlsResult, log_residual, refine
+from nestdesign.fit.order import Candidate, choose, whiteness_z
+from nestdesign.fit.vectfit import numerator_for_poles, split_real_complex, vectfit_poles
+from nestdesign.fit.weights import Weights, data_weights
+from nestdesign.lti.zpk import pair_conjugates
+from nestdesign.plant import FitStats, PlantModel
+from nestdesign.provenance import provenance_record
+from nestdesign.response import FrequencyResponse
 
 __all__ = ["fit_plant", "MAX_POLES", "MAX_RELATIVE_DEGREE"]
 

@@ -18,11 +18,12 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import FitError, FitQualityWarning
-from ..plant import CouplingMatrix, provenance_record
-from ..response import FrequencyResponse
-from .order import chi2_threshold
-from .weights import data_weights
+from nestdesign.errors import FitError, FitQualityWarning
+from nestdesign.fit.order import chi2_threshold
+from nestdesign.fit.weights import data_weights
+from nestdesign.plant import CouplingMatrix
+from nestdesign.provenance import provenance_record
+from nestdesign.response import FrequencyResponse
 
 __all__ = ["fit_coupling_matrix", "polar_decomposition", "FLAT_TOLERANCE"]
 

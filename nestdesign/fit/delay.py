@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import FitError
+from nestdesign.errors import FitError
 
 __all__ = ["DelaySpec", "parse_delay", "delay_grid"]
 

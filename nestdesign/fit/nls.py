@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
-from .vectfit import split_real_complex
+from nestdesign.fit.vectfit import split_real_complex
 
 __all__ = ["Structure", "NlsResult", "refine", "log_residual"]
 

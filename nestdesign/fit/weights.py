@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import FitError
-from ..response import FrequencyResponse
+from nestdesign.errors import FitError
+from nestdesign.response import FrequencyResponse
 
 __all__ = ["Weights", "data_weights", "estimate_noise_sigma", "estimate_local_sigma", "SIGMA_FLOOR", "ESTIMATED_FLOOR"]
 

@@ -16,8 +16,8 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import DataQualityWarning, MeasurementFormatError
-from ..response import Source
+from nestdesign.errors import DataQualityWarning, MeasurementFormatError
+from nestdesign.response import Source
 
 __all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "row_ranges", "warn_low_quality", "MAX_BYTES"]
 

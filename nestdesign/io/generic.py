@@ -36,7 +36,7 @@ Several responses in one file: suffix the response (and optionally quality) colu
 ``:<tag>`` (``re:h,im:h,re:v,im:v``) and pick one with ``channel="h"``.
 
 Comment keys: ``averages`` (positive integer, used for the fitter's weights), ``name``;
-the keys written by :meth:`nestdesign.FrequencyResponse.save_csv` (schema line,
+the keys written by :func:`nestdesign.io.write_csv` (schema line,
 ``source_path`` / ``source_sha256`` -> ``metadata["original_source"]``, ``meta.<key>`` with a
 JSON value -> ``metadata[key]``); any other key is kept as a string in ``metadata``.
 """
@@ -48,8 +48,8 @@ import re
 
 import numpy as np
 
-from ..response import FrequencyResponse
-from ._raw import RawFile, parse_table, warn_low_quality
+from nestdesign.io._raw import RawFile, parse_table, warn_low_quality
+from nestdesign.response import FrequencyResponse
 
 __all__ = ["read_generic", "sniff_generic", "COLUMN_ALIASES"]
 

@@ -9,9 +9,10 @@ from typing import Mapping, Union
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import MeasurementFormatError
-from ..response import FrequencyResponse, Source
-from ..units import unwrap_rad
+from nestdesign.errors import MeasurementFormatError
+from nestdesign.io.registry import read_response
+from nestdesign.response import FrequencyResponse, Source
+from nestdesign.units import unwrap_rad
 
 __all__ = ["ResponseMatrix", "read_response_matrix"]
 
@@ -69,7 +70,6 @@ def _load(key: tuple[int, int], item: Element) -> FrequencyResponse:
     if isinstance(item, FrequencyResponse):
         return item
     if isinstance(item, (str, Path)):
-        from . import read_response
 
         return read_response(item)
     raise MeasurementFormatError(

@@ -7,9 +7,9 @@ later reader misread the columns.
 
 from __future__ import annotations
 
-from ..response import FrequencyResponse
-from ._raw import RawFile
-from .sr785 import pair_names
+from nestdesign.io._raw import RawFile
+from nestdesign.io.sr785 import pair_names
+from nestdesign.response import FrequencyResponse
 
 __all__ = ["sniff_other_instrument", "refuse_other_instrument", "INSTRUMENT_MARKERS"]
 

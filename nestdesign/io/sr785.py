@@ -47,8 +47,8 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..response import FrequencyResponse
-from ._raw import Drops, RawFile, parse_freq_hz, parse_table, warn_low_quality
+from nestdesign.io._raw import Drops, RawFile, parse_freq_hz, parse_table, warn_low_quality
+from nestdesign.response import FrequencyResponse
 
 __all__ = [
     "read_srmeasure",

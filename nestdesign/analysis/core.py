@@ -1,0 +1,393 @@
+"""Loop analysis of a spec: margins on the model and on raw data, goals, pointing-error budget.
+
+For every loop ``axis.loop`` of a spec:
+
+* the **designated** margins are computed on the sampled-data view of the model (discrete controller
+  at ``fs_hz`` with hold and computation delay; see :mod:`nestdesign.loops`) on a grid that is dense
+  near resonances and crossovers and ends exactly at the loop's Nyquist frequency;
+* the continuous view is analysed too (what the tuner optimises), and, where the loop's plant has
+  measurement files, the **raw** view on the measured frequencies — reported side by side;
+* goals are evaluated on the designated margins (:func:`nestdesign.requirements.check_goals`).
+
+The pointing-error ASD budget propagates each requirement source through its closed-loop path
+(``through: [S.dws, S.aocs]`` for attitude jitter, ``[T.dws]`` for DWS noise, ...), sums in quadrature,
+compares with the mask ``level * NSF(f)`` on its band (worst margin in dB and where) and integrates
+the band-limited rms of the paper's eq. (3).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nestdesign._version import __version__
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.margins import Margins, compute_margins
+from nestdesign.analysis.requirements import GoalCheck, asd_function, check_goals, mask_asd
+from nestdesign.analysis.sampled import margin_deltas
+from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
+from nestdesign.lti.grid import loop_grid
+from nestdesign.lti.spectra import band_limited_rms as _blrms
+from nestdesign.lti.zpk import Zpk
+from nestdesign.spec.compensators import _roots_from_hz, block_zpk
+from nestdesign.spec.schema import Spec
+
+__all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
+           "margins", "Margins", "band_limited_rms"]
+
+
+def band_limited_rms(f_hz: NDArray, asd: NDArray, f0_hz: float, f1_hz: float) -> float:
+    """Paper eq. (3) on a budget grid: exact for piecewise power-law ASDs (see :mod:`nestdesign.spectra`)."""
+    return _blrms(f_hz, asd, f0_hz, f1_hz, method="powerlaw")
+
+ANALYSIS_SCHEMA = "nestdesign-analysis"
+ANALYSIS_SCHEMA_VERSION = 1
+
+#: model and raw-data margins that differ by more than this warn
+RAW_MODEL_UGF_REL_TOL = 0.05
+RAW_MODEL_PM_TOL_DEG = 5.0
+
+
+def margins(f_hz: NDArray, L: NDArray, **kwargs: Any) -> Margins:
+    """Margins of an open loop sampled on ``f_hz`` (see :func:`nestdesign.margins.compute_margins`)."""
+    return compute_margins(f_hz, L, **kwargs)
+
+
+@dataclass
+class LoopAnalysis:
+    """Analysis of one loop."""
+
+    name: str
+    fs_hz: float | None
+    view: str
+    margins: Margins
+    margins_continuous: Margins | None
+    margins_raw: Margins | None
+    goals: list[GoalCheck]
+    f_hz: NDArray
+    L: NDArray
+    L_continuous: NDArray | None = None
+    raw_f_hz: NDArray | None = None
+    raw_L: NDArray | None = None
+    compensator: Any = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def goals_met(self) -> bool:
+        """True when every goal (hard and soft) is met."""
+        return all(g.met for g in self.goals)
+
+    @property
+    def hard_goals_met(self) -> bool:
+        """True when every hard goal is met."""
+        return all(g.met for g in self.goals if g.hard)
+
+    def discretization(self) -> dict[str, Any] | None:
+        """Sampled-data minus continuous-design margins (UGF relative, PM deg, GM dB), or None."""
+        if self.margins_continuous is None or self.view != "sampled":
+            return None
+
+        d_ugf, d_pm, d_gm, msgs = margin_deltas(self.margins_continuous, self.margins)
+
+        def fin(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {"delta_ugf_rel": fin(d_ugf), "delta_pm_deg": fin(d_pm), "delta_gm_db": fin(d_gm),
+                "exceeded": msgs}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``analyze --json`` entry of this loop: designated margins at top level."""
+        d = self.margins.to_dict()
+        d.update(
+            {
+                "discretization": self.discretization(),
+                "view": self.view,
+                "fs_hz": self.fs_hz,
+                "goals": [g.to_dict() for g in self.goals],
+                "goals_met": self.goals_met,
+                "continuous": None if self.margins_continuous is None else self.margins_continuous.to_dict(),
+                "raw": None if self.margins_raw is None else self.margins_raw.to_dict(),
+                "warnings": list(self.warnings),
+            }
+        )
+        return d
+
+
+@dataclass
+class PointingBudget:
+    """Pointing-error ASD budget of one axis."""
+
+    axis: str
+    f_hz: NDArray
+    contributions: dict[str, NDArray]
+    total: NDArray
+    mask: NDArray
+    band_hz: tuple[float, float]
+    worst_margin_db: float
+    worst_margin_hz: float
+    rms_rad: float | None
+    rms_band_hz: tuple[float, float] | None
+
+    @property
+    def meets_mask(self) -> bool:
+        """True when the total ASD stays below the mask on the whole band."""
+        return self.worst_margin_db >= 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe summary (no arrays)."""
+        return {
+            "band_hz": list(self.band_hz),
+            "worst_margin_db": self.worst_margin_db,
+            "worst_margin_hz": self.worst_margin_hz,
+            "meets_mask": self.meets_mask,
+            "rms_rad": self.rms_rad,
+            "rms_band_hz": None if self.rms_band_hz is None else list(self.rms_band_hz),
+            "contributions_rms_rad": {
+                k: band_limited_rms(self.f_hz, v, *self.rms_band_hz) if self.rms_band_hz else None
+                for k, v in self.contributions.items()
+            },
+        }
+
+
+@dataclass
+class AnalysisResult:
+    """Analysis of every loop of a spec plus the pointing budgets."""
+
+    spec_name: str
+    spec_sha256: str | None
+    loops: dict[str, LoopAnalysis]
+    pointing: dict[str, PointingBudget]
+    params: dict[str, float]
+    warnings: list[str]
+    date: str
+    pointing_is_goal: bool = False
+
+    @property
+    def pointing_met(self) -> bool:
+        """Every axis's pointing-error ASD below the mask on its band."""
+        return all(pb.meets_mask for pb in self.pointing.values())
+
+    @property
+    def all_goals_met(self) -> bool:
+        """Every loop goal met and (when the pointing requirement is a goal) the mask met."""
+        ok = all(la.goals_met for la in self.loops.values())
+        return ok and (self.pointing_met or not self.pointing_is_goal)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``analyze --json`` document."""
+        return {
+            "schema": ANALYSIS_SCHEMA,
+            "schema_version": ANALYSIS_SCHEMA_VERSION,
+            "nestdesign_version": __version__,
+            "date": self.date,
+            "spec": {"name": self.spec_name, "sha256": self.spec_sha256},
+            "params": dict(self.params),
+            "loops": {k: v.to_dict() for k, v in self.loops.items()},
+            "pointing": {k: v.to_dict() for k, v in self.pointing.items()},
+            "pointing_is_goal": self.pointing_is_goal,
+            "pointing_met": self.pointing_met,
+            "all_goals_met": self.all_goals_met,
+            "warnings": list(self.warnings),
+        }
+
+
+def _origin_excess(z) -> int:
+    return int(np.sum(np.abs(z.poles) == 0) - np.sum(np.abs(z.zeros) == 0))
+
+
+def _integrators(system: NestedSystem, lname: str) -> int:
+    """Net number of open-loop poles at s = 0 (compensator and rational plant blocks)."""
+
+    n = _origin_excess(system.compensator(lname))
+    loop = system.spec.loop(lname)
+    for b in loop.plant:
+        if b.type == "model":
+            n += _origin_excess(system.plant_model(b.path).to_zpk())
+        elif b.type == "zpk":
+            n += _origin_excess(Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"),
+                                    _roots_from_hz(b.poles_hz or [], "poles_hz"), 1.0))
+        elif b.type in ("lowpass", "lead_lag", "notch", "integrator"):
+            n += _origin_excess(block_zpk(b.type, dict(b.params or {})))
+    return max(n, 0)
+
+
+def _nudge_exact_zeros(f: NDArray, L_func) -> tuple[NDArray, NDArray]:
+    """Evaluate ``L`` on ``f``, moving any point where ``L`` is exactly 0 (an ideal notch or a
+    Tustin zero) by 1 ppm so the margin computation, which works on log |L|, sees a finite value."""
+    L = L_func(f)
+    bad = np.flatnonzero(L == 0)
+    for _ in range(3):
+        if bad.size == 0:
+            break
+        f = f.copy()
+        f[bad] *= 1.0 - 1e-6
+        L[bad] = L_func(f[bad])
+        bad = bad[L[bad] == 0]
+    return f, L
+
+
+def loop_grid_for(system: NestedSystem, lname: str, points_per_decade: int = 200) -> NDArray:
+    """The verification grid of a loop (dense near features; to Nyquist for sampled loops)."""
+    loop = system.spec.loop(lname)
+    f_min, f_max = system.loop_band(lname)
+    feats: list = list(system.resonance_features(lname))
+    if loop.goals.ugf_hz is not None:
+        lo, hi = loop.goals.ugf_hz.bounds()
+        feats.extend(x for x in (lo, hi) if np.isfinite(x) and f_min < x < f_max)
+    feats = [x for x in feats if f_min < x < f_max]
+    if loop.fs_hz is not None:
+        return loop_grid(f_min, None, points_per_decade=points_per_decade, nyquist_hz=loop.fs_hz / 2.0,
+                         features_hz=feats)
+    return loop_grid(f_min, f_max, points_per_decade=points_per_decade, features_hz=feats)
+
+
+def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True) -> LoopAnalysis:
+    """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem`."""
+    loop = system.spec.loop(lname)
+    warn_list: list[str] = []
+    f = loop_grid_for(system, lname)
+    ugf_hint = system.prewarp_hz(lname)
+    n_int = _integrators(system, lname)
+    view = "sampled" if loop.fs_hz is not None else "continuous"
+    m_cont = None
+    L_cont = None
+    if system.has_model_view(lname):
+        # the designated view
+        def L_func(ff: NDArray, _view: str = view) -> NDArray:
+            return system.loop_response(lname, np.atleast_1d(ff), view=_view).L
+
+        f, L = _nudge_exact_zeros(f, L_func)
+        rational = system.rational_open_loop(lname)
+        m = compute_margins(f, L, L_func=L_func, ugf_hint_hz=ugf_hint, integrators=n_int,
+                            discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational)
+        if view == "sampled":
+            def Lc_func(ff: NDArray) -> NDArray:
+                return system.loop_response(lname, np.atleast_1d(ff), view="continuous").L
+
+            f_c, L_cont = _nudge_exact_zeros(f, Lc_func)  # f_c differs from f by 1 ppm at most
+            m_cont = compute_margins(f_c, L_cont, L_func=Lc_func, ugf_hint_hz=ugf_hint, integrators=n_int)
+        designated_f, designated_L = f, L
+    else:
+        m = None
+    m_raw = None
+    raw_f = raw_L = None
+    if raw and system.raw_paths(lname):
+        raw_f = system.raw_grid(lname)
+        if loop.fs_hz is not None:
+            raw_f = raw_f[raw_f <= loop.fs_hz / 2.0]
+        raw_L = system.loop_response(lname, raw_f, view=view, source="raw").L
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            m_raw = compute_margins(raw_f, raw_L, ugf_hint_hz=ugf_hint, integrators=n_int)
+        warn_list.extend(f"{lname} (raw data): {w.message}" for w in caught)
+    if m is None:
+        if m_raw is None:
+            raise AnalysisError(f"loop {lname}: no model view and no raw data to analyse")
+        m, designated_f, designated_L = m_raw, raw_f, raw_L
+        view = "raw"
+    elif m_raw is not None:
+        ok_ugf = (m.ugf_hz is not None and m_raw.ugf_hz is not None
+                  and abs(m_raw.ugf_hz / m.ugf_hz - 1) <= RAW_MODEL_UGF_REL_TOL)
+        ok_pm = (m.phase_margin_deg is not None and m_raw.phase_margin_deg is not None
+                 and abs(m_raw.phase_margin_deg - m.phase_margin_deg) <= RAW_MODEL_PM_TOL_DEG)
+        if not (ok_ugf and ok_pm):
+            msg = (f"{lname}: model and raw-data margins disagree: UGF {m.ugf_hz} vs {m_raw.ugf_hz} Hz, "
+                   f"PM {m.phase_margin_deg} vs {m_raw.phase_margin_deg} deg")
+            warn_list.append(msg)
+            warnings.warn(msg, MarginWarning, stacklevel=2)
+    S = 1.0 / (1.0 + designated_L)
+    goals = check_goals(loop.goals, m, designated_f, S)
+    return LoopAnalysis(
+        name=lname, fs_hz=loop.fs_hz, view=view, margins=m, margins_continuous=m_cont, margins_raw=m_raw,
+        goals=goals, f_hz=designated_f, L=designated_L, L_continuous=L_cont, raw_f_hz=raw_f, raw_L=raw_L,
+        compensator=system.compensator(lname), warnings=warn_list,
+    )
+
+
+def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> PointingBudget | None:
+    """Pointing-error ASD budget of one axis (None when the spec has no pointing requirement)."""
+    req = system.spec.requirements.pointing
+    if req is None:
+        return None
+    band = req.mask.band_hz
+    lo = band[0]
+    hi = band[1]
+    if req.rms_band_hz:
+        lo, hi = min(lo, req.rms_band_hz[0]), max(hi, req.rms_band_hz[1])
+    f = np.geomspace(lo, hi, n_points)
+    contributions: dict[str, NDArray] = {}
+    for name, src in req.sources.items():
+        if src.axes is not None and axis not in src.axes:
+            continue
+        asd = asd_function(src.asd, system.spec.base_dir())(f)
+        gain = np.ones(f.shape, complex)
+        for factor in src.through:
+            if isinstance(factor, str):
+                gain = gain * system.closed_loop_factor(axis, factor, f, view="sampled")
+            else:
+                gain = gain * float(factor)
+        contributions[name] = np.abs(gain) * asd
+    total = np.sqrt(sum(c**2 for c in contributions.values())) if contributions else np.zeros_like(f)
+    mask = mask_asd(req.mask, f)
+    sel = (f >= band[0]) & (f <= band[1])
+    with np.errstate(divide="ignore"):
+        margin_db = 20 * np.log10(mask[sel] / np.maximum(total[sel], 1e-300))
+    k = int(np.argmin(margin_db))
+    rms = None
+    if req.rms_band_hz:
+        rms = band_limited_rms(f, total, *req.rms_band_hz)
+    return PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
+                          rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz))
+
+
+def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True) -> AnalysisResult:
+    """Analyse every loop of a spec and its pointing budgets.
+
+    Parameters
+    ----------
+    spec : Spec
+        A loaded spec (:func:`nestdesign.spec.load_spec`).
+    params : mapping, optional
+        Compensator parameter values by dotted key, overriding the spec's start values.
+    raw : bool
+        Also analyse the raw-data view where measurements exist.
+
+    Returns
+    -------
+    AnalysisResult
+    """
+    system = NestedSystem(spec, dict(params or {}))
+    all_warnings: list[str] = []
+    loops: dict[str, LoopAnalysis] = {}
+    for lname in spec.loop_names():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            la = analyze_loop(system, lname, raw=raw)
+        for w in caught:
+            msg = str(w.message)
+            msg = msg if msg.startswith(lname) else f"{lname}: {msg}"
+            if msg not in la.warnings:
+                la.warnings.append(msg)
+        disc = la.discretization()
+        for m in (disc or {}).get("exceeded", []):
+            msg = f"{lname}: discretisation at fs = {la.fs_hz} Hz: {m}"
+            la.warnings.append(msg)
+            warnings.warn(msg, DiscretizationWarning, stacklevel=2)
+        loops[lname] = la
+        all_warnings.extend(la.warnings)
+    pointing = {}
+    for axis in spec.axes:
+        pb = pointing_budget(system, axis)
+        if pb is not None:
+            pointing[axis] = pb
+    return AnalysisResult(
+        spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
+        params=dict(params or {}), warnings=all_warnings,
+        date=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        pointing_is_goal=bool(spec.requirements.pointing and spec.requirements.pointing.goal),
+    )

@@ -1,0 +1,656 @@
+"""Loop algebra: assemble the nested loops of a spec and evaluate their responses on grids.
+
+Conventions (DESIGN.md): negative feedback, ``L = C * P``, ``S = 1/(1+L)``, ``T = L/(1+L)``.
+
+Views of a loop's open-loop response at frequency ``f``:
+
+``continuous``
+    ``C(s) * H(s) * P(s)`` with ``H = ZOH(fs) * exp(-s * n_c / fs)``: the continuous design model,
+    including the hold and computation delay of the real-time controller (smooth, used by the tuner);
+``sampled``
+    ``C_d(exp(j w / fs)) * H(s) * P(s)``: the discrete controller actually run at ``fs_hz`` (its
+    exact frequency response), the same hold and delay, and the continuous plant.  This is the
+    standard frequency-response view of a sampled-data loop below the Nyquist frequency (it neglects
+    the aliased images of ``P``, which are small where ``P`` rolls off before ``fs/2``).  Goals are
+    checked on this view, on a grid reaching the Nyquist frequency.
+
+The plant chain is evaluated block by block in signal order; an outer loop's plant includes the
+inner loops closed exactly (``closed_loop`` blocks).  Matrices couple the axes: a stage (the same
+loop name on every axis) whose chains hold non-diagonal matrices is assembled as a 2x2 (NxN)
+frequency-response matrix, and each axis's loop is opened at its break point with the other axes'
+loops closed (``L_eff,i = 1/(((I + L)^-1)_ii) - 1`` evaluated exactly).  When all matrices are
+diagonal this reduces to the per-axis SISO product.
+
+Two sources of plant data: ``model`` (fitted plant files, analytic blocks) and ``raw`` (measured
+files used as FRD directly, on the measurement grid; fitted blocks with a ``measurement`` are
+replaced by it).  A loop whose chain has a measurement-only block exists only in the raw view.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nestdesign.errors import AnalysisError, SpecError
+from nestdesign.io import read_response
+from nestdesign.lti.c2d import discretize
+from nestdesign.lti.grid import loop_grid, refine_crossings
+from nestdesign.lti.hold import decimator_response, hold_and_delay, hold_response
+from nestdesign.lti.zpk import Zpk
+from nestdesign.plant import load_coupling_matrix, load_plant
+from nestdesign.spec.compensators import REGISTRY, _roots_from_hz, block_zpk
+from nestdesign.spec.schema import LOOP_ORDER, CompBlock, PlantBlock, Spec, Tunable
+from nestdesign.units import TWO_PI
+
+__all__ = [
+    "NestedSystem",
+    "LoopResponse",
+    "param_key",
+    "tunable_parameters",
+    "TunableParam",
+    "loops_of_axis",
+]
+
+
+# ------------------------------------------------------------------------------------ params
+def _block_labels(blocks: Iterable[CompBlock]) -> list[str]:
+    blocks = list(blocks)
+    counts: dict[str, int] = {}
+    for b in blocks:
+        counts[b.type] = counts.get(b.type, 0) + 1
+    seen: dict[str, int] = {}
+    labels = []
+    for b in blocks:
+        if b.name:
+            labels.append(b.name)
+        elif counts[b.type] == 1:
+            labels.append(b.type)
+        else:
+            seen[b.type] = seen.get(b.type, 0) + 1
+            labels.append(f"{b.type}{seen[b.type]}")
+    return labels
+
+
+def param_key(loop: str, block_label: str, param: str) -> str:
+    """Dotted name of a compensator parameter, e.g. ``h.dws.gain.k``."""
+    return f"{loop}.{block_label}.{param}"
+
+
+@dataclass(frozen=True)
+class TunableParam:
+    """A tunable compensator parameter with its bounds (physical units, Hz for frequencies)."""
+
+    key: str
+    loop: str
+    block: str
+    param: str
+    kind: str
+    value: float
+    lower: float
+    upper: float
+
+
+def tunable_parameters(spec: Spec) -> list[TunableParam]:
+    """Every tunable parameter of every loop, with bounds (registry defaults where not given)."""
+    out = []
+    for lname in spec.loop_names():
+        loop = spec.loop(lname)
+        for label, b in zip(_block_labels(loop.compensator), loop.compensator):
+            bt = REGISTRY[b.type]
+            for pname, v in b.params.items():
+                if isinstance(v, Tunable) and v.tune:
+                    ps = bt.param(pname)
+                    lo_d, hi_d = ps.default_bounds(v.value)
+                    lo = v.min if v.min is not None else lo_d
+                    hi = v.max if v.max is not None else hi_d
+                    if lo <= 0 and ps.kind in ("gain", "frequency", "q", "ratio"):
+                        raise SpecError(
+                            f"{spec.source_path or 'spec'}: axes.{lname.replace('.', '.')}: {label}.{pname}: "
+                            f"tuning bounds must be > 0 for log scaling, found min {lo}"
+                        )
+                    out.append(
+                        TunableParam(param_key(lname, label, pname), lname, label, pname, ps.kind, v.value, lo, hi)
+                    )
+    return out
+
+
+def _value(v: Any) -> Any:
+    return v.value if isinstance(v, Tunable) else v
+
+
+# ------------------------------------------------------------------------------------ blocks
+# ------------------------------------------------------------------------------------ system
+@dataclass
+class LoopResponse:
+    """Responses of one loop on one grid (all complex arrays on ``f_hz``)."""
+
+    name: str
+    f_hz: NDArray
+    L: NDArray
+    plant: NDArray
+    controller: NDArray
+    view: str
+    source: str
+    fs_hz: float | None
+
+    @property
+    def S(self) -> NDArray:
+        """Sensitivity 1/(1+L)."""
+        return 1.0 / (1.0 + self.L)
+
+    @property
+    def T(self) -> NDArray:
+        """Complementary sensitivity L/(1+L)."""
+        return self.L / (1.0 + self.L)
+
+
+@dataclass
+class NestedSystem:
+    """The nested loops of a spec, evaluable at any frequencies, views and parameter values.
+
+    Parameters
+    ----------
+    spec : Spec
+        The validated spec.
+    params : mapping, optional
+        Values of compensator parameters by dotted key (``h.dws.gain.k``); overrides the spec's
+        start values.
+    """
+
+    spec: Spec
+    params: Mapping[str, float] = field(default_factory=dict)
+    _plants: dict = field(default_factory=dict, init=False, repr=False)
+    _meas: dict = field(default_factory=dict, init=False, repr=False)
+    _mats: dict = field(default_factory=dict, init=False, repr=False)
+    _prewarp: dict = field(default_factory=dict, init=False, repr=False)
+    _comp: dict = field(default_factory=dict, init=False, repr=False)
+    _dcomp: dict = field(default_factory=dict, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        known = {p.key for p in tunable_parameters(self.spec)}
+        unknown = set(self.params) - known
+        if unknown:
+            raise SpecError(f"unknown parameter(s) {sorted(unknown)}; tunable: {sorted(known)}")
+
+    # ---------------------------------------------------------------- data loading (cached)
+    def _where(self, lname: str, i: int) -> str:
+        a, _, n = lname.partition(".")
+        return f"{self.spec.source_path or 'spec'}: axes.{a}.{n}.plant.{i}"
+
+    def plant_model(self, path: str):
+        """Fitted plant (cached) from a spec path."""
+
+        p = str(self.spec.resolve_path(path))
+        if p not in self._plants:
+            self._plants[p] = load_plant(p)
+        return self._plants[p]
+
+    def measurement(self, path: str):
+        """Raw measurement (cached) from a spec path."""
+
+        p = str(self.spec.resolve_path(path))
+        if p not in self._meas:
+            self._meas[p] = read_response(p)
+        return self._meas[p]
+
+    def matrix(self, name: str) -> NDArray:
+        """A top-level matrix as an ndarray."""
+        if name not in self._mats:
+            m = self.spec.matrices[name]
+            if m.value is not None:
+                self._mats[name] = np.array(m.value, dtype=float)
+            else:
+
+                self._mats[name] = np.asarray(
+                    load_coupling_matrix(str(self.spec.resolve_path(m.path))).matrix, dtype=float
+                )
+        return self._mats[name]
+
+    @cached_property
+    def axis_names(self) -> list[str]:
+        """Axes in spec order (their index is the matrix row/column)."""
+        return list(self.spec.axes)
+
+    # ---------------------------------------------------------------- compensators
+    def compensator_values(self, lname: str) -> list[tuple[str, str, dict[str, Any]]]:
+        """(label, type, values) of each block of a loop's compensator with current parameters."""
+        loop = self.spec.loop(lname)
+        out = []
+        for label, b in zip(_block_labels(loop.compensator), loop.compensator):
+            vals = {}
+            for pname, v in b.params.items():
+                key = param_key(lname, label, pname)
+                vals[pname] = self.params.get(key, _value(v))
+            out.append((label, b.type, vals))
+        return out
+
+    def compensator(self, lname: str) -> Zpk:
+        """Continuous compensator of a loop as zpk (rad/s); cached (parameters are fixed per system)."""
+        if lname not in self._comp:
+            z = Zpk([], [], 1.0)
+            for _, btype, vals in self.compensator_values(lname):
+                z = z * block_zpk(btype, vals)
+            self._comp[lname] = z
+        return self._comp[lname]
+
+    def ugf_goal_centre_hz(self, lname: str) -> float | None:
+        """Geometric centre of a loop's UGF goal (its target), or None."""
+        ugf = self.spec.loop(lname).goals.ugf_hz
+        if ugf is None:
+            return None
+        lo, hi = ugf.bounds()
+        return float(np.sqrt(lo * hi)) if np.isfinite(hi) and lo > 0 else (lo or None)
+
+    def prewarp_hz(self, lname: str) -> float | None:
+        """Tustin prewarp frequency of a loop's controller.
+
+        The spec's ``discretization.prewarp_hz`` when given; otherwise the UGF of the loop's
+        continuous view (the crossover nearest the UGF goal), so the discrete controller is exact
+        at the loop's actual crossover; None when the loop has no crossover below Nyquist.
+        """
+        loop = self.spec.loop(lname)
+        if loop.discretization.prewarp_hz:
+            return loop.discretization.prewarp_hz
+        if lname not in self._prewarp:
+            self._prewarp[lname] = self._continuous_ugf(lname)
+        return self._prewarp[lname]
+
+    def _continuous_ugf(self, lname: str) -> float | None:
+        """Gain crossover of the continuous view nearest the UGF goal (highest one without a goal)."""
+
+        if not self.has_model_view(lname):
+            return self.ugf_goal_centre_hz(lname)
+        f_min, f_max = self.loop_band(lname)
+        f = loop_grid(f_min, f_max, points_per_decade=40)
+
+        def log_mag(ff: float) -> float:
+            return float(np.log(np.abs(self.loop_response(lname, np.array([ff]), view="continuous").L[0])))
+
+        with np.errstate(divide="ignore"):
+            v = np.log(np.abs(self.loop_response(lname, f, view="continuous").L))
+        v = np.where(np.isfinite(v), v, -700.0)
+        crossings = refine_crossings(log_mag, f, v, xtol=1e-10)
+        fs = self.spec.loop(lname).fs_hz
+        crossings = [c for c in crossings if fs is None or c < fs / 2]
+        if not crossings:
+            return self.ugf_goal_centre_hz(lname)
+        goal = self.ugf_goal_centre_hz(lname)
+        if goal is None:
+            return float(crossings[-1])
+        return float(min(crossings, key=lambda c: abs(np.log(c / goal))))
+
+    def discrete_compensator(self, lname: str):
+        """The loop's compensator discretised at its ``fs_hz`` (a ``DiscreteController``); cached."""
+        if lname not in self._dcomp:
+            self._dcomp[lname] = self._discretize(lname)
+        return self._dcomp[lname]
+
+    def _discretize(self, lname: str):
+
+        loop = self.spec.loop(lname)
+        if loop.fs_hz is None:
+            raise AnalysisError(f"loop {lname} has no fs_hz: it has no discrete controller")
+        method = loop.discretization.method
+        pw = self.prewarp_hz(lname) if method == "tustin_prewarp" else None
+        if method == "tustin_prewarp" and pw is None:
+            method = "tustin"
+        return discretize(self.compensator(lname), loop.fs_hz, method, prewarp_hz=pw)
+
+    def controller_response(self, lname: str, f_hz: NDArray, view: str = "sampled") -> NDArray:
+        """Controller response incl. hold and computation delay, in the given view."""
+        loop = self.spec.loop(lname)
+        f = np.asarray(f_hz, dtype=float)
+        if view == "sampled" and loop.fs_hz is not None:
+            c = self.discrete_compensator(lname).response(f)
+        else:
+            c = self.compensator(lname).response(f)
+        return c * hold_and_delay(f, loop.fs_hz, loop.computation_delay_samples, loop.hold)
+
+    # ---------------------------------------------------------------- plant chains
+    def _scalar_block(self, lname: str, i: int, b: PlantBlock, f: NDArray, view: str, source: str) -> NDArray | None:
+        """Response of a non-matrix block; None for matrices."""
+        s = 1j * TWO_PI * f
+        t = b.type
+        if t == "model":
+            if source == "raw" and b.measurement:
+                return self._raw_on(b.measurement, f, lname, i)
+            return self.plant_model(b.path).response(f)
+        if t == "measurement":
+            if source != "raw":
+                raise AnalysisError(
+                    f"{self._where(lname, i)}: a measurement-only block has no model view; "
+                    "add a fitted model (type: model, path: ..., measurement: ...) or analyse the raw view"
+                )
+            return self._raw_on(b.path, f, lname, i)
+        if t == "gain":
+            return np.full(f.shape, complex(b.k))
+        if t == "matrix":
+            return None
+        if t == "delay":
+            return np.exp(-s * b.delay_s)
+        if t == "zoh":
+            
+            return hold_response(f, b.fs_hz, "zoh")
+        if t == "decimator":
+            order = b.order or 1
+            if b.kind == "average":
+                order = 1
+            return decimator_response(f, b.fs_hz, order, b.input_fs_hz)
+        if t == "zpk":
+
+            z = Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"), _roots_from_hz(b.poles_hz or [], "poles_hz"),
+                    1.0 if b.k is None else b.k, b.delay_s or 0.0)
+            return z.response(f)
+        if t == "closed_loop":
+            a = lname.partition(".")[0]
+            inner_name = f"{a}.{b.loop}"
+            # an inner loop enters the raw view of an outer loop through its model when it has one:
+            # its measurements cover its own band, not the outer loop's
+            inner_source = "model" if self.has_model_view(inner_name) else source
+            inner = self.loop_response(inner_name, f, view=view, source=inner_source)
+            return inner.T if b.function == "T" else inner.S
+        if t in ("lowpass", "lead_lag", "notch", "integrator"):
+            return block_zpk(t, dict(b.params or {})).response(f)
+        raise AnalysisError(f"{self._where(lname, i)}: unsupported block type {t!r}")  # pragma: no cover
+
+    def _raw_on(self, path: str, f: NDArray, lname: str, i: int) -> NDArray:
+        m = self.measurement(path)
+        if m.f_hz.shape == f.shape and np.allclose(m.f_hz, f, rtol=1e-12, atol=0):
+            return m.h
+        lo, hi = m.f_hz[0] * (1 - 1e-9), m.f_hz[-1] * (1 + 1e-9)
+        if f[0] < lo or f[-1] > hi:
+            raise AnalysisError(
+                f"{self._where(lname, i)}: measurement {path} covers {m.f_hz[0]:.6g}-{m.f_hz[-1]:.6g} Hz, "
+                f"the raw view needs {f[0]:.6g}-{f[-1]:.6g} Hz"
+            )
+        lf = np.log(m.f_hz)
+        mag = np.interp(np.log(f), lf, np.log(np.abs(m.h)))
+        ph = np.interp(np.log(f), lf, np.unwrap(np.angle(m.h)))
+        return np.exp(mag + 1j * ph)
+
+    def has_model_view(self, lname: str) -> bool:
+        """False when the loop (or an inner loop it closes) needs a measurement-only block."""
+        loop = self.spec.loop(lname)
+        a = lname.partition(".")[0]
+        for b in loop.plant:
+            if b.type == "measurement":
+                return False
+            if b.type == "closed_loop" and not self.has_model_view(f"{a}.{b.loop}"):
+                return False
+        return True
+
+    def raw_paths(self, lname: str) -> list[str]:
+        """Measurement files that the raw view of a loop (and its inner loops) uses."""
+        loop = self.spec.loop(lname)
+        a = lname.partition(".")[0]
+        out: list[str] = []
+        for b in loop.plant:
+            if b.type == "measurement":
+                out.append(b.path)
+            elif b.type == "model" and b.measurement:
+                out.append(b.measurement)
+            elif b.type == "closed_loop" and not self.has_model_view(f"{a}.{b.loop}"):
+                out.extend(self.raw_paths(f"{a}.{b.loop}"))
+        return out
+
+    def raw_grid(self, lname: str) -> NDArray | None:
+        """Frequencies of the raw view: the overlap of the loop's measurement grids (None if none)."""
+        paths = self.raw_paths(lname)
+        if not paths:
+            return None
+        grids = [self.measurement(p).f_hz for p in paths]
+        base = grids[0]
+        lo = max(g[0] for g in grids)
+        hi = min(g[-1] for g in grids)
+        if lo > hi:
+            raise AnalysisError(f"loop {lname}: its measurements do not overlap in frequency")
+        return base[(base >= lo) & (base <= hi)]
+
+    def _merged_matrices(self, lname: str) -> list[NDArray]:
+        """The loop's matrices with runs of adjacent matrix blocks multiplied out (signal order)."""
+        out: list[NDArray] = []
+        prev_matrix = False
+        for b in self.spec.loop(lname).plant:
+            if b.type == "matrix":
+                M = self._mat(b.name, b.inverse)
+                if prev_matrix:
+                    out[-1] = M @ out[-1]
+                else:
+                    out.append(M)
+            prev_matrix = b.type == "matrix"
+        return out
+
+    def _stage_is_coupled(self, loop_name: str) -> bool:
+        """True when a product of adjacent matrices in some axis's chain is not diagonal.
+
+        Adjacent matrices are multiplied first, so an optical coupling followed by its decoupling
+        inverse (``M`` then ``M^-1``) leaves the stage SISO per axis, exactly.
+        """
+        for a in self.axis_names:
+            if getattr(self.spec.axes[a], loop_name) is None:
+                continue
+            for M in self._merged_matrices(f"{a}.{loop_name}"):
+                off = M - np.diag(np.diag(M))
+                if np.any(np.abs(off) > 1e-12 * max(np.abs(M).max(), 1e-300)):
+                    return True
+        return False
+
+    def _chain(self, lname: str, f: NDArray, view: str, source: str, *, closed_loops: bool = True) -> list:
+        """Block responses in signal order; runs of adjacent matrices become one ``("matrix", M)``."""
+        loop = self.spec.loop(lname)
+        out: list = []
+        for i, b in enumerate(loop.plant):
+            if b.type == "closed_loop" and not closed_loops:
+                continue
+            if b.type == "matrix":
+                M = self._mat(b.name, b.inverse)
+                if out and isinstance(out[-1], tuple):
+                    out[-1] = ("matrix", M @ out[-1][1])
+                else:
+                    out.append(("matrix", M))
+                continue
+            out.append(self._scalar_block(lname, i, b, f, view, source))
+        return out
+
+    def _mat(self, name: str, inverse: bool) -> NDArray:
+        m = self.matrix(name)
+        return np.linalg.inv(m) if inverse else m
+
+    def plant_response(
+        self, lname: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model", closed_loops: bool = True
+    ) -> NDArray:
+        """SISO plant of a loop: the product of its chain, (merged) matrices reduced to their own-axis element.
+
+        For coupled stages use :meth:`loop_response`, which assembles the MIMO stage; this is the plant
+        "seen by" the compensator when the matrices are diagonal.  ``closed_loops=False`` leaves out
+        the inner closed loops (for callers that close them themselves).
+        """
+        f = np.asarray(f_hz, dtype=float)
+        a = lname.partition(".")[0]
+        i = self.axis_names.index(a)
+        p = np.ones(f.shape, complex)
+        for item in self._chain(lname, f, view, source, closed_loops=closed_loops):
+            p = p * (item[1][i, i] if isinstance(item, tuple) else item)
+        return p
+
+    def _stage_open_loop(self, loop_name: str, f: NDArray, view: str, source: str) -> NDArray:
+        """(n_f, n, n) open-loop matrix of a coupled stage, L = P_k ... P_1 C, signal order."""
+        n = len(self.axis_names)
+        chains = []
+        for a in self.axis_names:
+            lp = getattr(self.spec.axes[a], loop_name)
+            if lp is None:
+                raise AnalysisError(f"stage {loop_name!r} is coupled by matrices but axis {a!r} has no such loop")
+            chains.append(self._chain(f"{a}.{loop_name}", f, view, source))
+        mats = [[x[1] for x in c if isinstance(x, tuple)] for c in chains]
+        for m in mats[1:]:
+            if len(m) != len(mats[0]) or any(not np.array_equal(x, y) for x, y in zip(m, mats[0])):
+                raise AnalysisError(f"stage {loop_name!r}: the axes' plant chains use different matrices")
+        # controllers (diagonal)
+        L = np.zeros((f.size, n, n), complex)
+        for k, a in enumerate(self.axis_names):
+            L[:, k, k] = self.controller_response(f"{a}.{loop_name}", f, view)
+        # walk the chains segment by segment: scalar blocks between matrices are diagonal
+        seg = [np.ones(f.size, complex) for _ in range(n)]
+        pos = [0] * n
+
+        def flush() -> None:
+            nonlocal L
+            D = np.zeros((f.size, n, n), complex)
+            for k in range(n):
+                D[:, k, k] = seg[k]
+                seg[k] = np.ones(f.size, complex)
+            L = D @ L
+
+        while True:
+            done = True
+            for k in range(n):
+                while pos[k] < len(chains[k]) and not isinstance(chains[k][pos[k]], tuple):
+                    seg[k] = seg[k] * chains[k][pos[k]]
+                    pos[k] += 1
+                if pos[k] < len(chains[k]):
+                    done = False
+            flush()
+            if done:
+                break
+            M = chains[0][pos[0]][1]
+            if M.shape != (n, n):
+                raise AnalysisError(f"a matrix of stage {loop_name!r} is {M.shape}; the stage has {n} axes")
+            L = M[None, :, :] @ L
+            pos = [p + 1 for p in pos]
+        return L
+
+    def loop_response(
+        self, lname: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model"
+    ) -> LoopResponse:
+        """Open-loop response of ``axis.loop`` broken at its own channel (other axes closed).
+
+        Parameters
+        ----------
+        lname : str
+            Dotted loop name, e.g. ``h.dws``.
+        f_hz : ndarray
+            Frequencies in Hz.
+        view : {"sampled", "continuous"}
+            Controller view (see module docstring).
+        source : {"model", "raw"}
+            Plant data source.
+        """
+        if view not in ("sampled", "continuous") or source not in ("model", "raw"):
+            raise ValueError(f"view must be sampled|continuous and source model|raw, got {view!r}, {source!r}")
+        f = np.asarray(f_hz, dtype=float)
+        a, _, loop_name = lname.partition(".")
+        loop = self.spec.loop(lname)
+        c = self.controller_response(lname, f, view)
+        if self._stage_is_coupled(loop_name):
+            Lm = self._stage_open_loop(loop_name, f, view, source)
+            k = self.axis_names.index(a)
+            n = len(self.axis_names)
+            S = np.linalg.inv(np.eye(n)[None] + Lm)
+            L = 1.0 / S[:, k, k] - 1.0
+            plant = L / c
+        else:
+            plant = self.plant_response(lname, f, view=view, source=source)
+            L = c * plant
+        return LoopResponse(lname, f, L, plant, c, view, source, loop.fs_hz)
+
+    def stage_matrix(self, loop_name: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model") -> NDArray:
+        """The (n_f, n, n) open-loop matrix of a stage (diagonal when uncoupled)."""
+        f = np.asarray(f_hz, dtype=float)
+        if self._stage_is_coupled(loop_name):
+            return self._stage_open_loop(loop_name, f, view, source)
+        n = len(self.axis_names)
+        L = np.zeros((f.size, n, n), complex)
+        for k, a in enumerate(self.axis_names):
+            if getattr(self.spec.axes[a], loop_name) is not None:
+                L[:, k, k] = self.loop_response(f"{a}.{loop_name}", f, view=view, source=source).L
+        return L
+
+    def closed_loop_factor(self, axis: str, factor: str, f_hz: NDArray, *, view: str = "sampled",
+                           source: str = "model") -> NDArray:
+        """``S.<loop>`` or ``T.<loop>`` of an axis (S = 1, T = 0 when the axis has no such loop)."""
+        fn, _, loop_name = factor.partition(".")
+        f = np.asarray(f_hz, dtype=float)
+        if getattr(self.spec.axes[axis], loop_name) is None:
+            return np.ones(f.shape, complex) if fn == "S" else np.zeros(f.shape, complex)
+        r = self.loop_response(f"{axis}.{loop_name}", f, view=view, source=source)
+        return r.S if fn == "S" else r.T
+
+    def rational_open_loop(self, lname: str) -> Zpk | None:
+        """The continuous open loop as one zpk + delay when every plant block is rational (else None).
+
+        Used for closed-loop pole checks (delays as Padé).  For a sampled loop this is the
+        continuous design model with the hold replaced by its mean delay ``T/2`` (exact in phase,
+        ``sinc`` in magnitude, so a close approximation well below Nyquist): its poles are a
+        second opinion next to the exact Nyquist count of the sampled loop on its grid.
+        Decimators, raw data and coupled stages are not rational: None.
+        """
+        loop = self.spec.loop(lname)
+        z = self.compensator(lname)
+        if loop.fs_hz is not None:
+            hold_s = 0.5 / loop.fs_hz if loop.hold == "zoh" else 0.0
+            z = z * Zpk([], [], 1.0, loop.computation_delay_samples / loop.fs_hz + hold_s)
+        a = lname.partition(".")[0]
+        i = self.axis_names.index(a)
+        for b in loop.plant:
+            if b.type == "model":
+                pm = self.plant_model(b.path)
+                z = z * pm.to_zpk()
+            elif b.type == "gain":
+                z = z * Zpk([], [], b.k)
+            elif b.type == "matrix":
+                continue  # merged below
+            elif b.type == "delay":
+                z = z * Zpk([], [], 1.0, b.delay_s)
+            elif b.type == "zpk":
+
+                z = z * Zpk(_roots_from_hz(b.zeros_hz or [], ""), _roots_from_hz(b.poles_hz or [], ""),
+                            1.0 if b.k is None else b.k, b.delay_s or 0.0)
+            elif b.type in ("lowpass", "lead_lag", "notch", "integrator"):
+                z = z * block_zpk(b.type, dict(b.params or {}))
+            else:
+                return None
+        if self._stage_is_coupled(lname.partition(".")[2]):
+            return None
+        for M in self._merged_matrices(lname):
+            z = z * Zpk([], [], M[i, i])
+        return z
+
+    def loop_band(self, lname: str) -> tuple[float, float]:
+        """Default analysis band of a loop: ``[f_min_hz, f_max_hz]`` or up to Nyquist."""
+        loop = self.spec.loop(lname)
+        if loop.fs_hz is not None:
+            f_max = loop.f_max_hz or loop.fs_hz / 2.0
+            if f_max > loop.fs_hz / 2.0:
+                raise SpecError(
+                    f"{self.spec.source_path or 'spec'}: {lname}.f_max_hz {f_max} is above the Nyquist "
+                    f"frequency {loop.fs_hz / 2} Hz"
+                )
+            f_min = loop.f_min_hz or f_max * 1e-5
+        else:
+            f_max = loop.f_max_hz or 1e5
+            f_min = loop.f_min_hz or 1e-4
+        return f_min, f_max
+
+    def resonance_features(self, lname: str) -> list[float]:
+        """Natural frequencies (Hz) of lightly damped compensator and model roots: grid refinement hints."""
+        feats = []
+        zs = [self.compensator(lname)]
+        loop = self.spec.loop(lname)
+        for b in loop.plant:
+            if b.type == "model":
+                zs.append(self.plant_model(b.path).to_zpk())
+        for z in zs:
+            for r in np.concatenate([z.zeros, z.poles]):
+                if abs(r) > 0 and abs(r.imag) > 0.2 * abs(r.real):
+                    feats.append(abs(r) / TWO_PI)
+        return feats
+
+
+def loops_of_axis(spec: Spec, axis: str) -> list[str]:
+    """Dotted loop names of one axis, innermost first."""
+    return [f"{axis}.{n}" for n in LOOP_ORDER if getattr(spec.axes[axis], n) is not None]

@@ -1,0 +1,574 @@
+"""Loop margins and closed-loop stability of a SISO loop sampled on a frequency grid.
+
+Conventions: negative feedback, open loop ``L``, ``S = 1/(1+L)``, ``T = L/(1+L)``; frequencies in
+Hz at the interface; phase margins in degrees; gains in dB where a name ends in ``_db``.
+
+Definitions used (all evaluated on the grid, refined with ``L_func`` when a model is given):
+
+gain crossover
+    ``|L| = 1``; *downward* when ``|L|`` falls through 1 with increasing frequency.
+phase margin
+    ``PM = 180 + angle L`` wrapped to ``(-180, 180]`` degrees, at a gain crossover.
+phase crossover
+    ``angle L = -180 (mod 360)``: ``Im L = 0`` with ``Re L < 0``.
+gain margin
+    ``GM = -20 log10 |L|`` dB at a phase crossover (negative when ``|L| > 1`` there, as at the
+    lower phase crossover of a conditionally stable loop).  The reported ``gain_margin_db`` is the
+    one of smallest magnitude, sign kept; ``inf`` when there is no phase crossover.
+delay margin
+    the smallest extra pure delay that puts ``L`` through -1:
+    ``min_c ((PM_c in rad) mod 2 pi) / omega_c`` over all gain crossovers (for a positive PM this
+    is ``PM_rad / omega_c``); ``inf`` without gain crossover, ``None`` when the loop is unstable.
+modulus margin
+    ``min |1 + L| = 1 / max |S|``, the distance of the Nyquist curve to -1.
+disk margin
+    balanced (skew sigma = 0) disk margin of Seiler, Packard & Gahinet (2020), "An Introduction
+    to Disk Margins", IEEE Control Systems Magazine 40(5): ``alpha_max = 1 / max |S - 1/2|``
+    (= ``2 / max |S - T|``).  The loop tolerates any simultaneous gain/phase perturbation
+    ``f = (2 + alpha delta) / (2 - alpha delta)``, ``|delta| <= 1``, ``alpha < alpha_max``:
+    disk gain margin ``[(2 - a)/(2 + a), (2 + a)/(2 - a)]`` (``-inf, +inf`` dB once ``a >= 2``) and
+    disk phase margin ``2 atan(a / 2)``.  Zero for an unstable loop.
+
+Stability: the Nyquist count on the grid (:mod:`nestdesign.stability` describes the contour), and
+the closed-loop poles of a rational model when one is given:
+
+=====================  ==============  ===========================================================
+``rational``           loop            verdict reported
+=====================  ==============  ===========================================================
+None                   any             Nyquist grid (``stability_method = "nyquist-grid"``)
+``Zpk``                continuous      closed-loop poles, delay as Padé (``"both"``)
+``DiscreteZpk``        discrete        closed-loop z-poles, delays exact (``"both"``)
+``Zpk``                discrete        Nyquist grid; the poles of the continuous approximation are
+                                       reported beside it (``"both"``)
+=====================  ==============  ===========================================================
+
+A MarginWarning flags a disagreement between the two verdicts.  A discrete loop whose response
+is exactly 0 at Nyquist (Tustin zeros at ``z = -1``) is evaluated at ``fs/2 (1 - 1e-6)`` there.
+
+Limitations: open-loop poles on the imaginary axis (unit circle) other than ``s = 0`` (``z = 1``),
+e.g. an undamped resonant controller, are not indented -- pass ``rational`` for a verdict; a
+crossing that only touches ``|L| = 1`` or the -180 degree line between grid points is not seen;
+on raw data (no ``L_func``) extrema are grid values and crossings are interpolated linearly in
+``ln f`` (``ln|L|``, unwrapped phase).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nestdesign.errors import AnalysisError, MarginWarning
+from nestdesign.lti.grid import ResponseFunc, check_grid, densify, refine_crossings, refine_extrema
+from nestdesign.lti.stability import (
+    PADE_MAX_ORDER,
+    DiscreteZpk,
+    closed_loop_poles,
+    detect_integrators,
+    nyquist_contour,
+    nyquist_encirclements,
+    pade_order_for,
+    pade_zpk,
+    winding,
+)
+from nestdesign.lti.zpk import Zpk
+from nestdesign.units import TWO_PI, mag_to_db, wrap_deg
+
+__all__ = [
+    "Margins",
+    "compute_margins",
+    "sensitivity",
+    "complementary",
+    "disk_margin_ranges",
+    "MARGIN_KEYS",
+    # re-exported from nestdesign.stability
+    "DiscreteZpk",
+    "nyquist_encirclements",
+    "nyquist_contour",
+    "detect_integrators",
+    "closed_loop_poles",
+    "pade_zpk",
+    "pade_order_for",
+]
+
+#: JSON keys of :meth:`Margins.to_dict`, in order
+MARGIN_KEYS = (
+    "ugf_hz", "crossovers_hz", "phase_margin_deg", "phase_margins_deg", "gain_margin_db",
+    "gain_margins_db", "phase_crossovers_hz", "delay_margin_s", "modulus_margin",
+    "modulus_margin_hz", "s_peak_db", "s_peak_hz", "t_peak_db", "t_peak_hz", "disk_margin",
+    "disk_gain_margin_db", "disk_phase_margin_deg", "stable", "stability_method",
+    "encirclements", "f_min_hz", "f_max_hz",
+)
+
+#: |L| at the end of a continuous grid above which "L small beyond the grid" warns
+END_GAIN_WARN = 0.1
+#: relative tolerance on "the discrete grid reaches Nyquist"
+NYQUIST_RTOL = 1e-3
+#: |Im L| / |L| at Nyquist below which L counts as real there
+NYQUIST_REAL_TOL = 0.01
+#: a grid step over which 1 + L turns by more than this (rad) makes the count unreliable
+MAX_STEP_RAD = 0.75 * math.pi
+#: |L| above which the delay still matters for the Padé order
+PADE_GAIN_LEVEL = 0.3
+
+
+def _json_float(x: float | None) -> float | None:
+    """None for None, inf and NaN; a plain float otherwise."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Margins and stability verdict of one SISO loop (see the module docstring for definitions).
+
+    All frequencies in Hz.  ``None`` means "not applicable" (no crossover, no verdict), ``inf``
+    "unbounded" (``gain_margin_db`` without phase crossover, ``delay_margin_s`` without gain
+    crossover).  ``closed_loop_poles`` are in rad/s (continuous model) or in the z-plane
+    (``DiscreteZpk``).  ``integrators`` and ``open_loop_rhp_poles`` record what the Nyquist count
+    assumed.
+    """
+
+    ugf_hz: float | None
+    crossovers_hz: tuple[float, ...]
+    phase_margin_deg: float | None
+    phase_margins_deg: tuple[float, ...]
+    gain_margin_db: float
+    gain_margins_db: tuple[float, ...]
+    phase_crossovers_hz: tuple[float, ...]
+    delay_margin_s: float | None
+    modulus_margin: float
+    modulus_margin_hz: float
+    s_peak_db: float
+    s_peak_hz: float
+    t_peak_db: float
+    t_peak_hz: float
+    disk_margin: float
+    disk_gain_margin_db: tuple[float, float]
+    disk_phase_margin_deg: float
+    stable: bool | None
+    stability_method: str
+    encirclements: int | None
+    closed_loop_poles: tuple[complex, ...] | None
+    f_min_hz: float
+    f_max_hz: float
+    integrators: int = 0
+    open_loop_rhp_poles: int = 0
+
+    def to_dict(self) -> dict:
+        """JSON-safe dict with exactly the keys of :data:`MARGIN_KEYS`.
+
+        Infinite or undefined numbers become ``null`` (JSON has neither ``inf`` nor ``NaN``):
+        ``gain_margin_db`` without phase crossover, ``delay_margin_s`` without gain crossover or
+        for an unstable loop, the ends of ``disk_gain_margin_db`` once ``disk_margin >= 2``.
+        ``closed_loop_poles``, ``integrators`` and ``open_loop_rhp_poles`` are not included.
+        """
+        out: dict = {}
+        for key in MARGIN_KEYS:
+            v = getattr(self, key)
+            if isinstance(v, tuple):
+                out[key] = [_json_float(x) for x in v]
+            elif v is None or isinstance(v, (bool, str)):
+                out[key] = v
+            elif isinstance(v, (int, np.integer)):
+                out[key] = int(v)
+            else:
+                out[key] = _json_float(v)
+        return out
+
+
+def sensitivity(L: ArrayLike) -> NDArray[np.complex128]:
+    """Sensitivity ``S = 1 / (1 + L)`` (negative feedback)."""
+    return 1.0 / (1.0 + np.asarray(L, dtype=complex))
+
+
+def complementary(L: ArrayLike) -> NDArray[np.complex128]:
+    """Complementary sensitivity ``T = L / (1 + L)`` (negative feedback)."""
+    h = np.asarray(L, dtype=complex)
+    return h / (1.0 + h)
+
+
+def disk_margin_ranges(alpha: float) -> tuple[tuple[float, float], float]:
+    """Disk gain margin (dB, low/high) and disk phase margin (deg) of a balanced disk margin.
+
+    The gain range is ``(2 -+ alpha)/(2 +- alpha)``, ``(-inf, inf)`` dB once ``alpha >= 2`` (to
+    1e-9); the phase margin is ``2 atan(alpha/2)`` (Seiler, Packard & Gahinet 2020, skew 0).
+    """
+    a = float(alpha)
+    if a >= 2.0 * (1.0 - 1e-9):  # rounding of alpha = 2 (e.g. L = k/s) must not read as 300 dB
+        gm = (-math.inf, math.inf)
+    else:
+        hi = 20.0 * math.log10((2.0 + a) / (2.0 - a))
+        gm = (-hi, hi)
+    return gm, math.degrees(2.0 * math.atan(a / 2.0))
+
+
+# --------------------------------------------------------------------------- input checks
+
+
+def _check_int(name: str, v: Any, allow_auto: bool = False) -> None:
+    if allow_auto and v == "auto":
+        return
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+        extra = " or 'auto'" if allow_auto else ""
+        raise AnalysisError(f"{name} = {v!r}: expected an integer >= 0{extra}")
+
+
+def _check_discrete_grid(f: NDArray, fs_hz: float) -> float:
+    fs = float(fs_hz)
+    if not (math.isfinite(fs) and fs > 0):
+        raise AnalysisError(f"discrete_fs_hz = {fs_hz!r}: expected a sample rate > 0 Hz")
+    nyq = fs / 2.0
+    if f[-1] > nyq * (1 + 1e-9):
+        raise AnalysisError(
+            f"f_hz[-1] = {f[-1]:.9g} Hz exceeds the Nyquist frequency {nyq:.9g} Hz of "
+            f"fs = {fs:.9g} Hz"
+        )
+    if f[-1] < nyq * (1 - NYQUIST_RTOL):
+        raise AnalysisError(
+            f"f_hz[-1] = {f[-1]:.9g} Hz: a discrete loop's grid must reach Nyquist ({nyq:.9g} Hz)"
+            f" within {NYQUIST_RTOL:g} (use loop_grid(..., nyquist_hz=fs/2))"
+        )
+    return nyq
+
+
+def _eval1(L_func: ResponseFunc, fq: float) -> complex:
+    return complex(np.ravel(np.asarray(L_func(np.array([fq])), dtype=complex))[0])
+
+
+def _validate(f_hz, L, L_func, discrete_fs_hz):
+    """Checked grid and response; a zero at exactly Nyquist is moved to fs/2 (1 - 1e-6)."""
+    f = check_grid(f_hz)
+    h = np.asarray(L, dtype=complex)
+    if h.shape != f.shape:
+        raise AnalysisError(f"L: shape {h.shape} does not match f_hz shape {f.shape}")
+    if discrete_fs_hz is not None:
+        nyq = _check_discrete_grid(f, discrete_fs_hz)
+        if h[-1] == 0 and f[-1] >= nyq * (1 - 1e-9):
+            f = f.copy()
+            h = h.copy()
+            f[-1] = nyq * (1 - 1e-6)
+            h[-1] = _eval1(L_func, f[-1]) if L_func is not None else h[-2]
+            check_grid(f)
+    bad = np.flatnonzero(~np.isfinite(h) | (h == 0))
+    if bad.size:
+        i = int(bad[0])
+        raise AnalysisError(
+            f"L[{i}] = {complex(h[i])!r} at {f[i]:.6g} Hz: expected a finite, non-zero response"
+        )
+    return f, h
+
+
+def _check_rational(rational: Any, discrete_fs_hz: float | None) -> Zpk | DiscreteZpk | None:
+    if rational is None or isinstance(rational, (Zpk, DiscreteZpk)):
+        r = rational
+    elif all(hasattr(rational, a) for a in ("zeros_z", "poles_z", "k", "fs_hz")):
+        r = DiscreteZpk.from_controller(rational)
+    else:
+        raise AnalysisError(
+            f"rational: expected a nestdesign Zpk or DiscreteZpk, got {type(rational).__name__}"
+        )
+    if isinstance(r, DiscreteZpk):
+        if discrete_fs_hz is None:
+            raise AnalysisError("rational: a DiscreteZpk needs discrete_fs_hz (a discrete loop)")
+        if abs(r.fs_hz / float(discrete_fs_hz) - 1) > 1e-9:
+            raise AnalysisError(
+                f"rational.fs_hz = {r.fs_hz!r} differs from discrete_fs_hz = {discrete_fs_hz!r}"
+            )
+    return r
+
+
+# --------------------------------------------------------------------------- grid evaluation
+
+
+class _Loop:
+    """The analysed loop on its (densified) grid; point values from the model or interpolated."""
+
+    def __init__(self, f: NDArray, h: NDArray, L_func: ResponseFunc | None):
+        self.f, self.h, self.model = f, h, L_func
+        self._u = np.log(f)
+        self._logmag = np.log(np.abs(h))
+        self._phase = np.unwrap(np.angle(h))
+
+    def at(self, fq: float) -> complex:
+        """L at one frequency: the model, or ln|L| and unwrapped phase linear in ln f."""
+        if self.model is not None:
+            return _eval1(self.model, fq)
+        uq = math.log(fq)
+        return complex(np.exp(np.interp(uq, self._u, self._logmag)
+                              + 1j * np.interp(uq, self._u, self._phase)))
+
+    def scalar(self, g: Callable[[complex], float]) -> Callable[[float], float] | None:
+        """``f -> g(L(f))`` on the model, or None without a model (grid values only)."""
+        return (lambda fq: g(_eval1(self.model, fq))) if self.model is not None else None
+
+
+def _direction(f: NDArray, v: NDArray, fc: float) -> int:
+    """+1 if ``v`` rises through the crossing at ``fc``, -1 if it falls (grid neighbours)."""
+    i0 = max(int(np.searchsorted(f, fc, side="left")) - 1, 0)
+    i1 = min(int(np.searchsorted(f, fc, side="right")), f.size - 1)
+    return 1 if v[i1] > v[i0] else -1
+
+
+def _gain_crossovers(lp: _Loop) -> tuple[list[tuple[float, int]], list[float]]:
+    """Gain crossovers (f, direction) and the phase margin (deg) at each."""
+    fcs = refine_crossings(lp.scalar(lambda x: math.log(abs(x))), lp.f, lp._logmag)
+    crossings = [(float(fc), _direction(lp.f, lp._logmag, fc)) for fc in fcs]
+    pms = [float(wrap_deg(math.degrees(np.angle(lp.at(fc))) + 180.0)) for fc, _ in crossings]
+    return crossings, pms
+
+
+def _phase_crossovers(lp: _Loop, nyq: float | None) -> tuple[list[float], list[float]]:
+    """Phase crossovers (Im L = 0, Re L < 0) and the gain margin (dB) at each.
+
+    A discrete loop is real at Nyquist, where its contour crosses the real axis: a negative value
+    there (the model's, else the last grid value, within 0.01 rad of the axis) is a phase
+    crossover at ``fs/2``.
+    """
+    fpcs = list(refine_crossings(lp.scalar(lambda x: x.imag / abs(x)), lp.f,
+                                 lp.h.imag / np.abs(lp.h), accept=lambda fq: lp.at(fq).real < 0))
+    gms = [float(-mag_to_db(abs(lp.at(fp)))) for fp in fpcs]
+    if nyq is not None:
+        Ln = complex(lp.h[-1])
+        if lp.model is not None:
+            with np.errstate(all="ignore"):
+                v = _eval1(lp.model, nyq)
+            if np.isfinite(v) and v != 0:
+                Ln = v
+        on_axis = abs(Ln.imag) <= NYQUIST_REAL_TOL * abs(Ln)  # not e.g. a Tustin zero at z = -1
+        if on_axis and Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
+            fpcs.append(nyq)
+            gms.append(float(-mag_to_db(abs(Ln))))
+    return fpcs, gms
+
+
+def _designate(crossings: list[tuple[float, int]], hint: float | None) -> float | None:
+    """The UGF: nearest to the hint (log f), else the highest downward, else the highest."""
+    if not crossings:
+        return None
+    if hint is not None:
+        return min(crossings, key=lambda c: abs(math.log(c[0] / hint)))[0]
+    down = [fc for fc, d in crossings if d < 0]
+    return max(down) if down else max(fc for fc, _ in crossings)
+
+
+def _peaks(lp: _Loop) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """(f, min |1+L|), (f, max |T|), max |S - 1/2| -- refined on the model when there is one."""
+    def one_plus(x: complex) -> float:
+        return abs(1.0 + x)
+
+    def t_mag(x: complex) -> float:
+        return abs(x / (1.0 + x))
+
+    def s_half(x: complex) -> float:
+        return abs(1.0 / (1.0 + x) - 0.5)
+
+    mm = refine_extrema(lp.scalar(one_plus), lp.f, np.abs(1.0 + lp.h), kind="min")
+    tp = refine_extrema(lp.scalar(t_mag), lp.f, np.abs(complementary(lp.h)), kind="max")
+    _, dmax = refine_extrema(lp.scalar(s_half), lp.f, np.abs(sensitivity(lp.h) - 0.5), kind="max")
+    return mm, tp, dmax
+
+
+# --------------------------------------------------------------------------- stability
+
+
+def _grid_verdict(lp: _Loop, n_int: int, P: int, discrete: bool, notes: list[str]) -> int:
+    """Net ccw encirclements of -1 on the grid's Nyquist contour (appends warnings to notes)."""
+    f, h = lp.f, lp.h
+    if not discrete and abs(h[-1]) > END_GAIN_WARN:
+        notes.append(
+            f"|L| = {abs(h[-1]):.3g} at the grid end {f[-1]:.6g} Hz (> {END_GAIN_WARN}): the "
+            "Nyquist count assumes |L| << 1 beyond the grid"
+        )
+    if n_int == 0 and abs(h[0]) > 1 and detect_integrators(f, h) > 0:
+        notes.append(
+            f"|L| = {abs(h[0]):.3g} falling like {detect_integrators(f, h)} integrator(s) at the "
+            f"grid start {f[0]:.6g} Hz: pass integrators=N or 'auto'"
+        )
+    contour, mismatch = nyquist_contour(f, h, integrators=n_int, discrete=discrete)
+    if mismatch > 90.0:
+        notes.append(
+            f"the phase at the grid start {f[0]:.6g} Hz is {mismatch:.0f} deg off the "
+            f"{n_int}-integrator asymptote: encirclement count unreliable"
+        )
+    wind, _ = winding(contour)
+    g = 1.0 + h
+    max_step = float(np.max(np.abs(np.angle(g[1:] / g[:-1]))))  # the joins are exact segments
+    if max_step > MAX_STEP_RAD:
+        notes.append(
+            f"1 + L turns by {math.degrees(max_step):.0f} deg between two grid points: the grid is "
+            "too coarse near -1 for a reliable encirclement count"
+        )
+    return int(round(wind))
+
+
+def _pole_verdict(rational: Zpk | DiscreteZpk, lp: _Loop, discrete: bool, stable_grid: bool,
+                  n_ccw: int, P: int, notes: list[str]) -> tuple[bool, tuple[complex, ...]]:
+    """Closed-loop poles of the model and the verdict to report (see the module docstring)."""
+    if isinstance(rational, DiscreteZpk):
+        cl, _ = closed_loop_poles(rational)
+        unstable = np.abs(cl) >= 1.0 - 1e-12
+    else:
+        above = lp.f[np.abs(lp.h) >= PADE_GAIN_LEVEL]
+        w_max = TWO_PI * float(above[-1] if above.size else lp.f[0])
+        cl, order = closed_loop_poles(rational, omega_max_rad_s=w_max)
+        if order >= PADE_MAX_ORDER and rational.delay_s * w_max > 0:
+            h = pade_zpk(1.0, order).response(np.array([rational.delay_s * w_max / TWO_PI]))[0]
+            err = abs(math.degrees(np.angle(h * np.exp(1j * rational.delay_s * w_max))))
+            if err > 1.0:
+                notes.append(
+                    f"delay {rational.delay_s:.3g} s at {w_max / TWO_PI:.3g} Hz: Padé order "
+                    f"{order} errs by {err:.1f} deg: closed-loop poles approximate"
+                )
+        scale = max(1.0, float(np.max(np.abs(cl)))) if cl.size else 1.0
+        unstable = cl.real >= -1e-12 * scale
+    stable_poles = not bool(np.any(unstable))
+    trust_poles = discrete == isinstance(rational, DiscreteZpk)
+    if stable_poles != stable_grid:
+        what = "stable" if stable_poles else f"unstable ({int(np.sum(unstable))} poles)"
+        kept = "the poles" if trust_poles else "the grid (the model is a continuous approximation)"
+        notes.append(
+            f"stability verdicts disagree: the Nyquist grid says "
+            f"{'stable' if stable_grid else 'unstable'} ({n_ccw} ccw encirclements, P = {P}), "
+            f"the model's closed-loop poles say {what}; reporting {kept}"
+        )
+    return (stable_poles if trust_poles else stable_grid), tuple(complex(x) for x in cl)
+
+
+# --------------------------------------------------------------------------- main entry
+
+
+def compute_margins(
+    f_hz: ArrayLike,
+    L: ArrayLike,
+    *,
+    L_func: ResponseFunc | None = None,
+    ugf_hint_hz: float | None = None,
+    open_loop_rhp_poles: int = 0,
+    integrators: int | str = 0,
+    discrete_fs_hz: float | None = None,
+    rational: Zpk | DiscreteZpk | None = None,
+) -> Margins:
+    """Margins and closed-loop stability of a loop sampled on a frequency grid.
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Strictly increasing frequencies (Hz, > 0).  A discrete loop's grid must reach its Nyquist
+        frequency within 0.1 % (and not pass it).
+    L : array_like of complex
+        Open loop on ``f_hz`` (measured or computed), finite and non-zero.
+    L_func : callable, optional
+        ``L_func(f_hz_array) -> complex array``: the same open loop as a model.  The grid is then
+        densified where the Nyquist curve moves fast (:func:`nestdesign.grid.densify`),
+        crossings are located by Brent's method and the extrema of ``|1+L|``, ``|T|`` and
+        ``|S - 1/2|`` by bounded minimisation.  Defaults to ``rational.response`` when
+        ``rational`` is of the loop's kind (continuous / discrete).
+    ugf_hint_hz : float, optional
+        Designate the gain crossover nearest to this frequency (in log f) as the UGF; otherwise
+        the highest-frequency downward crossing.
+    open_loop_rhp_poles : int
+        ``P``: open-loop poles in the RHP (outside the unit circle for a discrete loop); 0 for a
+        measured stable plant.
+    integrators : int or "auto"
+        Open-loop poles at ``s = 0`` (``z = 1``).  ``"auto"`` counts them from the low-frequency
+        slope of ``|L|`` (:func:`nestdesign.stability.detect_integrators`).
+    discrete_fs_hz : float, optional
+        Sample rate of a discrete loop: the Nyquist contour runs over ``[0, fs/2]``.
+    rational : Zpk or DiscreteZpk, optional
+        Rational open-loop model (anything with ``zeros_z, poles_z, k, fs_hz`` is taken as a
+        ``DiscreteZpk``).  Its closed-loop poles give a second stability verdict (table in the
+        module docstring); a continuous delay becomes a Padé approximant whose order keeps the
+        phase error below 0.5 deg up to the highest grid frequency where ``|L| >= 0.3``.
+
+    Returns
+    -------
+    Margins
+
+    Raises
+    ------
+    AnalysisError
+        Bad grid or response, a discrete grid that does not reach Nyquist, a ``DiscreteZpk`` for
+        a continuous loop, or an open loop whose Nyquist curve passes through -1.
+
+    Warns
+    -----
+    MarginWarning
+        ``|L| > 0.1`` at the end of a continuous grid; a grid too coarse for a reliable
+        encirclement count; a grid that does not start in the integrator region; integrators
+        seen but not declared; model/grid stability disagreement.
+    """
+    rational = _check_rational(rational, discrete_fs_hz)
+    discrete = discrete_fs_hz is not None
+    if L_func is None and rational is not None and discrete == isinstance(rational, DiscreteZpk):
+        L_func = rational.response
+    f, h = _validate(f_hz, L, L_func, discrete_fs_hz)
+    _check_int("open_loop_rhp_poles", open_loop_rhp_poles)
+    _check_int("integrators", integrators, allow_auto=True)
+    n_int = detect_integrators(f, h) if integrators == "auto" else int(integrators)
+    P = int(open_loop_rhp_poles)
+    lp = _Loop(*(densify(L_func, f, h) if L_func is not None else (f, h)), L_func)
+    notes: list[str] = []
+
+    crossings, pms = _gain_crossovers(lp)
+    ugf = _designate(crossings, ugf_hint_hz)
+    pm = pms[[c[0] for c in crossings].index(ugf)] if ugf is not None else None
+    fpcs, gms = _phase_crossovers(lp, float(discrete_fs_hz) / 2.0 if discrete else None)
+    (f_mm, mm), (f_t, tpk), dmax = _peaks(lp)
+    if mm <= 1e-12:
+        raise AnalysisError(
+            f"min |1 + L| = {mm:.3g} at {f_mm:.6g} Hz: the Nyquist curve passes through -1"
+        )
+
+    n_ccw = _grid_verdict(lp, n_int, P, discrete, notes)
+    stable = (P - n_ccw) == 0
+    method, poles = "nyquist-grid", None
+    if rational is not None:
+        stable, poles = _pole_verdict(rational, lp, discrete, stable, n_ccw, P, notes)
+        method = "both"
+    for msg in notes:
+        warnings.warn(msg, MarginWarning, stacklevel=2)
+
+    alpha = 1.0 / dmax if stable else 0.0
+    dgm, dpm = disk_margin_ranges(alpha)
+    dm: float | None
+    if not crossings:
+        dm = math.inf
+    elif not stable:
+        dm = None
+    else:
+        dm = min((math.radians(p) % TWO_PI) / (TWO_PI * fc) for (fc, _), p in zip(crossings, pms))
+
+    return Margins(
+        ugf_hz=ugf,
+        crossovers_hz=tuple(c[0] for c in crossings),
+        phase_margin_deg=pm,
+        phase_margins_deg=tuple(pms),
+        gain_margin_db=float(min(gms, key=abs)) if gms else math.inf,
+        gain_margins_db=tuple(gms),
+        phase_crossovers_hz=tuple(float(x) for x in fpcs),
+        delay_margin_s=dm,
+        modulus_margin=float(mm),
+        modulus_margin_hz=float(f_mm),
+        s_peak_db=float(-mag_to_db(mm)),
+        s_peak_hz=float(f_mm),
+        t_peak_db=float(mag_to_db(tpk)),
+        t_peak_hz=float(f_t),
+        disk_margin=float(alpha),
+        disk_gain_margin_db=dgm,
+        disk_phase_margin_deg=float(dpm),
+        stable=bool(stable),
+        stability_method=method,
+        encirclements=n_ccw,
+        closed_loop_poles=poles,
+        f_min_hz=float(f[0]),
+        f_max_hz=float(f[-1]),
+        integrators=n_int,
+        open_loop_rhp_poles=P,
+    )

@@ -1,0 +1,341 @@
+"""Frequency grids for loop analysis, and root / extremum refinement on them.
+
+A loop is analysed on a logarithmic grid that is made dense around the frequencies where
+something happens (lightly damped poles and zeros, crossovers) and that, for a sampled-data loop,
+ends exactly at the Nyquist frequency (the lesson of the tuning anchors: a grid that stops at
+0.45 fs can certify an unstable loop).  When a model ``L_func(f_hz)`` is available, crossings are
+located by bracketing on the grid and Brent's method on ``log f``, extrema by bounded scalar
+minimisation around the grid extrema, and the grid itself can be densified where the Nyquist curve
+moves fast as seen from the critical point -1.
+
+All frequencies are in Hz; the refinement variable is ``u = ln f``.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq, minimize_scalar
+
+from nestdesign.errors import AnalysisError
+from nestdesign.lti.zpk import Zpk
+
+__all__ = [
+    "loop_grid",
+    "feature_frequencies",
+    "refine_crossings",
+    "refine_extrema",
+    "densify",
+    "check_grid",
+]
+
+ResponseFunc = Callable[[NDArray[np.float64]], NDArray[np.complex128]]
+
+#: half-width of a feature cluster, in half-power bandwidths f0 / (2 Q)
+CLUSTER_HALF_WIDTHS = 10.0
+#: Q assumed for a feature given as a bare frequency (a crossover, a broad resonance)
+DEFAULT_FEATURE_Q = 20.0
+#: points per cluster when ``refine`` is not given
+DEFAULT_CLUSTER_POINTS = 81
+
+
+def check_grid(f_hz: ArrayLike, name: str = "f_hz") -> NDArray[np.float64]:
+    """Validate a frequency grid: 1-D, finite, > 0, strictly increasing; return it as floats.
+
+    Raises
+    ------
+    AnalysisError
+        Naming the first offending index and value.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    if f.ndim != 1 or f.size < 2:
+        raise AnalysisError(
+            f"{name}: expected a 1-D grid of at least 2 frequencies, got shape {f.shape}"
+        )
+    bad = np.flatnonzero(~np.isfinite(f) | (f <= 0))
+    if bad.size:
+        i = int(bad[0])
+        raise AnalysisError(f"{name}[{i}] = {float(f[i])!r}: frequencies must be finite and > 0 Hz")
+    step = np.flatnonzero(np.diff(f) <= 0)
+    if step.size:
+        i = int(step[0])
+        raise AnalysisError(
+            f"{name}[{i + 1}] = {float(f[i + 1])!r} <= {name}[{i}] = {float(f[i])!r}: "
+            "frequencies must be strictly increasing"
+        )
+    return f
+
+
+def _parse_features(features_hz: Iterable) -> list[tuple[float, float]]:
+    out = []
+    for i, item in enumerate(features_hz):
+        if np.ndim(item) == 0:
+            f0, q = float(item), DEFAULT_FEATURE_Q
+        else:
+            vals = list(item)
+            if len(vals) != 2:
+                raise AnalysisError(
+                    f"features_hz[{i}] = {item!r}: expected a frequency or (f_hz, q)"
+                )
+            f0, q = float(vals[0]), float(vals[1])
+        if not (np.isfinite(f0) and f0 > 0):
+            raise AnalysisError(f"features_hz[{i}] = {f0!r}: expected a finite frequency > 0 Hz")
+        if not (np.isfinite(q) and q > 0):
+            raise AnalysisError(f"features_hz[{i}]: q = {q!r}: expected a finite Q > 0")
+        out.append((f0, max(q, 0.5)))
+    return out
+
+
+def _cluster(f0: float, q: float, n: int) -> NDArray[np.float64]:
+    """``n`` points around ``f0``, densest at the centre (sinh spacing), +-10 half-bandwidths wide.
+
+    For Q <= 5 the cluster is geometric (a half-width of 10 f0/(2Q) would reach f = 0).
+    """
+    a = np.arcsinh(CLUSTER_HALF_WIDTHS)
+    u = np.sinh(np.linspace(-a, a, n)) / CLUSTER_HALF_WIDTHS  # in [-1, 1], dense at 0
+    half = CLUSTER_HALF_WIDTHS * f0 / (2.0 * q)
+    if half < 0.5 * f0:
+        return f0 + half * u
+    return f0 * np.exp(u * np.log1p(half / f0))
+
+
+def loop_grid(
+    f_min_hz: float,
+    f_max_hz: float | None,
+    *,
+    points_per_decade: int = 200,
+    refine: int | None = None,
+    nyquist_hz: float | None = None,
+    features_hz: Sequence = (),
+) -> NDArray[np.float64]:
+    """Logarithmic analysis grid with dense clusters around feature frequencies.
+
+    Parameters
+    ----------
+    f_min_hz : float
+        First grid point (Hz, > 0); always included exactly.
+    f_max_hz : float or None
+        Last grid point (Hz); always included exactly.  May be None when ``nyquist_hz`` is given.
+    points_per_decade : int
+        Density of the base logarithmic grid.
+    refine : int, optional
+        Points per feature cluster (default 81 when features are given).
+    nyquist_hz : float, optional
+        For a sampled-data loop: the grid then ends **exactly** at ``nyquist_hz`` (the discrete
+        Nyquist contour is closed there; a loop whose response is singular at Nyquist must be
+        evaluated by the caller on ``grid[:-1]``).  ``f_max_hz`` must not exceed it; a smaller
+        ``f_max_hz`` is ignored because a discrete loop must be analysed up to Nyquist.
+    features_hz : sequence of float or (f_hz, q)
+        Resonances, notches, crossovers.  Around each, ``refine`` points span +-10 half-power
+        bandwidths ``f0/(2Q)``, densest at the centre (bare frequencies assume Q = 20).  See
+        :func:`feature_frequencies` to take them from a zpk model.
+
+    Returns
+    -------
+    ndarray
+        Strictly increasing frequencies in Hz within ``[f_min_hz, top]``.
+
+    Raises
+    ------
+    AnalysisError
+        On non-positive or inverted bounds, ``f_max_hz > nyquist_hz`` or a bad feature.
+    """
+    if nyquist_hz is not None:
+        nyq = float(nyquist_hz)
+        if not (np.isfinite(nyq) and nyq > 0):
+            raise AnalysisError(f"nyquist_hz = {nyquist_hz!r}: expected a finite frequency > 0 Hz")
+        if f_max_hz is not None and float(f_max_hz) > nyq * (1 + 1e-12):
+            raise AnalysisError(
+                f"f_max_hz = {f_max_hz!r} exceeds nyquist_hz = {nyq!r}: a discrete loop's response "
+                "repeats beyond Nyquist"
+            )
+        top = nyq
+    elif f_max_hz is None:
+        raise AnalysisError("f_max_hz = None: give f_max_hz or nyquist_hz")
+    else:
+        top = float(f_max_hz)
+    lo = float(f_min_hz)
+    if not (np.isfinite(lo) and lo > 0 and np.isfinite(top) and top > lo):
+        raise AnalysisError(
+            f"grid bounds f_min_hz = {f_min_hz!r}, top = {top!r}: expected 0 < f_min < top"
+        )
+    if int(points_per_decade) < 2:
+        raise AnalysisError(f"points_per_decade = {points_per_decade!r}: expected an integer >= 2")
+    n_clu = DEFAULT_CLUSTER_POINTS if refine is None else int(refine)
+    if n_clu < 3:
+        raise AnalysisError(f"refine = {refine!r}: expected at least 3 points per cluster")
+    n = max(2, int(np.ceil(np.log10(top / lo) * int(points_per_decade))) + 1)
+    parts = [np.geomspace(lo, top, n)]
+    for f0, q in _parse_features(features_hz):
+        parts.append(_cluster(f0, q, n_clu))
+    f = np.concatenate(parts)
+    f = np.sort(f[(f >= lo) & (f <= top)])
+    keep = np.concatenate([[True], np.diff(f) > 1e-12 * f[1:]])
+    f = f[keep]
+    f[0], f[-1] = lo, top
+    return f
+
+
+def feature_frequencies(model: Zpk, *, q_min: float = 1.0) -> list[tuple[float, float]]:
+    """Natural frequencies and Q of a zpk model's lightly damped roots, for ``loop_grid``.
+
+    Returns ``(f_hz, q)`` for every pole and zero (upper half-plane member of a pair) whose
+    ``Q >= q_min``; unstable or undamped roots get Q = 1e6.
+    """
+    out = []
+    for r in np.concatenate([model.poles, model.zeros]):
+        if r.imag <= 0:
+            continue
+        w = abs(r)
+        q = w / (-2.0 * r.real) if r.real < 0 else 1e6
+        if q >= q_min:
+            out.append((w / (2 * np.pi), min(q, 1e6)))
+    return out
+
+
+def _bracket_roots(f: NDArray[np.float64], v: NDArray[np.float64]) -> tuple[list[int], list[int]]:
+    """Indices i with a sign change in (v[i], v[i+1]) and indices with v exactly 0."""
+    s = np.sign(v)
+    exact = list(np.flatnonzero(s == 0))
+    change = list(np.flatnonzero(s[:-1] * s[1:] < 0))
+    return change, exact
+
+
+def refine_crossings(
+    func: Callable[[float], float] | None,
+    f_hz: ArrayLike,
+    values: ArrayLike,
+    *,
+    accept: Callable[[float], bool] | None = None,
+    xtol: float = 1e-13,
+) -> NDArray[np.float64]:
+    """Zero crossings of a real function of frequency, bracketed on a grid.
+
+    Parameters
+    ----------
+    func : callable or None
+        ``func(f_hz: float) -> float`` continuous between grid points (e.g. ``ln|L|`` for gain
+        crossovers, ``Im L/|L|`` for phase crossovers).  When given, each bracketed crossing is
+        located by Brent's method on ``ln f``; when None, by linear interpolation of ``values``
+        in ``ln f``.
+    f_hz : array_like
+        Strictly increasing grid (Hz).
+    values : array_like
+        ``func`` sampled on ``f_hz`` (any real sampled data when ``func`` is None).
+    accept : callable, optional
+        ``accept(f_c) -> bool`` filter applied to each located crossing (e.g. "the real part is
+        negative" for phase crossovers).
+    xtol : float
+        Absolute tolerance on ``ln f`` for Brent's method.
+
+    Returns
+    -------
+    ndarray
+        Crossing frequencies (Hz), increasing.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    v = np.asarray(values, dtype=float)
+    u = np.log(f)
+    change, exact = _bracket_roots(f, v)
+    out = [float(f[i]) for i in exact]
+    def g(x: float) -> float:
+        return func(float(np.exp(x)))
+
+    for i in change:
+        uc = u[i] + (u[i + 1] - u[i]) * v[i] / (v[i] - v[i + 1])
+        if func is not None:
+            ga, gb = g(u[i]), g(u[i + 1])
+            if ga * gb < 0:  # else a value ~0 at a bracket end: keep the interpolated root
+                uc = brentq(g, u[i], u[i + 1], xtol=xtol, rtol=4 * np.finfo(float).eps)
+        out.append(float(np.exp(uc)))
+    out = sorted(out)
+    if accept is not None:
+        out = [fc for fc in out if accept(fc)]
+    return np.asarray(out, dtype=float)
+
+
+def refine_extrema(
+    func: Callable[[float], float] | None,
+    f_hz: ArrayLike,
+    values: ArrayLike,
+    *,
+    kind: str = "min",
+    xatol: float = 1e-12,
+    max_candidates: int = 24,
+) -> tuple[float, float]:
+    """Global minimum (or maximum) of a real function of frequency, refined around grid extrema.
+
+    The ``max_candidates`` best strict interior local extrema of ``values`` on the grid and the
+    global grid extremum (possibly at an end) are candidates; with ``func`` each candidate is
+    polished by bounded scalar minimisation on ``ln f`` between its grid neighbours; the best one
+    is returned.  Densify the grid first (:func:`densify`) so that a sharp extremum between grid
+    points shows as a grid extremum.
+
+    Returns
+    -------
+    (f_hz, value) : tuple of float
+    """
+    if kind not in ("min", "max"):
+        raise AnalysisError(f"kind = {kind!r}: expected 'min' or 'max'")
+    f = np.asarray(f_hz, dtype=float)
+    sgn = 1.0 if kind == "min" else -1.0
+    v = sgn * np.asarray(values, dtype=float)
+    i_best = int(np.argmin(v))
+    best_f, best_v = float(f[i_best]), float(v[i_best])
+    if func is None:
+        return best_f, sgn * best_v
+    u = np.log(f)
+    n = f.size
+    interior = np.flatnonzero((v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])) + 1
+    interior = interior[np.argsort(v[interior])][:max_candidates]
+    cand = set(int(i) for i in interior)
+    cand.add(i_best)
+    for i in sorted(cand):
+        a, b = u[max(i - 1, 0)], u[min(i + 1, n - 1)]
+        res = minimize_scalar(
+            lambda x: sgn * func(float(np.exp(x))), bounds=(a, b), method="bounded",
+            options={"xatol": xatol, "maxiter": 200},
+        )
+        if res.fun < best_v:
+            best_f, best_v = float(np.exp(res.x)), float(res.fun)
+    return best_f, sgn * best_v
+
+
+def densify(
+    L_func: ResponseFunc,
+    f_hz: ArrayLike,
+    L: ArrayLike,
+    *,
+    max_angle_rad: float = 0.2,
+    max_log_ratio: float = 0.2,
+    max_iter: int = 14,
+    max_points: int = 200_000,
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """Insert grid points where the Nyquist curve moves fast as seen from -1.
+
+    An interval is bisected (geometric midpoint) while ``1 + L`` turns by more than
+    ``max_angle_rad`` or changes magnitude by more than a factor ``exp(max_log_ratio)`` across it.
+    This makes the encirclement count and the minimum of ``|1 + L|`` reliable near sharp
+    resonances between grid points, as far as the initial grid sees some change there.
+
+    Returns
+    -------
+    (f_hz, L) : refined grid and the response on it
+    """
+    f = np.asarray(f_hz, dtype=float)
+    h = np.asarray(L, dtype=complex)
+    for _ in range(max_iter):
+        g = 1.0 + h
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dang = np.abs(np.angle(g[1:] / g[:-1]))
+            dmag = np.abs(np.log(np.abs(g[1:]) / np.abs(g[:-1])))
+        bad = np.flatnonzero((dang > max_angle_rad) | (dmag > max_log_ratio))
+        if bad.size == 0 or f.size + bad.size > max_points:
+            break
+        fm = np.sqrt(f[bad] * f[bad + 1])
+        hm = np.asarray(L_func(fm), dtype=complex)
+        f = np.insert(f, bad + 1, fm)
+        h = np.insert(h, bad + 1, hm)
+    return f, h

@@ -1,0 +1,64 @@
+"""Fit figure: data and model (magnitude, phase), normalised residuals with the expected noise
+band, and the per-point quality column (the sigma the fit used)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nestdesign.plant import PlantModel
+from nestdesign.response import FrequencyResponse
+from nestdesign.units import mag_to_db, rad_to_deg, unwrap_rad
+
+__all__ = ["plot_fit"]
+
+
+def plot_fit(resp: FrequencyResponse, model: PlantModel, *, fig=None, title: str | None = None):
+    """Four stacked panels sharing the frequency axis; returns the matplotlib figure.
+
+    Panels: |H| in dB (data points, model line); phase in degrees (unwrapped, model offset to
+    the data by a multiple of 360); residual ``log(H_model/H_data)/sigma`` of log-magnitude and
+    phase with the +-1 and +-3 sigma bands; the quality column sigma (relative, per quadrature).
+    """
+    import matplotlib.pyplot as plt
+
+    if fig is None:
+        fig = plt.figure(figsize=(8.0, 9.0))
+    axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2, 2, 1.2]})
+    f = resp.f_hz
+    fm = np.geomspace(f[0], f[-1], 2000)
+    hm = model.response(fm)
+    ax = axes[0]
+    ax.semilogx(f, mag_to_db(resp.h), ".", ms=3, label="data")
+    ax.semilogx(fm, mag_to_db(hm), "-", lw=1.2, label="model")
+    ax.set_ylabel("|H| [dB]")
+    ax.legend(loc="best", fontsize=8)
+    ph_d = rad_to_deg(unwrap_rad(np.angle(resp.h)))
+    ph_m = rad_to_deg(unwrap_rad(np.angle(hm)))
+    ph_m_at = np.interp(np.log(f[0]), np.log(fm), ph_m)
+    ph_m = ph_m - 360.0 * np.round((ph_m_at - ph_d[0]) / 360.0)
+    axes[1].semilogx(f, ph_d, ".", ms=3)
+    axes[1].semilogx(fm, ph_m, "-", lw=1.2)
+    axes[1].set_ylabel("phase [deg]")
+    st = model.stats
+    ax = axes[2]
+    if st is not None and st.residual is not None and st.f_hz is not None:
+        r = st.residual / st.sigma
+        ax.semilogx(st.f_hz, r.real, ".", ms=3, label="log-magnitude")
+        ax.semilogx(st.f_hz, r.imag, ".", ms=3, label="phase")
+        for k, a in ((1, 0.25), (3, 0.1)):
+            ax.fill_between(st.f_hz, -k, k, color="grey", alpha=a, lw=0)
+        ax.legend(loc="best", fontsize=8)
+        axes[3].loglog(st.f_hz, st.sigma, "-", lw=1)
+        axes[3].set_ylabel(f"sigma ({st.weights})")
+        label = (f"chi2/dof = {st.chi2_dof:.3g}, whiteness z = {st.whiteness_z:.2f}, "
+                 f"noise floor {'reached' if st.reached_noise_floor else 'NOT reached'}")
+        ax.set_title(label, fontsize=9)
+    ax.set_ylabel("residual / sigma")
+    axes[3].set_xlabel("frequency [Hz]")
+    if title is None:
+        title = model.name or (resp.source.path if resp.source else "fit")
+    fig.suptitle(title, fontsize=10)
+    for a in axes:
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig

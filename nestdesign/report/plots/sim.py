@@ -1,0 +1,116 @@
+"""Figures of a :class:`~nestdesign.simulate.SimulationResult`, after the paper's Figs. 3-5.
+
+* :func:`plot_attitude` -- spacecraft attitude angles (SAA) vs time, FSM-only vs nested;
+* :func:`plot_pointing_asd` -- pointing-error ASD per axis (jitter, FSM-only, nested) with the
+  ``level * NSF(f)`` mask;
+* :func:`plot_lps` -- LPS (eq. 4) vs time and its ASD.
+
+Each takes ``ax=None`` (or axes) and returns the figure; :func:`save_figures` writes PNGs.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nestdesign.atomic import atomic_write_bytes
+from nestdesign.lti.spectra import lpsd, nsf
+
+__all__ = ["plot_attitude", "plot_pointing_asd", "plot_lps", "save_figures"]
+
+_COLORS = {"fsm-only": "tab:red", "nested": "tab:green", "jitter": "tab:blue"}
+
+
+def _fig(ax: Any, nrows: int, figsize: tuple[float, float]):
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, axs = plt.subplots(nrows, 1, figsize=figsize, squeeze=False)
+        return fig, list(axs[:, 0])
+    axs = list(np.atleast_1d(ax))
+    return axs[0].figure, axs
+
+
+def plot_attitude(result: Any, ax: Any = None):
+    """SAA vs time per axis for every configuration (µrad, hours)."""
+    axes = sorted(next(iter(result.runs.values())))
+    fig, axs = _fig(ax, len(axes), (8, 2.6 * len(axes)))
+    for a, axis in zip(axs, axes):
+        for c, runs in result.runs.items():
+            r = runs[axis]
+            a.plot(r.t_s / 3600, r.saa_rad * 1e6, lw=0.6, color=_COLORS.get(c), label=f"{axis} {c}")
+        a.set_ylabel("SAA [µrad]")
+        a.legend(loc="upper right", fontsize=8)
+        a.grid(True, alpha=0.3)
+    axs[-1].set_xlabel("time [h]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_pointing_asd(result: Any, ax: Any = None, *, mask_level_rad_rthz: float = 100e-9, f_c_hz: float = 3e-3):
+    """Pointing-error ASD per axis with the jitter ASD and the NSF mask."""
+    axes = sorted(result.metrics)
+    fig, axs = _fig(ax, len(axes), (7, 3.2 * len(axes)))
+    for a, axis in zip(axs, axes):
+        for c in result.configs:
+            s = result.spectra[c][f"pointing.{axis}"]
+            a.loglog(s.f_hz, s.asd, color=_COLORS.get(c), label=c)
+        r = result.runs[result.configs[0]][axis]
+        js = lpsd(r.jitter_rad - r.jitter_rad.mean(), r.fs_hz, n_freq=200)
+        a.loglog(js.f_hz, js.asd, color=_COLORS["jitter"], lw=0.8, label="jitter")
+        f = js.f_hz
+        a.loglog(f, mask_level_rad_rthz * nsf(f, f_c_hz), "k--", lw=0.8, label="mask · NSF")
+        lo, hi = result.metrics[axis].band_hz
+        a.axvspan(lo, hi, color="0.9", zorder=0)
+        a.set_ylabel(f"{axis} pointing [rad/√Hz]")
+        a.legend(fontsize=8)
+        a.grid(True, which="both", alpha=0.3)
+    axs[-1].set_xlabel("frequency [Hz]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_lps(result: Any, ax: Any = None):
+    """LPS vs time (top) and its ASD (bottom) for every configuration."""
+    fig, axs = _fig(ax, 2, (7, 6))
+    if not result.lps_m:
+        axs[0].text(0.5, 0.5, "LPS needs both TTL axes", ha="center", transform=axs[0].transAxes)
+        return fig
+    for c, lps in result.lps_m.items():
+        r = next(iter(result.runs[c].values()))
+        axs[0].plot(r.t_s / 3600, (lps - lps[0]) * 1e9, lw=0.6, color=_COLORS.get(c), label=c)
+        s = result.spectra[c]["lps"]
+        axs[1].loglog(s.f_hz, s.asd, color=_COLORS.get(c), label=c)
+    axs[0].set_xlabel("time [h]")
+    axs[0].set_ylabel("LPS [nm]")
+    axs[1].set_xlabel("frequency [Hz]")
+    axs[1].set_ylabel("LPS [m/√Hz]")
+    for a in axs:
+        a.legend(fontsize=8)
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def save_figures(result: Any, directory: str | Path, *, mask_level_rad_rthz: float = 100e-9,
+                 f_c_hz: float = 3e-3) -> list[Path]:
+    """Write ``attitude.png``, ``pointing_asd.png`` and ``lps.png`` (atomically) into ``directory``."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+
+    out = []
+    figs = {
+        "attitude.png": plot_attitude(result),
+        "pointing_asd.png": plot_pointing_asd(result, mask_level_rad_rthz=mask_level_rad_rthz, f_c_hz=f_c_hz),
+        "lps.png": plot_lps(result),
+    }
+    for name, fig in figs.items():
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        plt.close(fig)
+        out.append(atomic_write_bytes(Path(directory) / name, buf.getvalue()))
+    return out

@@ -1,0 +1,16 @@
+"""Time-domain verification: multirate nested-loop simulation with jitter, noise, hexapod and TTL."""
+
+from __future__ import annotations
+
+from nestdesign.sim.core import *  # noqa: F401,F403
+from nestdesign.sim.core import __all__ as _core_all
+from nestdesign.sim.engines import *  # noqa: F401,F403
+from nestdesign.sim.engines import __all__ as _engines_all
+from nestdesign.sim.from_spec import *  # noqa: F401,F403
+from nestdesign.sim.from_spec import __all__ as _from_spec_all
+from nestdesign.sim.hexapod import *  # noqa: F401,F403
+from nestdesign.sim.hexapod import __all__ as _hexapod_all
+from nestdesign.sim.jitter import *  # noqa: F401,F403
+from nestdesign.sim.jitter import __all__ as _jitter_all
+
+__all__ = [*_hexapod_all, *_jitter_all, *_engines_all, *_core_all, *_from_spec_all]

@@ -1,0 +1,201 @@
+"""Configuration of one simulated axis (:class:`AxisSimConfig`) and the paper's lab set-up as one."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nestdesign.errors import SimulationError
+from nestdesign.lti.c2d import discretize
+from nestdesign.lti.zpk import Zpk
+from nestdesign.sim.engines import (
+    NoiseFn,
+)
+from nestdesign.sim.hexapod import HexapodModel
+
+__all__ = ["AxisSimConfig", "paper_axis_config", "dws_noise_default", "ass_noise_default"]
+
+AOCS_RATE_HZ = 80e6 / 2**25  # 2.384186 Hz (physics sheet §0)
+
+
+def _discrete_integrator(k: float, fs_hz: float) -> NDArray[np.float64]:
+    """Tustin-discretised ``k / s`` as SOS (via nestdesign.discretize)."""
+
+    return discretize(Zpk([], [0.0], k), fs_hz, "tustin").sos
+
+
+@dataclass(frozen=True)
+class AxisSimConfig:
+    """Explicit parameters of one axis of the simulation.
+
+    Attributes
+    ----------
+    name : str
+        Axis name (``"h"`` or ``"v"``).
+    fs_dws_hz : float
+        DWS controller rate (inner simulation rate).
+    ass_closed_loop : Zpk
+        Continuous inner ASS-FSM closed loop (FSM angle per setpoint, unit DC gain), with delay;
+        any extra DWS-path delay (phasemeter) belongs in its ``delay_s``.
+    dws_controller_sos : ndarray
+        DWS controller at ``fs_dws_hz`` (FSM setpoint per DWS error, both in beam-angle units).
+    decimation : int
+        CIC decimation ratio ``R`` to the AOCS rate ``fs_dws_hz / R``.
+    aocs_controller_sos : ndarray
+        AOCS controller at the AOCS rate (hexapod command per SAA estimate).
+    m_fsm_from_hex : float
+        Matrix2 element: FSM rotation per bench rotation (about -0.5).
+    hexapod, jitter_hexapod : HexapodModel
+        AOCS hexapod (with nonlinearity) and jitter simulator (linear part used).
+    computation_delay_samples : int
+        DWS controller computation delay.
+    cic_order : int
+        CIC order ``N``.
+    dws_noise_asd : callable or None
+        DWS sensor noise, beam-angle rad/sqrt(Hz).
+    ass_noise_asd : callable or None
+        ASS sensor noise, FSM-angle rad/sqrt(Hz).
+    aocs_gain : float or None
+        The AOCS-side inverse Matrix2 element (default ``1 / m_fsm_from_hex``).
+    aocs_ugf_hz : float or None
+        Upper band edge of the pointing-rms comparison (default: computed from the loop).
+    jitter_update_s : float
+        Jitter simulator update interval.
+    dws_offset_coupling : float
+        DWS offset per rad of SAA (the paper's SAA-dependent DWS offset, seen as pointing error).
+    """
+
+    name: str
+    fs_dws_hz: float
+    ass_closed_loop: Zpk
+    dws_controller_sos: NDArray[np.float64]
+    decimation: int
+    aocs_controller_sos: NDArray[np.float64]
+    m_fsm_from_hex: float
+    hexapod: HexapodModel
+    jitter_hexapod: HexapodModel
+    computation_delay_samples: int = 1
+    cic_order: int = 4
+    dws_noise_asd: NoiseFn | None = None
+    ass_noise_asd: NoiseFn | None = None
+    aocs_gain: float | None = None
+    aocs_ugf_hz: float | None = None
+    jitter_update_s: float = 1.0
+    dws_offset_coupling: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.fs_dws_hz > 0 and math.isfinite(self.fs_dws_hz)):
+            raise SimulationError(f"axis {self.name}: fs_dws_hz={self.fs_dws_hz!r}: expected > 0")
+        if int(self.decimation) != self.decimation or self.decimation < 2:
+            raise SimulationError(f"axis {self.name}: decimation={self.decimation!r}: expected an integer >= 2")
+        if self.m_fsm_from_hex == 0:
+            raise SimulationError(f"axis {self.name}: m_fsm_from_hex must be non-zero")
+        if self.computation_delay_samples < 0:
+            raise SimulationError(f"axis {self.name}: computation_delay_samples must be >= 0")
+
+    @property
+    def fs_aocs_hz(self) -> float:
+        """AOCS (and output) rate."""
+        return self.fs_dws_hz / self.decimation
+
+    @property
+    def g_meas(self) -> float:
+        """AOCS measurement gain ``aocs_gain * m`` (1 when Matrix2 is inverted exactly)."""
+        g = 1.0 / self.m_fsm_from_hex if self.aocs_gain is None else self.aocs_gain
+        return g * self.m_fsm_from_hex
+
+    def linear(self) -> "AxisSimConfig":
+        """The same axis with the hexapod nonlinearity off."""
+        return replace(self, hexapod=self.hexapod.linear())
+
+    def with_noise(self, dws: NoiseFn | None, ass: NoiseFn | None) -> "AxisSimConfig":
+        """The same axis with other noise ASDs (None: off)."""
+        return replace(self, dws_noise_asd=dws, ass_noise_asd=ass)
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-friendly summary (for provenance)."""
+        return {
+            "fs_dws_hz": self.fs_dws_hz,
+            "decimation": int(self.decimation),
+            "fs_aocs_hz": self.fs_aocs_hz,
+            "cic_order": self.cic_order,
+            "computation_delay_samples": self.computation_delay_samples,
+            "m_fsm_from_hex": self.m_fsm_from_hex,
+            "dws_offset_coupling": self.dws_offset_coupling,
+            "g_meas": self.g_meas,
+            "ass_closed_loop": self.ass_closed_loop.to_dict(),
+            "dws_controller_sos": np.asarray(self.dws_controller_sos).tolist(),
+            "aocs_controller_sos": np.asarray(self.aocs_controller_sos).tolist(),
+            "hexapod": vars(self.hexapod).copy(),
+            "jitter_hexapod": vars(self.jitter_hexapod).copy(),
+        }
+
+
+# paper / physics-sheet defaults (§1.5, §3.2, §3.3, §8)
+_PAPER = {
+    "h": {"k_dws": 703.5, "k_aocs": 0.4456, "tau_m": 0.774, "m": -0.4997, "ugf": 67e-3},
+    "v": {"k_dws": 678.5, "k_aocs": 0.3972, "tau_m": 0.431, "m": -0.5571, "ugf": 62e-3},
+}
+
+
+def _paper_ass(axis: str) -> Zpk:
+    if axis == "h":
+        wb = 2 * np.pi * 838.0
+        zeta = 0.52
+        r = wb * (-zeta + 1j * np.sqrt(1 - zeta**2))
+        return Zpk([], [r, np.conj(r)], wb**2, 274e-6)
+    wv = 2 * np.pi * 232.0
+    return Zpk([], [-wv], wv, 377e-6)
+
+
+def dws_noise_default(f: NDArray) -> NDArray:
+    """Physics sheet §8 DWS noise: 3 nrad/sqrt(Hz) sqrt(1 + (20 mHz / f)^2) (beam angle)."""
+    return 3e-9 * np.sqrt(1.0 + (0.02 / np.asarray(f, float)) ** 2)
+
+
+def ass_noise_default(f: NDArray) -> NDArray:
+    """Physics sheet §8 ASS noise: 3 nrad/sqrt(Hz) sqrt(1 + 1 Hz / f) (FSM angle)."""
+    return 3e-9 * np.sqrt(1.0 + 1.0 / np.asarray(f, float))
+
+
+def paper_axis_config(
+    axis: str,
+    *,
+    fs_dws_hz: float = 80e6 / 2**12,
+    nonlinear: bool = True,
+    noise: bool = True,
+    dws_offset_coupling: float = 0.0,
+) -> AxisSimConfig:
+    """The paper's loops with the physics-sheet plants (C_dws = K_o/s, C_aocs = K_i/s, Tustin).
+
+    The DWS-path delay of the sheet's open loop (125 us on top of the inner loop) is split into the
+    one-sample computation delay, the half-sample hold and the remainder added to the inner loop's
+    delay.
+    """
+    if axis not in _PAPER:
+        raise SimulationError(f"axis={axis!r}: expected 'h' or 'v'")
+    p = _PAPER[axis]
+    R = int(round(fs_dws_hz / AOCS_RATE_HZ))
+    ass = _paper_ass(axis)
+    extra = max(0.0, 125e-6 - 1.5 / fs_dws_hz)
+    ass = Zpk(ass.zeros, ass.poles, ass.k, ass.delay_s + extra)
+    hexa = HexapodModel(p["tau_m"], 0.1, 2.5e-6, 10e-6, 10e-3) if nonlinear else HexapodModel(p["tau_m"], 0.1)
+    return AxisSimConfig(
+        name=axis,
+        fs_dws_hz=fs_dws_hz,
+        ass_closed_loop=ass,
+        dws_controller_sos=_discrete_integrator(p["k_dws"], fs_dws_hz),
+        decimation=R,
+        aocs_controller_sos=_discrete_integrator(p["k_aocs"], fs_dws_hz / R),
+        m_fsm_from_hex=p["m"],
+        hexapod=hexa,
+        jitter_hexapod=HexapodModel(0.774, 0.1),
+        dws_noise_asd=dws_noise_default if noise else None,
+        ass_noise_asd=ass_noise_default if noise else None,
+        aocs_ugf_hz=p["ugf"],
+        dws_offset_coupling=dws_offset_coupling,
+    )

@@ -1,0 +1,443 @@
+"""Time-domain verification of the nested loops: multirate simulation with jitter, noise and TTL.
+
+Per axis the simulation runs the DWS-FSM loop at its controller rate (inner ASS-FSM loop as its
+closed-loop model, ZOH-discretised with its exact delay), DWS and ASS sensor noise, the FSM angle
+decimated by a CIC filter to the AOCS rate (2.384 Hz), Matrix2, the AOCS compensator and the hexapod
+with its nonlinearity; the jitter simulator replays a GRACE-FO-like attitude series through a 1 Hz
+zero-order hold and its own hexapod dynamics.  Outputs (CIC-decimated to the AOCS rate, the same
+filter the AOCS reads through): the out-of-loop pointing error (as the paper's QPR2), the FSM angle,
+the spacecraft attitude angle (SAA) and the path length ``LPS = a1 alpha + a2 alpha^2 + b1 beta +
+b2 beta^2`` (paper eq. 4; alpha = horizontal/yaw SAA, beta = vertical/pitch SAA, both axes run on
+the same time grid).
+
+The engine and its exactness argument are described in :mod:`nestdesign.simkernel`: the default
+``engine="events"`` is exact superposition (only the slow AOCS/hexapod step runs per update), and
+``engine="fullrate"`` pushes every inner sample through ``sosfilt`` with carried state; the tests
+check that they agree to 1e-12.  Sensor noise is either synthesised at the output rate from its
+exactly folded PSD (``noise="synth"``, exact in distribution, the default), generated as full-rate
+white noise (``noise="fullrate"``, sample-path identical between engines; white ASDs only), or
+``"off"``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nestdesign._version import __version__
+from nestdesign.errors import SimulationError
+from nestdesign.lti.sos import sos_response
+from nestdesign.lti.spectra import Spectrum, band_limited_rms, lpsd
+from nestdesign.sim.config import AxisSimConfig, paper_axis_config
+from nestdesign.sim.engines import (
+    AocsSetup,
+    AxisOutputs,
+    ClosedDwsLoop,
+    NoiseFn,
+    build_closed_dws_loop,
+    fullrate_noise_outputs,
+    run_events,
+    run_fullrate,
+    synth_noise_outputs,
+    white_noise_fullrate,
+)
+from nestdesign.sim.from_spec import (
+    configs_from_spec,
+    jitter_from_spec,
+    load_any_spec,
+    ttl_from_spec,
+    with_coefficients,
+)
+from nestdesign.sim.jitter import JitterModel, JitterSeries, synthesize_jitter
+from nestdesign.spec.schema import (
+    TTL as TtlCoefficients,  # LPS coefficients (paper eq. 4), one definition
+)
+
+__all__ = [
+    "AxisSimConfig",
+    "TtlCoefficients",
+    "AxisRun",
+    "AxisMetrics",
+    "SimulationResult",
+    "simulate",
+    "simulate_axis",
+    "aocs_loop_response",
+    "parse_duration",
+    "paper_axis_config",
+    "SCHEMA",
+    "SCHEMA_VERSION",
+]
+
+SCHEMA = "nestdesign.simulation"
+SCHEMA_VERSION = 1
+
+
+@dataclass(frozen=True)
+class AxisRun:
+    """Time series of one axis in one configuration (AOCS-rate, CIC-decimated)."""
+
+    t_s: NDArray[np.float64]
+    fs_hz: float
+    pointing_rad: NDArray[np.float64]
+    fsm_rad: NDArray[np.float64]
+    saa_rad: NDArray[np.float64]
+    hexapod_rad: NDArray[np.float64]
+    jitter_rad: NDArray[np.float64]
+    lps_part_m: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class AxisMetrics:
+    """The comparison figures of one axis (issue 7 / paper)."""
+
+    band_hz: tuple[float, float]
+    pointing_std_fsm_only_rad: float | None
+    pointing_std_nested_rad: float | None
+    pointing_improvement_db: float | None
+    ttl_suppression_below_6mhz: float | None
+    ttl_suppression_below_0p45mhz: float | None
+    saa_peak_rad: float
+
+
+@dataclass
+class SimulationResult:
+    """Result of :func:`simulate`.
+
+    ``runs[config][axis]`` are :class:`AxisRun`; ``lps_m[config]`` the total LPS when both TTL axes
+    ran; ``metrics[axis]`` the comparison; ``spectra`` the LPSD estimates used for it.
+    """
+
+    seed: int
+    duration_s: float
+    configs: tuple[str, ...]
+    runs: dict[str, dict[str, AxisRun]]
+    lps_m: dict[str, NDArray[np.float64]]
+    metrics: dict[str, AxisMetrics]
+    spectra: dict[str, dict[str, Spectrum]] = field(default_factory=dict)
+    ttl_total: dict[str, float | None] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The ``simulation.json`` content."""
+        axes = {}
+        for ax, m in self.metrics.items():
+            axes[ax] = {
+                "pointing_std_fsm_only_rad": m.pointing_std_fsm_only_rad,
+                "pointing_std_nested_rad": m.pointing_std_nested_rad,
+                "pointing_improvement_db": m.pointing_improvement_db,
+                "ttl_suppression_below_6mhz": m.ttl_suppression_below_6mhz,
+                "ttl_suppression_below_0p45mhz": m.ttl_suppression_below_0p45mhz,
+                "saa_peak_rad": m.saa_peak_rad,
+                "band_hz": list(m.band_hz),
+            }
+        return {
+            "schema": SCHEMA,
+            "schema_version": SCHEMA_VERSION,
+            "axes": axes,
+            "ttl_total": self.ttl_total,
+            "seed": self.seed,
+            "duration_s": self.duration_s,
+            "configs": list(self.configs),
+            "provenance": self.provenance,
+        }
+
+
+def parse_duration(text: str | float) -> float:
+    """``"24h"``, ``"90min"``, ``"600s"``, ``"2d"`` or a number of seconds -> seconds."""
+    if isinstance(text, (int, float)):
+        v = float(text)
+    else:
+        m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(d|h|min|m|s|)\s*", str(text))
+        if not m:
+            raise SimulationError(f"duration {text!r}: expected a number with unit d, h, min or s (e.g. 24h)")
+        v = float(m.group(1)) * {"d": 86400.0, "h": 3600.0, "min": 60.0, "m": 60.0, "s": 1.0, "": 1.0}[m.group(2)]
+    if not (v > 0 and math.isfinite(v)):
+        raise SimulationError(f"duration {text!r}: expected > 0")
+    return v
+
+
+def aocs_loop_response(cfg: AxisSimConfig, f_hz: NDArray, loop: ClosedDwsLoop | None = None) -> NDArray[np.complex128]:
+    """Predicted AOCS open loop at ``f_hz`` (below the AOCS Nyquist, aliasing neglected).
+
+    ``L = C_aocs(e^{j w Ts}) g_meas H_cic(f) (1 - S_dws(f)) ZOH_Ts(f) e^{-j w d_h / fs} / (1 + j w tau_m)``.
+    """
+    f = np.asarray(f_hz, float)
+    loop = loop or _loop(cfg)
+    fs, R, N = cfg.fs_dws_hz, cfg.decimation, cfg.cic_order
+    x = np.pi * f / fs
+    hcic = (np.sin(R * x) / (R * np.sin(x))) ** N * np.exp(-1j * 2 * x * (N * (R - 1)) / 2)
+    w = 2 * np.pi * f
+    ts = R / fs
+    zoh = (1 - np.exp(-1j * w * ts)) / (1j * w * ts)
+    dh = int(round(cfg.hexapod.delay_s * fs))
+    hexa = zoh * np.exp(-1j * w * dh / fs) / (1 + 1j * w * cfg.hexapod.tau_m_s)
+    c = sos_response(cfg.aocs_controller_sos, f, cfg.fs_aocs_hz)
+    t_dws = 1.0 - sos_response(loop.Sa, f, fs)
+    return c * cfg.g_meas * hcic * t_dws * hexa
+
+
+def _ugf(cfg: AxisSimConfig, loop: ClosedDwsLoop) -> float:
+    f = np.geomspace(1e-4, 0.45 * cfg.fs_aocs_hz, 2000)
+    mag = np.abs(aocs_loop_response(cfg, f, loop))
+    idx = np.nonzero((mag[:-1] >= 1) & (mag[1:] < 1))[0]
+    if idx.size == 0:
+        raise SimulationError(f"axis {cfg.name}: AOCS loop has no unity-gain crossing below Nyquist")
+    i = idx[0]
+    lf = np.interp(0.0, [np.log(mag[i + 1]), np.log(mag[i])][::-1], [np.log(f[i]), np.log(f[i + 1])][::-1])
+    return float(np.exp(lf))
+
+
+_LOOP_CACHE: dict[int, tuple[AxisSimConfig, ClosedDwsLoop]] = {}
+_NOISE_CACHE: dict[tuple, tuple] = {}
+
+
+def _loop(cfg: AxisSimConfig) -> ClosedDwsLoop:
+    hit = _LOOP_CACHE.get(id(cfg))
+    if hit is not None and hit[0] is cfg:
+        return hit[1]
+    loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz,
+                                 cfg.computation_delay_samples, cfg.dws_offset_coupling)
+    _LOOP_CACHE.clear()
+    _LOOP_CACHE[id(cfg)] = (cfg, loop)
+    return loop
+
+
+def _white_level(fn: NoiseFn | None, what: str) -> float:
+    if fn is None:
+        return 0.0
+    f = np.array([1e-4, 1e-2, 1.0, 100.0])
+    v = np.asarray(fn(f), float)
+    if np.ptp(v) > 1e-12 * np.max(np.abs(v)):
+        raise SimulationError(
+            f"noise='fullrate' supports white {what} noise only (its ASD varies from {v.min():.3g} to "
+            f"{v.max():.3g}); use noise='synth'"
+        )
+    return float(v[0])
+
+
+def simulate_axis(
+    cfg: AxisSimConfig,
+    jitter: JitterSeries,
+    duration_s: float,
+    *,
+    nested: bool = True,
+    engine: str = "events",
+    noise: str = "synth",
+    rng: np.random.Generator | None = None,
+) -> AxisOutputs:
+    """Run one axis.  ``rng`` draws the noise (same seed -> same noise for both configurations)."""
+    if engine not in ("events", "fullrate"):
+        raise SimulationError(f"engine={engine!r}: expected 'events' or 'fullrate'")
+    if noise not in ("synth", "fullrate", "off"):
+        raise SimulationError(f"noise={noise!r}: expected 'synth', 'fullrate' or 'off'")
+    if abs(jitter.update_s - cfg.jitter_update_s) > 1e-12:
+        raise SimulationError(f"jitter series update {jitter.update_s} s != axis jitter_update_s {cfg.jitter_update_s} s")
+    rng = rng or np.random.default_rng(0)
+    loop = _loop(cfg)
+    R = int(cfg.decimation)
+    K = int(round(duration_s * cfg.fs_aocs_hz))
+    if K < 8:
+        raise SimulationError(f"duration {duration_s} s: shorter than 8 AOCS updates")
+    need = (K - 1) * R / cfg.fs_dws_hz
+    if jitter.t_s[-1] + jitter.update_s < need:
+        raise SimulationError(f"jitter series covers {jitter.t_s[-1]:.6g} s, the run needs {need:.6g} s")
+    aocs = None
+    if nested:
+        dh = int(round(cfg.hexapod.delay_s * cfg.fs_dws_hz))
+        aocs = AocsSetup(np.atleast_2d(cfg.aocs_controller_sos), cfg.hexapod, cfg.g_meas, max(1, dh))
+    m = cfg.m_fsm_from_hex
+    ass_beam = None if cfg.ass_noise_asd is None else (lambda f, fn=cfg.ass_noise_asd: fn(f) / abs(m))
+    jit = jitter.angle_rad
+    jhex = cfg.jitter_hexapod.linear()
+    if noise == "fullrate" or (engine == "fullrate" and noise != "off"):
+        if noise == "synth":
+            raise SimulationError("engine='fullrate' needs noise='fullrate' or 'off'")
+        dw, aw = _white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS")
+        if engine == "fullrate":
+            nd, na = white_noise_fullrate(dw, aw, cfg.fs_dws_hz, (K - 1) * R + 1, rng)
+            return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, nd, na)
+        ne, nphi = fullrate_noise_outputs(loop, dw, aw, R, cfg.cic_order, K, rng)
+        return run_events(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, ne, nphi)
+    if engine == "fullrate":
+        return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs)
+    ne = nphi = None
+    if noise == "synth" and (cfg.dws_noise_asd is not None or ass_beam is not None):
+        key = (id(cfg), K, repr(rng.bit_generator.state))
+        hit = _NOISE_CACHE.get(key)
+        if hit is not None and hit[0] is cfg:  # same axis, length and random state: same draw
+            _, ne, nphi, after = hit
+            rng.bit_generator.state = after
+        else:
+            ne, nphi = synth_noise_outputs(loop, cfg.dws_noise_asd, ass_beam, R, cfg.cic_order, K, rng)
+            _NOISE_CACHE.clear()
+            _NOISE_CACHE[key] = (cfg, ne, nphi, rng.bit_generator.state)
+    return run_events(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, ne, nphi)
+
+
+def _as_configs(spec_or_config: Any, inner_rate_hz: float | None) -> dict[str, AxisSimConfig]:
+    if isinstance(spec_or_config, AxisSimConfig):
+        return {spec_or_config.name: spec_or_config}
+    if isinstance(spec_or_config, Mapping) and all(isinstance(v, AxisSimConfig) for v in spec_or_config.values()):
+        return dict(spec_or_config)
+    if isinstance(spec_or_config, str) and spec_or_config == "paper":
+        kw = {} if inner_rate_hz is None else {"fs_dws_hz": inner_rate_hz}
+        return {a: paper_axis_config(a, **kw) for a in ("h", "v")}
+
+    return configs_from_spec(spec_or_config, inner_rate_hz=inner_rate_hz)
+
+
+def _spectrum(x: NDArray, fs: float) -> Spectrum:
+    return lpsd(x - np.mean(x), fs, n_freq=200)
+
+
+def _min_ratio(a: Spectrum, b: Spectrum, f_hi: float) -> float | None:
+    sel = a.f_hz <= f_hi
+    if not np.any(sel):
+        return None
+    with np.errstate(divide="ignore"):
+        return float(np.min(a.asd[sel] / b.asd[sel]))
+
+
+def simulate(
+    spec_or_config: Any,
+    *,
+    duration_s: float | str,
+    config: str = "nested",
+    seed: int = 0,
+    engine: str = "events",
+    noise: str = "synth",
+    jitter: JitterModel | Mapping[str, JitterSeries] | None = None,
+    ttl: TtlCoefficients | None = None,
+    inner_rate_hz: float | None = None,
+    nonlinear: bool = True,
+    coefficients: Any = None,
+) -> SimulationResult:
+    """Simulate the nested loops of every axis and compare configurations.
+
+    Parameters
+    ----------
+    spec_or_config : Spec, path, AxisSimConfig, mapping axis -> AxisSimConfig, or ``"paper"``
+        What to simulate (``"paper"``: the paper's loops with the physics-sheet plants).
+    duration_s : float or str
+        Length (``"24h"`` etc. accepted).
+    config : {"nested", "fsm-only", "both"}
+        ``"both"`` runs FSM-only and nested on the same jitter and noise realisation.
+    seed : int
+        Seed of every random draw (jitter and noise per axis, from ``SeedSequence(seed)``).
+    engine, noise : str
+        See the module docstring.
+    jitter : JitterModel or mapping axis -> JitterSeries, optional
+        Jitter model (default: physics sheet §4.2) or recorded series.
+    ttl : TtlCoefficients, optional
+        TTL coefficients (default: physics sheet §6).
+    inner_rate_hz : float, optional
+        Override the DWS rate (specs / ``"paper"``).
+    nonlinear : bool
+        False switches the hexapod nonlinearity off.
+    coefficients : path or CoefficientSet, optional
+        Exported controllers (``coefficients.json``) to run instead of the configuration's SOS:
+        the same coefficients the real-time system runs.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    if config not in ("nested", "fsm-only", "both"):
+        raise SimulationError(f"config={config!r}: expected 'nested', 'fsm-only' or 'both'")
+    dur = parse_duration(duration_s)
+    cfgs = _as_configs(spec_or_config, inner_rate_hz)
+    spec_info: dict[str, Any] = {}
+    if not (isinstance(spec_or_config, (AxisSimConfig, Mapping)) or spec_or_config == "paper"):
+
+        spec_obj = load_any_spec(spec_or_config)
+        jitter = jitter if jitter is not None else jitter_from_spec(spec_obj)
+        ttl = ttl or ttl_from_spec(spec_obj)
+        spec_info = {"spec": spec_obj.source_path, "spec_sha256": spec_obj.resolved_sha256}
+    if not nonlinear:
+        cfgs = {a: c.linear() for a, c in cfgs.items()}
+    if coefficients is not None:
+
+        cfgs = with_coefficients(cfgs, coefficients)
+    ttl = ttl or TtlCoefficients()
+    configs = ("fsm-only", "nested") if config == "both" else (config,)
+    ss = np.random.SeedSequence(seed)
+    axis_seeds = dict(zip(sorted(cfgs), ss.spawn(len(cfgs))))
+    runs: dict[str, dict[str, AxisRun]] = {c: {} for c in configs}
+    spectra: dict[str, dict[str, Spectrum]] = {c: {} for c in configs}
+    metrics: dict[str, AxisMetrics] = {}
+    for ax in sorted(cfgs):
+        cfg = cfgs[ax]
+        js, ns = axis_seeds[ax].spawn(2)
+        if isinstance(jitter, Mapping):
+            if ax not in jitter:
+                raise SimulationError(f"jitter: no series for axis {ax!r}")
+            jser = jitter[ax]
+        else:
+            jm = jitter or JitterModel(update_s=cfg.jitter_update_s)
+            jser = synthesize_jitter(jm, dur + 2 * jm.update_s, np.random.default_rng(js))
+        for c in configs:
+            out = simulate_axis(cfg, jser, dur, nested=(c == "nested"), engine=engine, noise=noise,
+                                rng=np.random.default_rng(ns))
+            t = np.arange(out.pointing.size) / out.fs_hz
+            runs[c][ax] = AxisRun(t, out.fs_hz, out.pointing, out.phi_m * cfg.m_fsm_from_hex, out.saa,
+                                  out.hexapod, out.jitter, ttl.part(ax, out.saa))
+            spectra[c][f"pointing.{ax}"] = _spectrum(out.pointing, out.fs_hz)
+            spectra[c][f"lps.{ax}"] = _spectrum(runs[c][ax].lps_part_m, out.fs_hz)
+        loop = _loop(cfg)
+        ugf = cfg.aocs_ugf_hz if cfg.aocs_ugf_hz is not None else _ugf(cfg, loop)
+        s0 = spectra[configs[0]][f"pointing.{ax}"]
+        band = (max(3e-3, float(s0.f_hz[0])), min(float(ugf), float(s0.f_hz[-1])))
+        std: dict[str, float | None] = {}
+        for c in configs:
+            s = spectra[c][f"pointing.{ax}"]
+            ok = band[0] < band[1]
+            std[c] = band_limited_rms(s.f_hz, s.asd, band[0], band[1], method="powerlaw") if ok else None
+        both = config == "both"
+        main = "nested" if "nested" in configs else "fsm-only"
+        metrics[ax] = AxisMetrics(
+            band,
+            std.get("fsm-only"),
+            std.get("nested"),
+            20 * math.log10(std["fsm-only"] / std["nested"]) if both and std["nested"] else None,
+            _min_ratio(spectra["fsm-only"][f"lps.{ax}"], spectra["nested"][f"lps.{ax}"], 6e-3) if both else None,
+            _min_ratio(spectra["fsm-only"][f"lps.{ax}"], spectra["nested"][f"lps.{ax}"], 0.45e-3) if both else None,
+            float(np.max(np.abs(runs[main][ax].saa_rad))),
+        )
+    lps: dict[str, NDArray] = {}
+    ttl_total: dict[str, float | None] = {}
+    if ttl.alpha_axis in cfgs and ttl.beta_axis in cfgs:
+        for c in configs:
+            lps[c] = runs[c][ttl.alpha_axis].lps_part_m + runs[c][ttl.beta_axis].lps_part_m
+            spectra[c]["lps"] = _spectrum(lps[c], runs[c][ttl.alpha_axis].fs_hz)
+        if config == "both":
+            ttl_total = {
+                "ttl_suppression_below_6mhz": _min_ratio(spectra["fsm-only"]["lps"], spectra["nested"]["lps"], 6e-3),
+                "ttl_suppression_below_0p45mhz": _min_ratio(spectra["fsm-only"]["lps"], spectra["nested"]["lps"], 0.45e-3),
+            }
+    desc = {a: c.describe() for a, c in cfgs.items()}
+    blob = json.dumps(desc, sort_keys=True, default=str).encode()
+    prov = {
+        "tool": "nestdesign",
+        "version": __version__,
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "inputs_sha256": hashlib.sha256(blob).hexdigest(),
+        "engine": engine,
+        "noise": noise,
+        "nonlinear": bool(nonlinear),
+        "ttl": vars(ttl).copy(),
+        "axes": desc,
+        **spec_info,
+    }
+    if coefficients is not None:
+        prov["coefficients"] = str(coefficients) if not hasattr(coefficients, "loops") else "CoefficientSet"
+    return SimulationResult(seed, dur, configs, runs, lps, metrics, spectra, ttl_total, prov)
+
+

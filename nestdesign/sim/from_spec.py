@@ -1,0 +1,313 @@
+"""Build simulation configurations from a nestdesign spec (``AxisSimConfig.from_spec``).
+
+Mapping (per axis, loops addressed ``<axis>.dws`` and ``<axis>.aocs``):
+
+* DWS loop plant chain -> the inner closed-loop model: ``model`` (fitted plant, zpk + delay),
+  ``zpk``, ``gain``, ``delay`` and ``matrix`` blocks multiply (matrices by their diagonal element of
+  the chain's matrix product, i.e. decoupled axes); any other block type is an error.
+* DWS controller: the spec's compensator discretised by :meth:`NestedSystem.discrete_compensator`
+  (the coefficients the real-time system runs), or re-discretised with the same method when the
+  inner rate is overridden (``simulation.inner_rate_hz`` / ``inner_rate_hz=``).  A fractional
+  ``computation_delay_samples`` is split into whole samples plus a continuous delay on the plant
+  input (exact for a held output).
+* AOCS plant chain: matrices before the hexapod ``model`` give the AOCS-side inverse Matrix2
+  element, matrices after it Matrix2 (FSM per bench); the hexapod model must be a first-order lag
+  with delay (``k / (s + 1/tau)``, DC gain folded into the measurement gain); ``decimator`` gives
+  the CIC order (``average`` = order 1) and the AOCS rate; ``closed_loop`` and ``zoh`` are
+  implied by the simulation.
+* Noise and jitter ASDs from ``requirements.pointing.sources`` (by ASD model ``dws_noise``,
+  ``ass_noise``, ``grace_fo_jitter``) unless ``simulation.jitter.asd`` is given; hexapod
+  nonlinearity, jitter simulator and TTL coefficients from ``simulation`` / ``requirements.ttl``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.requirements import asd_function
+from nestdesign.errors import SimulationError
+from nestdesign.export.coefficients import CoefficientSet, read_coefficients
+from nestdesign.lti.c2d import discretize
+from nestdesign.lti.zpk import Zpk
+from nestdesign.sim.config import AxisSimConfig
+from nestdesign.sim.hexapod import HexapodModel
+from nestdesign.sim.jitter import JitterModel, JitterSeries, grace_fo_jitter_asd, read_jitter_file
+from nestdesign.spec.compensators import _roots_from_hz
+from nestdesign.spec.schema import TTL as TtlCoefficients
+from nestdesign.spec.schema import Spec, load_spec
+
+__all__ = [
+    "load_any_spec",
+    "axis_config_from_spec",
+    "configs_from_spec",
+    "jitter_from_spec",
+    "ttl_from_spec",
+    "with_coefficients",
+]
+
+
+def load_any_spec(spec: Any) -> Any:
+    """A :class:`~nestdesign.spec.Spec` from a Spec or a path."""
+
+    if isinstance(spec, Spec):
+        return spec
+    if isinstance(spec, (str, Path)):
+        return load_spec(spec)
+    raise SimulationError(f"expected a Spec, a spec path, an AxisSimConfig or 'paper'; got {type(spec).__name__}")
+
+
+def _where(spec: Any, lname: str, i: int | None = None) -> str:
+    a, _, n = lname.partition(".")
+    tail = f".plant.{i}" if i is not None else ""
+    return f"{spec.source_path or 'spec'}: axes.{a}.{n}{tail}"
+
+
+def _block_zpk(ns: Any, b: Any) -> Zpk:
+    if b.type == "model":
+        return ns.plant_model(b.path).to_zpk()
+    if b.type == "gain":
+        return Zpk([], [], float(b.k))
+    if b.type == "delay":
+        return Zpk([], [], 1.0, float(b.delay_s))
+    if b.type == "zpk":
+
+        return Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"), _roots_from_hz(b.poles_hz or [], "poles_hz"),
+                   1.0 if b.k is None else b.k, b.delay_s or 0.0)
+    raise KeyError(b.type)
+
+
+def _matrix(ns: Any, b: Any) -> np.ndarray:
+    m = ns.matrix(b.name)
+    return np.linalg.inv(m) if b.inverse else m
+
+
+def _dws_plant(spec: Any, ns: Any, axis: str, idx: int) -> Zpk:
+    lname = f"{axis}.dws"
+    z = Zpk([], [], 1.0)
+    mat = np.eye(len(ns.axis_names))
+    for i, b in enumerate(spec.loop(lname).plant):
+        if b.type == "matrix":
+            mat = _matrix(ns, b) @ mat
+            continue
+        try:
+            z = z * _block_zpk(ns, b)
+        except KeyError:
+            raise SimulationError(
+                f"{_where(spec, lname, i)}: block type {b.type!r} is not supported in the simulated DWS plant "
+                "(expected model, zpk, gain, delay or matrix)"
+            ) from None
+    return Zpk(z.zeros, z.poles, z.k * float(mat[idx, idx]), z.delay_s)
+
+
+def _aocs_chain(spec: Any, ns: Any, axis: str, idx: int) -> dict[str, Any]:
+    lname = f"{axis}.aocs"
+    before = np.eye(len(ns.axis_names))
+    after = np.eye(len(ns.axis_names))
+    hexa: Zpk | None = None
+    order, fs_out, extra_delay = 1, None, 0.0
+    for i, b in enumerate(spec.loop(lname).plant):
+        if b.type == "matrix":
+            if hexa is None:
+                before = _matrix(ns, b) @ before
+            else:
+                after = _matrix(ns, b) @ after
+        elif b.type in ("model", "zpk"):
+            if hexa is not None:
+                raise SimulationError(f"{_where(spec, lname, i)}: a second dynamic block; expected one hexapod model")
+            hexa = _block_zpk(ns, b)
+        elif b.type == "delay":
+            extra_delay += float(b.delay_s)
+        elif b.type == "gain":
+            after = after * float(b.k)
+        elif b.type == "decimator":
+            order = 1 if b.kind == "average" else int(b.order or 1)
+            fs_out = float(b.fs_hz)
+        elif b.type in ("closed_loop", "zoh"):
+            continue
+        else:
+            raise SimulationError(f"{_where(spec, lname, i)}: block type {b.type!r} is not supported in the simulated AOCS plant")
+    if hexa is None:
+        raise SimulationError(f"{_where(spec, lname)}.plant: no hexapod model block (type model or zpk)")
+    real = [p for p in hexa.poles if abs(p.imag) < 1e-12 * max(1.0, abs(p))]
+    if hexa.zeros.size or hexa.poles.size != 1 or len(real) != 1 or not real[0].real < 0:
+        raise SimulationError(
+            f"{_where(spec, lname)}.plant: the simulated hexapod is a first-order lag with delay; the model has "
+            f"zeros {hexa.zeros.tolist()} and poles {hexa.poles.tolist()} (rad/s)"
+        )
+    p = float(real[0].real)
+    return {
+        "tau_m_s": -1.0 / p,
+        "delay_s": hexa.delay_s + extra_delay,
+        "dc_gain": hexa.k / -p,
+        "aocs_gain": float(before[idx, idx]),
+        "m": float(after[idx, idx]),
+        "cic_order": order,
+        "fs_aocs_hz": fs_out or spec.loop(lname).fs_hz,
+    }
+
+
+def _controller_sos(ns: Any, spec: Any, lname: str, fs_hz: float) -> np.ndarray:
+
+    loop = spec.loop(lname)
+    if loop.fs_hz is not None and abs(loop.fs_hz - fs_hz) <= 1e-9 * fs_hz:
+        return ns.discrete_compensator(lname).sos
+    method = loop.discretization.method
+    pw = ns.prewarp_hz(lname) if method == "tustin_prewarp" else None
+    if method == "tustin_prewarp" and (pw is None or pw >= fs_hz / 2):
+        method, pw = "tustin", None
+    return discretize(ns.compensator(lname), fs_hz, method, prewarp_hz=pw).sos
+
+
+def _sources(spec: Any) -> dict[str, Any]:
+
+    out: dict[str, Any] = {}
+    pt = spec.requirements.pointing
+    if pt is None:
+        return out
+    for src in pt.sources.values():
+        out.setdefault(src.asd.model, (asd_function(src.asd, spec.base_dir()), src.axes))
+    return out
+
+
+def _noise_for(sources: Mapping[str, Any], model: str, axis: str) -> Any:
+    hit = sources.get(model)
+    if hit is None:
+        return None
+    fn, axes = hit
+    return fn if axes is None or axis in axes else None
+
+
+def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None = None) -> Any:
+    """One :class:`~nestdesign.simulate.AxisSimConfig` from a spec (see module docstring)."""
+
+    spec = load_any_spec(spec)
+    if axis not in spec.axes:
+        raise SimulationError(f"{spec.source_path or 'spec'}: no axis {axis!r} (have {sorted(spec.axes)})")
+    ax = spec.axes[axis]
+    if ax.dws is None or ax.aocs is None:
+        raise SimulationError(f"{spec.source_path or 'spec'}: axes.{axis}: the simulation needs both a dws and an aocs loop")
+    ns = NestedSystem(spec)
+    idx = ns.axis_names.index(axis)
+    fs = inner_rate_hz or spec.simulation.inner_rate_hz or ax.dws.fs_hz
+    if fs is None:
+        raise SimulationError(f"{spec.source_path or 'spec'}: axes.{axis}.dws.fs_hz: needed for the simulation")
+    plant = _dws_plant(spec, ns, axis, idx)
+    cd = float(ax.dws.computation_delay_samples)
+    dc = int(math.floor(cd + 1e-12))
+    plant = Zpk(plant.zeros, plant.poles, plant.k, plant.delay_s + (cd - dc) / fs)
+    ch = _aocs_chain(spec, ns, axis, idx)
+    R = int(round(fs / ch["fs_aocs_hz"]))
+    if R < 2:
+        raise SimulationError(f"axis {axis}: inner rate {fs} Hz is not above the AOCS rate {ch['fs_aocs_hz']} Hz")
+    sim = spec.simulation
+    hx = sim.hexapod
+    hexa = HexapodModel(
+        ch["tau_m_s"], ch["delay_s"],
+        hx.quantum_rad if hx.enabled else 0.0,
+        hx.backlash_rad if hx.enabled else 0.0,
+        hx.rate_limit_rad_s if hx.enabled else None,
+    )
+    src = _sources(spec)
+    ugf = ax.aocs.goals.ugf_hz
+    ugf_hz = float(np.sqrt(np.prod(ugf.bounds()))) if ugf is not None and all(np.isfinite(ugf.bounds())) else None
+    return AxisSimConfig(
+        name=axis,
+        fs_dws_hz=float(fs),
+        ass_closed_loop=plant,
+        dws_controller_sos=_controller_sos(ns, spec, f"{axis}.dws", float(fs)),
+        decimation=R,
+        aocs_controller_sos=_controller_sos(ns, spec, f"{axis}.aocs", fs / R),
+        m_fsm_from_hex=ch["m"],
+        hexapod=hexa,
+        jitter_hexapod=HexapodModel(sim.jitter_hexapod_tau_s, sim.jitter_hexapod_delay_s),
+        computation_delay_samples=dc,
+        cic_order=ch["cic_order"],
+        dws_noise_asd=_noise_for(src, "dws_noise", axis),
+        ass_noise_asd=_noise_for(src, "ass_noise", axis),
+        aocs_gain=ch["aocs_gain"] * ch["dc_gain"],
+        aocs_ugf_hz=ugf_hz,
+        jitter_update_s=sim.jitter.update_s,
+        # optional (not in every spec schema): SAA-dependent DWS offset, rad per rad
+        dws_offset_coupling=float(getattr(sim, "dws_offset_coupling", 0.0) or 0.0),
+    )
+
+
+def configs_from_spec(spec: Any, *, inner_rate_hz: float | None = None) -> dict[str, Any]:
+    """Every axis of a spec that has both a dws and an aocs loop."""
+    spec = load_any_spec(spec)
+    axes = [a for a, ax in spec.axes.items() if ax.dws is not None and ax.aocs is not None]
+    if not axes:
+        raise SimulationError(f"{spec.source_path or 'spec'}: no axis has both a dws and an aocs loop")
+    return {a: axis_config_from_spec(spec, a, inner_rate_hz=inner_rate_hz) for a in axes}
+
+
+def jitter_from_spec(spec: Any) -> JitterModel | dict[str, JitterSeries]:
+    """The jitter model (or recorded series per axis) of ``simulation.jitter``."""
+
+    spec = load_any_spec(spec)
+    j = spec.simulation.jitter
+    if j.file:
+        path = spec.resolve_path(j.file)
+        return {a: read_jitter_file(path, a, update_s=j.update_s) for a in spec.axes}
+    if j.asd is not None:
+        asd = asd_function(j.asd, spec.base_dir())
+    else:
+        hit = _sources(spec).get("grace_fo_jitter")
+        asd = hit[0] if hit else grace_fo_jitter_asd
+    return JitterModel(
+        asd=asd,
+        orbital_line_amplitude_rad=j.orbital_line_amplitude_rad,
+        orbital_frequency_hz=j.orbital_frequency_hz,
+        n_lines=j.n_lines,
+        thruster_rate_per_day=j.thruster_rate_per_day,
+        thruster_rate_step_rad_s=tuple(j.thruster_rate_step_rad_s),
+        thruster_damping_s=j.thruster_damping_s,
+        update_s=j.update_s,
+        scale=j.scale,
+    )
+
+
+def ttl_from_spec(spec: Any) -> Any:
+    """TTL coefficients of ``requirements.ttl`` (physics-sheet defaults when absent)."""
+
+    spec = load_any_spec(spec)
+    t = spec.requirements.ttl
+    if t is None:
+        return TtlCoefficients()
+    return t
+
+
+def with_coefficients(configs: Mapping[str, Any], coefficients: Any) -> dict[str, Any]:
+    """Replace the DWS / AOCS controllers by exported ones (``coefficients.json`` or a CoefficientSet).
+
+    Loops ``<axis>.dws`` and ``<axis>.aocs`` present in the file replace the configuration's SOS;
+    their ``fs_hz`` must equal the simulated loop rate (the coefficients are rate-specific).
+    """
+    from dataclasses import replace
+
+
+    cs = coefficients if isinstance(coefficients, CoefficientSet) else read_coefficients(coefficients)
+    out = {}
+    used = set()
+    for axis, cfg in configs.items():
+        new = cfg
+        for loop, fs, field in (("dws", cfg.fs_dws_hz, "dws_controller_sos"), ("aocs", cfg.fs_aocs_hz, "aocs_controller_sos")):
+            lc = cs.loops.get(f"{axis}.{loop}")
+            if lc is None:
+                continue
+            if abs(lc.fs_hz - fs) > 1e-9 * fs:
+                raise SimulationError(
+                    f"coefficients {axis}.{loop}: fs_hz = {lc.fs_hz:g} Hz, but the simulation runs that loop at "
+                    f"{fs:g} Hz (drop --inner-rate or export at that rate)"
+                )
+            new = replace(new, **{field: np.asarray(lc.sos, float)})
+            used.add(f"{axis}.{loop}")
+        out[axis] = new
+    if not used:
+        raise SimulationError(f"coefficients: no loop of {sorted(configs)} (file has {sorted(cs.loops)})")
+    return out

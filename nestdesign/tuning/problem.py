@@ -1,0 +1,588 @@
+"""Compile a spec into a backend-neutral tuning problem.
+
+Decision vector
+    ``z`` in ``[0, 1]^n``, one entry per tunable parameter of the loops being tuned, log-scaled
+    within its bounds: ``value = lower * (upper / lower) ** z``.  :meth:`TuningProblem.params`
+    is the inverse map back to named (dotted) parameters.
+Frequency sets
+    Every loop is evaluated on its own grid (dense near resonances, ending at the loop's Nyquist
+    frequency for sampled loops), in the same *sampled* view the verification uses: for Tustin
+    controllers the discrete response equals the continuous one evaluated at the warped frequency
+    ``c tan(w T / 2)``, so the tuner sees exactly the controller that will run.  Everything in a
+    loop that does not depend on the parameters (hold, computation delay, plant blocks other than
+    inner closed loops) is evaluated once per grid.  Outer loops close their inner loops
+    symbolically, so the whole nest is tuned jointly.
+Crossover
+    Each loop with a UGF goal gets a crossover frequency ``w_c`` as an extra decision variable
+    inside the UGF range; the parameter-independent part of its loop (and of its inner loops) is
+    fitted there by Chebyshev series in ``log w`` so that ``L(j w_c)`` is a smooth expression.
+Goals
+    Goal values are normalised as in :mod:`nestdesign.requirements` (``<= 1`` met).  Hard goals
+    become constraints, soft goals (``goals.soft``) penalised slacks in the objective.
+
+The formulation itself (which constraint expresses which goal) lives in the backends; this
+module owns data, maps and the numeric evaluation of the same model (used by the brute-force
+benchmark and by start-point selection).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nestdesign.analysis.loops import (
+    NestedSystem,
+    TunableParam,
+    hold_and_delay,
+    loops_of_axis,
+    tunable_parameters,
+)
+from nestdesign.analysis.requirements import asd_function, mask_asd
+from nestdesign.errors import TuningError
+from nestdesign.lti.grid import loop_grid
+from nestdesign.spec.schema import Spec
+from nestdesign.tuning.blocks import CX, abs2, compensator_response
+from nestdesign.tuning.verify import cached_system
+from nestdesign.units import TWO_PI
+
+__all__ = ["TuningProblem", "FreqSet", "CrossoverFit", "compile_problem", "OBJECTIVES"]
+
+OBJECTIVES = ("max_low_freq_gain", "min_pointing_rms", "min_ttl")
+
+#: grid density of the tuning grids (the verification uses 200 per decade)
+TUNE_POINTS_PER_DECADE = 40
+#: density from the UGF range to a decade above it (where the phase crossovers are)
+TUNE_DENSE_POINTS_PER_DECADE = 120
+#: points per resonance / crossover-band cluster of the tuning grids
+TUNE_CLUSTER_POINTS = 25
+
+
+@dataclass
+class FreqSet:
+    """Numeric frequencies and the parameter-independent data of every loop needed on them."""
+
+    f_hz: NDArray
+    ctrl_w: dict[str, NDArray]  # rad/s at which each loop's continuous compensator is evaluated
+    fixed: dict[str, NDArray]  # hold * delay * plant blocks other than closed inner loops
+
+    def s(self, lname: str, casadi: bool) -> Any:
+        """Laplace variable at which the loop's continuous compensator is evaluated."""
+        w = self.ctrl_w[lname]
+        if not isinstance(w, np.ndarray):
+            return CX(0.0, w)  # symbolic
+        return CX(0.0, _dm(w)) if casadi else 1j * w
+
+    def fixed_of(self, lname: str, casadi: bool) -> Any:
+        """Parameter-independent part of the loop (a :class:`CX` when symbolic)."""
+        g = self.fixed[lname]
+        if isinstance(g, CX):
+            return g
+        return CX(_dm(g.real), _dm(g.imag)) if casadi else g
+
+    def data_matrix(self, chain: Sequence[str]) -> NDArray:
+        """Rows ``[ctrl_w, Re fixed, Im fixed]`` per loop of ``chain``, one column per frequency."""
+        rows = []
+        for k in chain:
+            rows.extend([self.ctrl_w[k], self.fixed[k].real, self.fixed[k].imag])
+        return np.array(rows, float)
+
+
+def _dm(x: NDArray) -> Any:
+    import casadi as ca
+
+    return ca.DM(np.asarray(x, float))
+
+
+@dataclass
+class CrossoverFit:
+    """Chebyshev fits (in ``x = (ln w - mid) / half``) of the fixed parts of a loop chain on a band."""
+
+    band_hz: tuple[float, float]
+    mid: float
+    half: float
+    mag: dict[str, NDArray]
+    phase: dict[str, NDArray]
+    warp: dict[str, tuple[float | None, float | None]]  # (c, T) of Tustin loops, (None, None) else
+    max_error: float
+
+    def data_at(self, chain: Sequence[str], u: Any) -> Any:
+        """Column ``[ctrl_w, Re fixed, Im fixed]`` per loop of ``chain`` at ``w = exp(u)`` (casadi)."""
+        import casadi as ca
+
+        x = (u - self.mid) / self.half
+        w = ca.exp(u)
+        rows = []
+        for k in chain:
+            c, T = self.warp[k]
+            amp = ca.exp(_clenshaw(self.mag[k], x))
+            ph = _clenshaw(self.phase[k], x)
+            rows.extend([c * ca.tan(w * T / 2.0) if c is not None else w, amp * ca.cos(ph), amp * ca.sin(ph)])
+        return ca.vertcat(*rows)
+
+
+def _clenshaw(c: NDArray, x: Any) -> Any:
+    b1: Any = 0.0
+    b2: Any = 0.0
+    for ck in c[:0:-1]:
+        b1, b2 = 2.0 * x * b1 - b2 + float(ck), b1
+    return x * b1 - b2 + float(c[0])
+
+
+@dataclass
+class LoopPlan:
+    """One loop being tuned: grid, goals, crossover band and the loops it closes."""
+
+    name: str
+    fs_hz: float | None
+    grid: FreqSet
+    ugf_band_hz: tuple[float, float] | None
+    xfit: CrossoverFit | None
+    low_band: FreqSet | None
+    goals: Any
+    tighten: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class TuningProblem:
+    """A compiled tuning problem (see the module docstring).
+
+    Attributes
+    ----------
+    spec : Spec
+    loops : list of str
+        Loops whose parameters and goals are in the problem (others are fixed).
+    variables : list of TunableParam
+        One per entry of the decision vector ``z``.
+    fixed_params : dict
+        Values of tunable parameters of loops outside the problem.
+    plans : dict
+        :class:`LoopPlan` per loop.
+    closures : dict
+        ``loop -> [(inner_loop, "T"|"S")]`` from the plant chains.
+    pointing : dict
+        Per axis, a :class:`FreqSet` on the pointing band with the source ASDs and mask.
+    objective : str
+    """
+
+    spec: Spec
+    system: NestedSystem
+    loops: list[str]
+    variables: list[TunableParam]
+    fixed_params: dict[str, float]
+    plans: dict[str, LoopPlan]
+    closures: dict[str, list[tuple[str, str]]]
+    pointing: dict[str, dict[str, Any]]
+    objective: str
+    objective_loops: list[str]
+    source: str = "model"
+
+    # ------------------------------------------------------------ maps
+    @property
+    def n(self) -> int:
+        """Number of decision variables (without crossovers)."""
+        return len(self.variables)
+
+    def params(self, z: Sequence[float]) -> dict[str, float]:
+        """Named parameters (physical units) from a decision vector."""
+        z = np.clip(np.asarray(z, float), 0.0, 1.0)
+        out = dict(self.fixed_params)
+        for v, zi in zip(self.variables, z):
+            out[v.key] = float(v.lower * (v.upper / v.lower) ** zi)
+        return out
+
+    def z_of(self, params: Mapping[str, float]) -> NDArray:
+        """Decision vector of named parameters (values clipped into the bounds)."""
+        z = []
+        for v in self.variables:
+            val = float(params.get(v.key, v.value))
+            z.append(np.log(val / v.lower) / np.log(v.upper / v.lower) if v.upper > v.lower else 0.0)
+        return np.clip(np.array(z, float), 0.0, 1.0)
+
+    def z_start(self) -> NDArray:
+        """Decision vector of the spec's start values."""
+        return self.z_of({v.key: v.value for v in self.variables})
+
+    # ------------------------------------------------------------ loop algebra (numpy or casadi)
+    def blocks(self, lname: str, pv: Mapping[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+        """``(type, values)`` of a loop's compensator blocks with parameters from ``pv``."""
+        out = []
+        for label, btype, vals in self.system.compensator_values(lname):
+            v = dict(vals)
+            for pname in list(v):
+                key = f"{lname}.{label}.{pname}"
+                if key in pv:
+                    v[pname] = pv[key]
+            out.append((btype, v))
+        return out
+
+    def controller(self, lname: str, s: Any, pv: Mapping[str, Any], casadi: bool) -> Any:
+        """Continuous compensator at ``s``."""
+        c = compensator_response(self.blocks(lname, pv), s)
+        return CX.wrap(c) if casadi and not isinstance(c, CX) else c
+
+    def loop_L(self, lname: str, fs: FreqSet, pv: Mapping[str, Any], casadi: bool = False) -> Any:
+        """Open loop of ``lname`` on a numeric :class:`FreqSet` (inner loops closed)."""
+        L = self.controller(lname, fs.s(lname, casadi), pv, casadi) * fs.fixed_of(lname, casadi)
+        for inner, fn in self.closures[lname]:
+            Li = self.loop_L(inner, fs, pv, casadi)
+            L = L * (Li / (1.0 + Li) if fn == "T" else 1.0 / (1.0 + Li))
+        return L
+
+    def chain(self, lname: str) -> list[str]:
+        """The loop and every loop it closes (recursively)."""
+        out = [lname]
+        for inner, _ in self.closures[lname]:
+            out.extend(k for k in self.chain(inner) if k not in out)
+        return out
+
+    # ------------------------------------------------------------ objective / pointing (generic)
+    def pointing_asd2(self, axis: str, pv: Mapping[str, Any], casadi: bool = False, L_on: Any = None) -> Any:
+        """Total pointing-error PSD (rad^2/Hz) of an axis on its pointing grid.
+
+        ``L_on(lname, freqset)`` evaluates a loop (default :meth:`loop_L`); backends pass their own.
+        """
+        L_on = L_on or (lambda k, fs: self.loop_L(k, fs, pv, casadi))
+        d = self.pointing[axis]
+        fs = d["freqs"]
+        cache: dict[str, Any] = {}
+        total: Any = 0.0
+        for src_path, asd in d["sources"]:
+            g2: Any = 1.0
+            for factor in src_path:
+                if not isinstance(factor, str):
+                    g2 = g2 * float(factor) ** 2
+                    continue
+                fn, _, loop = factor.partition(".")
+                lname = f"{axis}.{loop}"
+                if lname not in fs.ctrl_w:
+                    g2 = g2 * (1.0 if fn == "S" else 0.0)
+                    continue
+                if lname not in cache:
+                    cache[lname] = L_on(lname, fs)
+                L = cache[lname]
+                g2 = g2 * (abs2(1.0 / (1.0 + L)) if fn == "S" else abs2(L / (1.0 + L)))
+            total = total + g2 * (asd**2 if casadi is False else _dm(asd**2))
+        return total
+
+    def objective_value(self, pv: Mapping[str, Any], casadi: bool = False, L_on: Any = None) -> Any:
+        """The objective in *minimisation* form, log-scaled (see :meth:`objective_display`)."""
+        L_on = L_on or (lambda k, fs: self.loop_L(k, fs, pv, casadi))
+        log = _lib(casadi, "log")
+        sm = _lib(casadi, "sum")
+        if self.objective == "max_low_freq_gain":
+            terms = []
+            for lname in self.objective_loops:
+                fs = self.plans[lname].low_band
+                L = L_on(lname, fs)
+                terms.append(-sm(log(abs2(L))) / (2.0 * fs.f_hz.size))
+            return sum(terms) / len(terms)
+        total: Any = 0.0
+        for axis, d in self.pointing.items():
+            psd = self.pointing_asd2(axis, pv, casadi, L_on)
+            if self.objective == "min_ttl":
+                psd = psd * d["ttl_weight2"]
+            total = total + sm(psd * (d["weights"] if not casadi else _dm(d["weights"])))
+        return 0.5 * log(total)
+
+    def objective_display(self, j: float) -> float:
+        """The objective in its physical form: geometric-mean |L| (gain) or rms (rad, m)."""
+        return float(np.exp(-j)) if self.objective == "max_low_freq_gain" else float(np.exp(j))
+
+    @property
+    def objective_sense(self) -> str:
+        """``"max"`` for loop gain, ``"min"`` for rms objectives."""
+        return "max" if self.objective == "max_low_freq_gain" else "min"
+
+
+def _lib(casadi: bool, name: str) -> Any:
+    if casadi:
+        import casadi as ca
+
+        return {"log": ca.log, "sum": ca.sum1}[name]
+    return {"log": np.log, "sum": np.sum}[name]
+
+
+# ---------------------------------------------------------------------------------- compile
+def _warp(system: NestedSystem, lname: str) -> tuple[float | None, float | None]:
+    loop = system.spec.loop(lname)
+    if loop.fs_hz is None:
+        return None, None
+    T = 1.0 / loop.fs_hz
+    method = loop.discretization.method
+    pw = system.prewarp_hz(lname) if method == "tustin_prewarp" else None
+    if method == "tustin_prewarp" and pw is not None:
+        w0 = TWO_PI * pw
+        return w0 / np.tan(0.5 * w0 * T), T
+    if method in ("tustin", "tustin_prewarp"):
+        return 2.0 / T, T
+    return None, None  # matched / zoh: continuous approximation, verification decides
+
+
+def _ctrl_w(system: NestedSystem, lname: str, f: NDArray) -> NDArray:
+    c, T = _warp(system, lname)
+    w = TWO_PI * f
+    return w if c is None else c * np.tan(w * T / 2.0)
+
+
+def _fixed_part(system: NestedSystem, lname: str, f: NDArray, source: str) -> NDArray:
+    """Everything of the loop except the compensator and closed inner loops.
+
+    For a stage coupled by non-diagonal matrices the loop broken at its own channel (other axes
+    closed at the current parameters, exact) is divided by its compensator and by the SISO closed
+    inner loops at the current parameters: exact there, the cross-axis coupling frozen elsewhere
+    (the verification analyses the coupled stage exactly).
+    """
+    loop = system.spec.loop(lname)
+    out = hold_and_delay(f, loop.fs_hz, loop.computation_delay_samples, loop.hold)
+    a, _, stage = lname.partition(".")
+    if system._stage_is_coupled(stage):
+        lr = system.loop_response(lname, f, view="sampled", source=source)
+        out = out * lr.plant
+        for b in loop.plant:
+            if b.type == "closed_loop":
+                inner = system.loop_response(f"{a}.{b.loop}", f, view="sampled", source=source)
+                out = out / (inner.T if b.function == "T" else inner.S)
+        return out
+    return out * system.plant_response(lname, f, view="sampled", source=source, closed_loops=False)
+
+
+def _closures(spec: Spec) -> dict[str, list[tuple[str, str]]]:
+    out = {}
+    for lname in spec.loop_names():
+        a = lname.partition(".")[0]
+        out[lname] = [(f"{a}.{b.loop}", b.function) for b in spec.loop(lname).plant if b.type == "closed_loop"]
+    return out
+
+
+def _chain_of(closures: Mapping[str, list], lname: str) -> list[str]:
+    out = [lname]
+    for inner, _ in closures[lname]:
+        out.extend(k for k in _chain_of(closures, inner) if k not in out)
+    return out
+
+
+def freq_set(system: NestedSystem, loops: Sequence[str], f: NDArray, source: str = "model") -> FreqSet:
+    """:class:`FreqSet` of ``loops`` on ``f``."""
+    f = np.asarray(f, float)
+    return FreqSet(f, {k: _ctrl_w(system, k, f) for k in loops}, {k: _fixed_part(system, k, f, source) for k in loops})
+
+
+def crossover_fit(system: NestedSystem, chain: Sequence[str], band: tuple[float, float],
+                  source: str = "model", tol: float = 1e-7) -> CrossoverFit:
+    """Chebyshev fits of the fixed parts of ``chain`` over ``band`` (Hz)."""
+    lo, hi = band[0] / 1.02, band[1] * 1.02
+    u = np.linspace(np.log(TWO_PI * lo), np.log(TWO_PI * hi), 400)
+    mid, half = 0.5 * (u[0] + u[-1]), 0.5 * (u[-1] - u[0])
+    x = (u - mid) / half
+    f = np.exp(u) / TWO_PI
+    mags, phs, warps, worst = {}, {}, {}, 0.0
+    for k in chain:
+        g = _fixed_part(system, k, f, source)
+        lm, ph = np.log(np.abs(g)), np.unwrap(np.angle(g))
+        for deg in (4, 6, 8, 12, 16, 24, 32):
+            cm = np.polynomial.chebyshev.chebfit(x, lm, deg)
+            cp = np.polynomial.chebyshev.chebfit(x, ph, deg)
+            err = max(np.max(np.abs(np.polynomial.chebyshev.chebval(x, cm) - lm)),
+                      np.max(np.abs(np.polynomial.chebyshev.chebval(x, cp) - ph)))
+            if err < tol:
+                break
+        mags[k], phs[k], warps[k] = cm, cp, _warp(system, k)
+        worst = max(worst, float(err))
+    return CrossoverFit((lo, hi), float(mid), float(half), mags, phs, warps, worst)
+
+
+def _ugf_band(system: NestedSystem, lname: str) -> tuple[float, float] | None:
+    loop = system.spec.loop(lname)
+    if loop.goals.ugf_hz is None:
+        return None
+    lo, hi = loop.goals.ugf_hz.bounds()
+    f_min, f_max = system.loop_band(lname)
+    lo = max(lo, f_min * 1.01)
+    hi = min(hi, f_max * 0.98 if loop.fs_hz is None else 0.45 * loop.fs_hz)
+    if not lo < hi:
+        raise TuningError(f"{lname}: UGF goal {loop.goals.ugf_hz.bounds()} Hz is outside the loop band "
+                          f"{f_min:.4g}-{f_max:.4g} Hz")
+    return lo, hi
+
+
+def _tuning_grid(system: NestedSystem, lname: str, band: tuple[float, float] | None,
+                 extra: Sequence[float]) -> NDArray:
+    """Tuning grid: the verification grid's span (to Nyquist), coarser, sparse far below the UGF."""
+    loop = system.spec.loop(lname)
+    f_min, f_max = system.loop_band(lname)
+    feats = [x for x in system.resonance_features(lname) if f_min < x < f_max]
+    if band is not None:
+        feats.extend(x for x in band if f_min < x < f_max)
+    kw = {"nyquist_hz": loop.fs_hz / 2.0} if loop.fs_hz is not None else {}
+    f = loop_grid(f_min, None if loop.fs_hz is not None else f_max, points_per_decade=TUNE_POINTS_PER_DECADE,
+                  refine=TUNE_CLUSTER_POINTS, features_hz=feats, **kw)
+    if band is not None:
+        far = f < band[0] / 30.0
+        keep = ~far | (np.arange(f.size) % 4 == 0)
+        keep[0] = True
+        f = f[keep]
+        # phase crossovers (GM) usually sit within a decade above the UGF range: sample it densely
+        top = min(band[1] * 10.0, f[-1])
+        if top > band[0]:
+            dense = np.geomspace(band[0], top, int(np.ceil(np.log10(top / band[0]) * TUNE_DENSE_POINTS_PER_DECADE)) + 1)
+            f = np.unique(np.concatenate([f, dense]))
+    pts = [b.f_hz for b in loop.goals.s_bounds if b.f_hz is not None] + list(extra)
+    if pts:
+        f = np.unique(np.concatenate([f, [p for p in pts if f[0] <= p <= f[-1]]]))
+    if loop.fs_hz is not None:
+        f = f.copy()
+        f[-1] = f[-1] * (1 - 1e-7)  # the Tustin warp is singular exactly at Nyquist
+    return f
+
+
+def _raw_grid(system: NestedSystem, lname: str) -> NDArray:
+    """The measured frequencies of a loop's raw view (up to Nyquist for sampled loops)."""
+    f = system.raw_grid(lname)
+    if f is None:
+        raise TuningError(f"{lname}: no measurement in the plant chain for the raw-data view")
+    fs = system.spec.loop(lname).fs_hz
+    if fs is not None:
+        f = f[f < fs / 2.0]
+    return np.asarray(f, float)
+
+
+def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[str, dict[str, Any]]:
+    spec = system.spec
+    req = spec.requirements.pointing
+    if req is None:
+        return {}
+    ob = spec.tuning.objective
+    band = ob.band_hz or req.rms_band_hz or req.mask.band_hz
+    lo = min(band[0], req.mask.band_hz[0])
+    hi = max(band[1], req.mask.band_hz[1])
+    out = {}
+    for axis in spec.axes:
+        f = np.unique(np.concatenate([np.geomspace(lo, hi, 160), band, req.mask.band_hz]))
+        loops = loops_of_axis(spec, axis)
+        sources = []
+        for src in req.sources.values():
+            if src.axes is not None and axis not in src.axes:
+                continue
+            sources.append((tuple(src.through), asd_function(src.asd, spec.base_dir())(f)))
+        sel = (f >= band[0]) & (f <= band[1])
+        w = np.zeros_like(f)
+        fb = f[sel]
+        if fb.size >= 2:
+            d = np.diff(fb)
+            w_b = np.zeros_like(fb)
+            w_b[:-1] += d / 2
+            w_b[1:] += d / 2
+            w[sel] = w_b
+        ttl2 = 1.0
+        if objective == "min_ttl":
+            ttl = spec.requirements.ttl
+            if ttl is None:
+                raise TuningError("objective min_ttl needs requirements.ttl")
+            ttl2 = (ttl.a1_m_per_rad if axis == ttl.alpha_axis else ttl.b1_m_per_rad if axis == ttl.beta_axis
+                    else 0.0) ** 2
+        msk = mask_asd(req.mask, f)
+        msel = (f >= req.mask.band_hz[0]) & (f <= req.mask.band_hz[1])
+        out[axis] = {"freqs": freq_set(system, loops, f, source), "sources": sources, "weights": w,
+                     "ttl_weight2": ttl2, "mask2": msk**2, "mask_sel": msel, "goal": bool(req.goal)}
+    return out
+
+
+def compile_problem(
+    spec: Spec,
+    *,
+    loops: Sequence[str] | None = None,
+    params: Mapping[str, float] | None = None,
+    extra_freqs: Mapping[str, Sequence[float]] | None = None,
+    tighten: Mapping[str, Mapping[str, float]] | None = None,
+    source: str = "model",
+    wide_crossover: bool = False,
+    objective_only: bool = False,
+) -> TuningProblem:
+    """Compile ``spec`` into a :class:`TuningProblem`.
+
+    Parameters
+    ----------
+    spec : Spec
+    loops : sequence of str, optional
+        Loops to tune (default all); tunables of other loops stay at ``params`` / start values.
+    params : mapping, optional
+        Current values of tunable parameters (start values otherwise).
+    extra_freqs : mapping, optional
+        Extra grid frequencies (Hz) per loop (critical frequencies found by verification).
+    tighten : mapping, optional
+        Per loop, per goal name, an extra margin the constraints add (deg, dB or relative).
+    source : {"model", "raw"}
+        Plant data for the fixed parts.
+    wide_crossover : bool
+        Fit the crossover data over three times the UGF range each way (best-effort and soft UGF
+        goals let the crossover leave the range).
+    objective_only : bool
+        Only what :meth:`TuningProblem.objective_value` needs (no loop grids, no crossover fits).
+    """
+    params = dict(params or {})
+    all_tun = tunable_parameters(spec)
+    known = {t.key for t in all_tun}
+    bad = set(params) - known
+    if bad:
+        raise TuningError(f"unknown parameter(s) {sorted(bad)}; tunable: {sorted(known)}")
+    names = spec.loop_names()
+    loops = list(names if loops is None else loops)
+    for k in loops:
+        if k not in names:
+            raise TuningError(f"no loop {k!r} to tune (have {names})")
+
+    system = cached_system(spec, params)
+    variables = []
+    for t in all_tun:
+        if t.loop in loops:
+            v = float(np.clip(params.get(t.key, t.value), t.lower, t.upper))
+            variables.append(TunableParam(t.key, t.loop, t.block, t.param, t.kind, v, t.lower, t.upper))
+    if not variables:
+        raise TuningError(f"loops {loops}: no tunable parameters ({{value, min, max}} in a compensator block)")
+    fixed = {t.key: float(params.get(t.key, t.value)) for t in all_tun if t.loop not in loops}
+    closures = _closures(spec)
+    objective = spec.tuning.objective.type
+    ob_loops = list(spec.tuning.objective.loops or loops)
+    ob_loops = [k for k in ob_loops if k in loops] or loops
+    plans = {}
+    for lname in loops:
+        ch = _chain_of(closures, lname)
+        band = _ugf_band(system, lname)
+        if source == "raw":
+            f = _raw_grid(system, lname)
+        elif objective_only:
+            f = np.array(system.loop_band(lname), float)
+        else:
+            f = _tuning_grid(system, lname, band, (extra_freqs or {}).get(lname, ()))
+        xfit = None
+        if band is not None and not objective_only:
+            wide = wide_crossover or "ugf_hz" in spec.loop(lname).goals.soft
+            f_lo, f_hi = system.loop_band(lname)
+            fit_band = (max(band[0] / 3, f_lo * 1.03), min(band[1] * 3, f_hi * 0.97 if spec.loop(lname).fs_hz is None
+                                                           else 0.45 * spec.loop(lname).fs_hz)) if wide else band
+            xfit = crossover_fit(system, ch, fit_band, source)
+        low = None
+        if objective == "max_low_freq_gain" and lname in ob_loops:
+            if spec.tuning.objective.band_hz is not None:
+                lb = spec.tuning.objective.band_hz
+            elif band is not None:
+                lb = (band[0] / 20.0, band[0] / 2.0)
+            else:
+                raise TuningError(f"{lname}: objective max_low_freq_gain needs tuning.objective.band_hz or a "
+                                  "UGF goal (the default band is the decade below the UGF range)")
+            if source == "raw":
+                lb = (max(lb[0], f[0]), min(lb[1], f[-1]))
+                if not lb[0] < lb[1]:
+                    raise TuningError(f"{lname}: the objective band is outside the measured data "
+                                      f"{f[0]:.4g}-{f[-1]:.4g} Hz")
+            low = freq_set(system, ch, np.geomspace(lb[0], lb[1], 24), source)
+        grid = freq_set(system, ch, f, source) if not objective_only else None
+        plans[lname] = LoopPlan(lname, spec.loop(lname).fs_hz, grid, band, xfit, low,
+                                spec.loop(lname).goals, dict((tighten or {}).get(lname, {})))
+    pointing = _pointing_data(system, objective, source) if spec.requirements.pointing else {}
+    if objective in ("min_pointing_rms", "min_ttl") and not pointing:
+        raise TuningError(f"objective {objective} needs requirements.pointing with sources")
+    return TuningProblem(spec, system, loops, variables, fixed, plans, closures, pointing, objective, ob_loops, source)
