@@ -20,7 +20,6 @@ from numpy.typing import ArrayLike, NDArray
 from nestdesign.atomic import atomic_write_text
 from nestdesign.errors import SpecError
 from nestdesign.lti.zpk import Zpk, format_roots_hz, pair_conjugates, root_to_hz_q, zpk_response
-from nestdesign.provenance import now_utc as _now
 from nestdesign.provenance import plain
 from nestdesign.units import TWO_PI
 
