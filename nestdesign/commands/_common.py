@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 from nestdesign.jsonio import dumps_json, write_json  # noqa: F401  (re-exported for the commands)
-from nestdesign.spec.schema import load_spec
+from nestdesign.spec.load import load_spec
 
 
 def add_spec_arguments(p: argparse.ArgumentParser) -> None:

@@ -43,7 +43,7 @@ from nestdesign.plant import load_plant
 from nestdesign.report.html import render_html
 from nestdesign.report.plots import analysis as plot
 from nestdesign.report.plots.fit import plot_fit
-from nestdesign.spec.schema import load_spec
+from nestdesign.spec.load import load_spec
 
 __all__ = [
     "REPORT_SCHEMA",

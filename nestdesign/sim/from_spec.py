@@ -38,8 +38,9 @@ from nestdesign.sim.config import AxisSimConfig
 from nestdesign.sim.hexapod import HexapodModel
 from nestdesign.sim.jitter import JitterModel, JitterSeries, grace_fo_jitter_asd, read_jitter_file
 from nestdesign.spec.compensators import _roots_from_hz
+from nestdesign.spec.load import load_spec
 from nestdesign.spec.schema import TTL as TtlCoefficients
-from nestdesign.spec.schema import Spec, load_spec
+from nestdesign.spec.schema import Spec
 
 __all__ = [
     "load_any_spec",

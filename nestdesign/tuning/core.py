@@ -30,7 +30,8 @@ import numpy as np
 
 from nestdesign.analysis.loops import NestedSystem, tunable_parameters
 from nestdesign.errors import TuningError
-from nestdesign.spec.schema import LOOP_ORDER, Spec, load_spec
+from nestdesign.spec.load import load_spec
+from nestdesign.spec.schema import LOOP_ORDER, Spec
 from nestdesign.tuning.casadi_backend import CasadiSolver
 from nestdesign.tuning.cvxpy_backend import tune_groups_cvxpy
 from nestdesign.tuning.diagnose import diagnose

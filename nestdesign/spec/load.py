@@ -1,0 +1,171 @@
+"""Loading a spec: YAML reading, ``+inherit`` chains, ``--set key.path=value`` overrides, validation.
+
+Overrides: a file may start with ``+inherit: base.yaml`` (path relative to the file); its mapping
+is merged recursively over the base, and a ``null`` value deletes a key (``aocs: null`` removes a
+loop).  On the CLI, ``--set key.path=value`` (value parsed as YAML) is applied last.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import yaml
+from pydantic import ValidationError
+
+from nestdesign.errors import SpecError
+from nestdesign.spec.schema import Spec
+
+__all__ = ["load_spec", "load_spec_dict", "resolve_yaml"]
+
+
+def _merge(base: Any, over: Any) -> Any:
+    if isinstance(base, dict) and isinstance(over, dict):
+        out = dict(base)
+        for k, v in over.items():
+            if v is None:
+                out.pop(k, None)
+            elif k in out:
+                out[k] = _merge(out[k], v)
+            else:
+                out[k] = v
+        return out
+    return copy.deepcopy(over)
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError(f"{path}: file not found") from None
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise SpecError(f"{path}: {where}invalid YAML ({getattr(exc, 'problem', exc)})") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
+    return data
+
+
+def _absolutize(data: Any, base_dir: Path, key: str | None = None) -> Any:
+    """Make relative ``path``/``measurement`` values absolute so inherited files keep their meaning."""
+    if isinstance(data, dict):
+        return {k: _absolutize(v, base_dir, k) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_absolutize(v, base_dir, key) for v in data]
+    if key in ("path", "measurement", "file") and isinstance(data, str) and not Path(data).is_absolute():
+        return str((base_dir / data).resolve())
+    return data
+
+
+def resolve_yaml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """Read a spec file and apply ``+inherit`` chains; returns plain data with absolute paths."""
+    path = Path(path).resolve()
+    if path in _seen:
+        raise SpecError(f"{path}: +inherit cycle ({' -> '.join(str(p) for p in _seen + (path,))})")
+    data = _absolutize(_read_yaml(path), path.parent)
+    parent = data.pop("+inherit", None)
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise SpecError(f"{path}: +inherit: expected a file name, found {parent!r}")
+    base = resolve_yaml(path.parent / parent, _seen + (path,))
+    return _merge(base, data)
+
+
+def _apply_set(data: dict[str, Any], assignment: str, where: str) -> None:
+    key, eq, raw = assignment.partition("=")
+    if not eq or not key:
+        raise SpecError(f"{where}: --set {assignment!r}: expected key.path=value")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        raise SpecError(f"{where}: --set {assignment!r}: value is not valid YAML") from None
+    node: Any = data
+    parts = key.split(".")
+    for i, part in enumerate(parts[:-1]):
+        nxt = node[int(part)] if isinstance(node, list) and part.isdigit() and int(part) < len(node) else (
+            node.get(part) if isinstance(node, dict) else None
+        )
+        if nxt is None:
+            if not isinstance(node, dict):
+                raise SpecError(f"{where}: --set {key}: {'.'.join(parts[: i + 1])} is not a mapping")
+            nxt = node[part] = {}
+        node = nxt
+    last = parts[-1]
+    if isinstance(node, list) and last.isdigit():
+        idx = int(last)
+        if idx >= len(node):
+            raise SpecError(f"{where}: --set {key}: index {idx} out of range (length {len(node)})")
+        node[idx] = value
+    elif isinstance(node, dict):
+        if value is None:
+            node.pop(last, None)
+        else:
+            node[last] = value
+    else:
+        raise SpecError(f"{where}: --set {key}: {'.'.join(parts[:-1])} is not a mapping")
+
+
+def _format_errors(err: ValidationError, where: str, data: Any) -> str:
+    msgs = []
+    for e in err.errors()[:6]:
+        loc = ".".join(str(p) for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key"
+        val = e.get("input")
+        shown = "" if isinstance(val, (dict, list)) or e["type"] == "missing" else f" (found {val!r})"
+        msgs.append(f"{where}: {loc or '<top>'}: {msg}{shown}")
+    more = len(err.errors()) - 6
+    if more > 0:
+        msgs.append(f"... and {more} more")
+    return "; ".join(msgs)
+
+
+def load_spec_dict(data: Mapping[str, Any], *, where: str = "spec", source_path: str | None = None) -> Spec:
+    """Validate plain spec data (already inherited/merged)."""
+    data = dict(data)
+    data.pop("+inherit", None)
+    try:
+        spec = Spec.model_validate(data)
+    except ValidationError as exc:
+        raise SpecError(_format_errors(exc, where, data)) from None
+    digest = hashlib.sha256(json.dumps(spec.to_yaml_dict(), sort_keys=True).encode()).hexdigest()
+    return spec.model_copy(update={"source_path": source_path, "resolved_sha256": digest})
+
+
+def load_spec(path: str | Path, *, overrides: Sequence[str] = ()) -> Spec:
+    """Load, inherit, override (``key.path=value``) and validate a spec file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML spec.
+    overrides : sequence of str
+        ``key.path=value`` assignments (value parsed as YAML) applied after ``+inherit``.
+
+    Returns
+    -------
+    Spec
+        Frozen, validated; ``resolved_sha256`` hashes the resolved content.
+
+    Raises
+    ------
+    SpecError
+        With ``file: key.path: what was expected (found value)``.
+    """
+    path = Path(path)
+    data = resolve_yaml(path)
+    for a in overrides:
+        _apply_set(data, a, str(path))
+    return load_spec_dict(data, where=str(path), source_path=str(path.resolve()))
+
+

@@ -1,0 +1,164 @@
+"""Top-level requirements (pointing-error mask, sources, TTL) and time-domain simulation settings."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from nestdesign.spec.base import LOOP_ORDER, SpecModel
+
+__all__ = ["AsdSpec", "Source", "Mask", "Pointing", "TTL", "Requirements", "Hexapod", "Jitter", "Simulation"]
+
+
+AsdModel = Literal["white", "power_law", "grace_fo_jitter", "dws_noise", "ass_noise", "file"]
+
+
+class AsdSpec(SpecModel):
+    """An amplitude spectral density model (rad/sqrt(Hz)).
+
+    ``white``: ``level``; ``power_law``: ``level * sqrt(1 + (f_corner/f)^alpha)``;
+    ``grace_fo_jitter``: ``a0 * f0 / sqrt(f^2 + f_lo^2) / sqrt(1 + (f/f2)^2)`` (physics sheet §4.2);
+    ``dws_noise``: ``level * sqrt(1 + (f_corner/f)^2)``; ``ass_noise``: ``level * sqrt(1 + f_corner/f)``;
+    ``file``: CSV ``f_hz, asd`` interpolated in log-log.
+    """
+
+    model: AsdModel
+    level: float | None = Field(default=None, gt=0)
+    f_corner_hz: float | None = Field(default=None, gt=0)
+    alpha: float = 2.0
+    a0: float | None = Field(default=None, gt=0)
+    f0_hz: float = 1e-3
+    f_lo_hz: float = 5e-5
+    f2_hz: float = 2e-2
+    path: str | None = None
+    scale: float = 1.0
+
+    @model_validator(mode="after")
+    def _need(self) -> "AsdSpec":
+        need = {
+            "white": ["level"],
+            "power_law": ["level", "f_corner_hz"],
+            "dws_noise": ["level", "f_corner_hz"],
+            "ass_noise": ["level", "f_corner_hz"],
+            "grace_fo_jitter": ["a0"],
+            "file": ["path"],
+        }[self.model]
+        missing = [n for n in need if getattr(self, n) is None]
+        if missing:
+            raise ValueError(f"ASD model {self.model!r} needs {missing}")
+        return self
+
+
+class Source(SpecModel):
+    """A disturbance or noise source and the closed-loop path it takes to the pointing error.
+
+    ``through`` lists factors ``S.<loop>`` / ``T.<loop>`` (and numbers) multiplied together, e.g.
+    ``[S.dws, S.aocs]`` for attitude jitter, ``[T.dws]`` for DWS sensor noise.  Factors of a loop
+    that an axis does not have evaluate to ``S = 1``, ``T = 0`` (the loop is open).
+    """
+
+    asd: AsdSpec
+    through: tuple[str | float, ...]
+    axes: tuple[str, ...] | None = None
+    description: str = ""
+
+    @field_validator("through")
+    @classmethod
+    def _through(cls, v: tuple) -> tuple:
+        for item in v:
+            if isinstance(item, str):
+                fn, _, loop = item.partition(".")
+                if fn not in ("S", "T") or loop not in LOOP_ORDER:
+                    raise ValueError(f"factor {item!r}: expected S.<loop> or T.<loop> with loop in {LOOP_ORDER}")
+        return v
+
+
+class Mask(SpecModel):
+    """Pointing-error mask ``level * NSF(f)``, ``NSF = sqrt(1 + (f_c/f)^4)``, on ``band_hz``."""
+
+    level_rad_rthz: float = Field(gt=0)
+    f_c_hz: float = Field(default=3e-3, gt=0)
+    band_hz: tuple[float, float]
+
+    @model_validator(mode="after")
+    def _band(self) -> "Mask":
+        if not 0 < self.band_hz[0] < self.band_hz[1]:
+            raise ValueError(f"band_hz must be increasing and > 0, found {list(self.band_hz)}")
+        return self
+
+
+class Pointing(SpecModel):
+    """Pointing-error requirement: mask, sources and the rms band of the paper's eq. (3)."""
+
+    mask: Mask
+    sources: dict[str, Source] = {}
+    rms_band_hz: tuple[float, float] | None = None
+    goal: bool = False
+
+
+class TTL(SpecModel):
+    """Tilt-to-length coefficients: LPS = a1 alpha + a2 alpha^2 + b1 beta + b2 beta^2 (paper eq. 4)."""
+
+    a1_m_per_rad: float = 50e-6
+    a2_m_per_rad2: float = 0.3
+    b1_m_per_rad: float = -30e-6
+    b2_m_per_rad2: float = 0.2
+    alpha_axis: str = "h"
+    beta_axis: str = "v"
+
+    def part(self, axis: str, saa: Any) -> Any:
+        """One axis' contribution to the LPS (m) for its attitude angle ``saa`` (rad)."""
+        if axis == self.alpha_axis:
+            return self.a1_m_per_rad * saa + self.a2_m_per_rad2 * saa**2
+        if axis == self.beta_axis:
+            return self.b1_m_per_rad * saa + self.b2_m_per_rad2 * saa**2
+        return 0.0 * saa
+
+
+class Requirements(SpecModel):
+    """Top-level requirements."""
+
+    pointing: Pointing | None = None
+    ttl: TTL | None = None
+
+
+class Hexapod(SpecModel):
+    """Hexapod nonlinearity for the time-domain simulation."""
+
+    quantum_rad: float = Field(default=2.5e-6, ge=0)
+    backlash_rad: float = Field(default=10e-6, ge=0)
+    rate_limit_rad_s: float | None = Field(default=10e-3, gt=0)
+    enabled: bool = True
+
+
+class Jitter(SpecModel):
+    """Jitter injection for the time-domain simulation (physics sheet §4.2)."""
+
+    asd: AsdSpec | None = None
+    orbital_line_amplitude_rad: float = 100e-6
+    orbital_frequency_hz: float = 0.1765e-3
+    n_lines: int = Field(default=10, ge=0)
+    thruster_rate_per_day: float = Field(default=300.0, ge=0)
+    thruster_rate_step_rad_s: tuple[float, float] = (1e-6, 5e-6)
+    thruster_damping_s: float = 100.0
+    update_s: float = Field(default=1.0, gt=0)
+    file: str | None = None
+    scale: float = 1.0
+
+
+class Simulation(SpecModel):
+    """Time-domain simulation settings."""
+
+    inner_rate_hz: float | None = Field(default=None, gt=0)
+    duration_s: float = Field(default=86400.0, gt=0)
+    seed: int = 0
+    jitter: Jitter = Jitter()
+    hexapod: Hexapod = Hexapod()
+    jitter_hexapod_tau_s: float = 0.774
+    jitter_hexapod_delay_s: float = 0.1
+    dws_offset_coupling: float = Field(default=0.0, ge=0)
+    """Pointing error (rad) per rad of spacecraft attitude from the SAA-dependent DWS offset
+    (the paper: "the DWS offset ... varies with the SAA"); 0 disables it."""
+
+
