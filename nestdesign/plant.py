@@ -25,6 +25,7 @@ from nestdesign.units import TWO_PI
 
 __all__ = [
     "FitStats",
+    "FitCovariance",
     "PlantModel",
     "load_plant",
     "CouplingMatrix",
@@ -99,6 +100,98 @@ class FitStats:
             max_rel_error=float(d["max_rel_error"]),
             orders_tried=tuple(dict(x) for x in d.get("orders_tried", [])),
         )
+
+
+_STRUCTURE_KEYS = ("n_real_zeros", "n_pair_zeros", "n_real_poles", "n_pair_poles", "fit_delay", "stable",
+                   "q_max")
+
+
+@dataclass(frozen=True, eq=False)
+class FitCovariance:
+    """The fit's own parameter vector and its covariance: what a Monte-Carlo draw needs.
+
+    The parameters are those of :mod:`nestdesign.fit.nls` in normalised units ``s / w0``
+    (real zeros, complex zero pairs as ``re, log im``, stable poles as ``log(-re - im/(2 q_max))``,
+    ``log im``, then ``log |k|`` and the normalised delay ``tau * w0``); ``structure`` holds the
+    root layout (:class:`nestdesign.fit.nls.Structure` fields) and the fixed roots (kept exactly by
+    the fit, rad/s) complete the model.  ``x`` is the fitted vector, ``matrix`` its covariance
+    (``(J^T J)^-1 chi2/dof``).
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameter names in vector order.
+    x : ndarray
+        Fitted parameter vector.
+    matrix : ndarray
+        Covariance of ``x``.
+    w0_rad_s : float
+        Normalisation frequency of the fit.
+    structure : dict
+        ``n_real_zeros n_pair_zeros n_real_poles n_pair_poles fit_delay stable q_max``.
+    fixed_zeros_rad_s, fixed_poles_rad_s : ndarray of complex
+        Roots outside the parameter vector (exact), rad/s.
+    """
+
+    names: tuple[str, ...]
+    x: NDArray[np.float64]
+    matrix: NDArray[np.float64]
+    w0_rad_s: float
+    structure: Mapping[str, Any]
+    fixed_zeros_rad_s: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, complex))
+    fixed_poles_rad_s: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, complex))
+
+    def __post_init__(self) -> None:
+        x = np.asarray(self.x, dtype=float)
+        c = np.asarray(self.matrix, dtype=float)
+        if x.ndim != 1 or c.shape != (x.size, x.size) or len(self.names) != x.size:
+            raise SpecError(f"fit_covariance: {len(self.names)} names, x of shape {x.shape} and a covariance of "
+                            f"shape {c.shape}; expected n names, n values and an n x n matrix")
+        missing = set(_STRUCTURE_KEYS) - set(self.structure)
+        if missing:
+            raise SpecError(f"fit_covariance.structure: missing {sorted(missing)}")
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "matrix", c)
+        object.__setattr__(self, "names", tuple(str(n) for n in self.names))
+        object.__setattr__(self, "structure", {k: self.structure[k] for k in _STRUCTURE_KEYS})
+        for k in ("fixed_zeros_rad_s", "fixed_poles_rad_s"):
+            object.__setattr__(self, k, np.atleast_1d(np.asarray(getattr(self, k), dtype=complex)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain YAML mapping."""
+        st = dict(self.structure)
+        return {
+            "w0_rad_s": float(self.w0_rad_s),
+            "structure": {k: (bool(st[k]) if k in ("fit_delay", "stable") else
+                              float(st[k]) if k == "q_max" else int(st[k])) for k in _STRUCTURE_KEYS},
+            "fixed_zeros_rad_s": [[float(r.real), float(r.imag)] for r in self.fixed_zeros_rad_s],
+            "fixed_poles_rad_s": [[float(r.real), float(r.imag)] for r in self.fixed_poles_rad_s],
+            "parameters": list(self.names),
+            "x": [float(v) for v in self.x],
+            "matrix": [[float(v) for v in row] for row in self.matrix],
+        }
+
+    @classmethod
+    def from_dict(cls, d: Any, where: str) -> "FitCovariance":
+        """Validate and build from a parsed YAML mapping (errors name ``where``)."""
+        keys = {"w0_rad_s", "structure", "fixed_zeros_rad_s", "fixed_poles_rad_s", "parameters", "x", "matrix"}
+        if not isinstance(d, Mapping):
+            raise SpecError(f"{where}: expected a mapping with {sorted(keys)}, found {type(d).__name__}")
+        bad = set(d) - keys
+        if bad:
+            raise SpecError(f"{where}: unknown key(s) {sorted(bad)}; allowed {sorted(keys)}")
+        try:
+            def roots(key: str) -> NDArray:
+                return np.array([complex(float(a), float(b)) for a, b in d.get(key) or []], dtype=complex)
+
+            return cls(names=tuple(d["parameters"]), x=np.asarray(d["x"], dtype=float),
+                       matrix=np.asarray(d["matrix"], dtype=float), w0_rad_s=float(d["w0_rad_s"]),
+                       structure=dict(d["structure"]), fixed_zeros_rad_s=roots("fixed_zeros_rad_s"),
+                       fixed_poles_rad_s=roots("fixed_poles_rad_s"))
+        except KeyError as exc:
+            raise SpecError(f"{where}: {exc.args[0]}: missing") from None
+        except (TypeError, ValueError) as exc:
+            raise SpecError(f"{where}: invalid value ({exc})") from None
 
 
 def _upper_and_real(roots: NDArray) -> list[int]:
@@ -194,8 +287,9 @@ class PlantModel:
         1-sigma of the real and imaginary parts (``sigma_re + 1j*sigma_im``) of each root, rad/s.
     gain_sigma, delay_sigma_s : float or None
         1-sigma of gain and delay.
-    covariance : ndarray or None
-        Covariance of the internal fit parameters (names in ``param_names``, normalised units).
+    fit_covariance : FitCovariance or None
+        The fit's parameter vector and covariance (``covariance`` and ``param_names`` are views
+        of it), stored in the YAML file so plants can be drawn in the fit's parametrisation.
     provenance : dict
         Source file and sha256, settings, seed, tool version and date.
     name : str
@@ -212,10 +306,19 @@ class PlantModel:
     poles_sigma: NDArray | None = None
     gain_sigma: float | None = None
     delay_sigma_s: float | None = None
-    covariance: NDArray | None = field(default=None, repr=False)
-    param_names: tuple[str, ...] = ()
+    fit_covariance: FitCovariance | None = field(default=None, repr=False)
     provenance: Mapping[str, Any] = field(default_factory=dict)
     name: str = ""
+
+    @property
+    def covariance(self) -> NDArray | None:
+        """Covariance of the internal fit parameters (names in ``param_names``, normalised units)."""
+        return None if self.fit_covariance is None else self.fit_covariance.matrix
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        """Names of the internal fit parameters."""
+        return () if self.fit_covariance is None else self.fit_covariance.names
 
     def __post_init__(self) -> None:
         z = np.atleast_1d(np.asarray(self.zeros, dtype=complex))
@@ -303,6 +406,8 @@ class PlantModel:
             d["band_hz"] = [float(self.band_hz[0]), float(self.band_hz[1])]
         if self.stats is not None:
             d["stats"] = self.stats.to_dict()
+        if self.fit_covariance is not None:
+            d["fit_covariance"] = self.fit_covariance.to_dict()
         d["provenance"] = plain(dict(self.provenance))
         return d
 
@@ -318,7 +423,7 @@ class PlantModel:
             raise SpecError(f"{where}: expected a mapping at top level")
         allowed = {
             "schema", "schema_version", "name", "gain", "delay_s", "gain_sigma", "delay_sigma_s",
-            "zeros", "poles", "band_hz", "stats", "provenance",
+            "zeros", "poles", "band_hz", "stats", "provenance", "fit_covariance",
         }
         bad = set(d) - allowed
         if bad:
@@ -346,6 +451,8 @@ class PlantModel:
                 poles_sigma=ps,
                 gain_sigma=None if d.get("gain_sigma") is None else float(d["gain_sigma"]),
                 delay_sigma_s=None if d.get("delay_sigma_s") is None else float(d["delay_sigma_s"]),
+                fit_covariance=(None if d.get("fit_covariance") is None
+                                else FitCovariance.from_dict(d["fit_covariance"], f"{where}: fit_covariance")),
                 provenance=d.get("provenance") or {},
                 name=str(d.get("name") or ""),
             )

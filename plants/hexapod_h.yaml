@@ -26,10 +26,22 @@ stats:
   orders_tried:
   - {nz: 0, np: 0, chi2_dof: 6665.31076, whiteness_z: -9.833, bic: 1769.521, passes: false}
   - {nz: 0, np: 1, chi2_dof: 0.851227, whiteness_z: -0.914, bic: -19.343, passes: true}
+fit_covariance:
+  w0_rad_s: 0.19869176531592203
+  structure: {n_real_zeros: 0, n_pair_zeros: 0, n_real_poles: 1, n_pair_poles: 0, fit_delay: true, stable: true,
+    q_max: 57.326873887594914}
+  fixed_zeros_rad_s: []
+  fixed_poles_rad_s: []
+  parameters: ['pole_real[0].log_neg_re', log_abs_gain, delay_normalised]
+  x: [1.871575660574905, 1.871415779723843, 0.01979721587968453]
+  matrix:
+  - [7.85452356592363e-07, 6.549058563874871e-07, 2.092491522165706e-08]
+  - [6.549058563874927e-07, 6.323050426918484e-07, 1.7447079263379293e-08]
+  - [2.092491522165681e-08, 1.7447079263378902e-08, 2.6847741168185837e-09]
 provenance:
   tool: nestdesign
   version: 0.1.0
-  date: '2026-12-16T13:59:32+00:00'
+  date: '2026-12-16T14:06:11+00:00'
   source: {path: plants/hexapod_h.txt, sha256: f0c6a3ef3c780bb48e3de2059aebb2c5b0df652a134f2f67a3b1501bcd9f99be}
   settings:
     band_hz: null

@@ -246,8 +246,9 @@ def loop_grid_for(system: NestedSystem, lname: str, points_per_decade: int = 200
     return loop_grid(f_min, f_max, points_per_decade=points_per_decade, features_hz=feats)
 
 
-def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True) -> LoopAnalysis:
-    """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem`."""
+def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuous: bool = True) -> LoopAnalysis:
+    """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem` (``continuous=False`` skips
+    the continuous-design margins of a sampled loop)."""
     loop = system.spec.loop(lname)
     warn_list: list[str] = []
     f = loop_grid_for(system, lname)
@@ -265,7 +266,7 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True) -> LoopA
         rational = system.rational_open_loop(lname)
         m = compute_margins(f, L, L_func=L_func, ugf_hint_hz=ugf_hint, integrators=n_int,
                             discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational)
-        if view == "sampled":
+        if view == "sampled" and continuous:
             def Lc_func(ff: NDArray) -> NDArray:
                 return system.loop_response(lname, np.atleast_1d(ff), view="continuous").L
 
@@ -345,7 +346,9 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
                           rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz))
 
 
-def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True) -> AnalysisResult:
+def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True,
+            continuous: bool = True, plants: Mapping[str, Any] | None = None,
+            matrices: Mapping[str, Any] | None = None) -> AnalysisResult:
     """Analyse every loop of a spec and its pointing budgets.
 
     Parameters
@@ -356,18 +359,23 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
         Compensator parameter values by dotted key, overriding the spec's start values.
     raw : bool
         Also analyse the raw-data view where measurements exist.
+    continuous : bool
+        Also compute the continuous-design margins of sampled loops (the discretisation deltas).
+    plants, matrices : mapping, optional
+        Plant models by spec path and physical matrix values by name used instead of the spec's
+        files (a drawn plant set; see :class:`~nestdesign.analysis.loops.NestedSystem`).
 
     Returns
     -------
     AnalysisResult
     """
-    system = NestedSystem(spec, dict(params or {}))
+    system = NestedSystem(spec, dict(params or {}), plants=dict(plants or {}), matrices=dict(matrices or {}))
     all_warnings: list[str] = []
     loops: dict[str, LoopAnalysis] = {}
     for lname in spec.loop_names():
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            la = analyze_loop(system, lname, raw=raw)
+            la = analyze_loop(system, lname, raw=raw, continuous=continuous)
         for w in caught:
             msg = str(w.message)
             msg = msg if msg.startswith(lname) else f"{lname}: {msg}"

@@ -159,22 +159,38 @@ class NestedSystem:
     params : mapping, optional
         Values of compensator parameters by dotted key (``h.dws.gain.k``); overrides the spec's
         start values.
+    plants : mapping, optional
+        Plant models by the ``path`` a ``model`` block names (as written in the spec), used
+        instead of loading that file: a drawn plant set of a Monte-Carlo run.
+    matrices : mapping, optional
+        Physical values of named matrices (ndarray).  They replace the matrix where a chain uses
+        it as is; ``inverse: true`` uses (the implemented decoupling) keep the spec's nominal
+        matrix, since the controller inverts the matrix it was given, not the true one.
     """
 
     spec: Spec
     params: Mapping[str, float] = field(default_factory=dict)
+    plants: Mapping[str, Any] = field(default_factory=dict)
+    matrices: Mapping[str, Any] = field(default_factory=dict)
     _plants: dict = field(default_factory=dict, init=False, repr=False)
     _meas: dict = field(default_factory=dict, init=False, repr=False)
     _mats: dict = field(default_factory=dict, init=False, repr=False)
     _prewarp: dict = field(default_factory=dict, init=False, repr=False)
     _comp: dict = field(default_factory=dict, init=False, repr=False)
     _dcomp: dict = field(default_factory=dict, init=False, repr=False)
+    _coupled: dict = field(default_factory=dict, init=False, repr=False)
+    _matinv: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         known = {p.key for p in tunable_parameters(self.spec)}
         unknown = set(self.params) - known
         if unknown:
             raise SpecError(f"unknown parameter(s) {sorted(unknown)}; tunable: {sorted(known)}")
+        for path, model in self.plants.items():
+            self._plants[str(self.spec.resolve_path(path))] = model
+        unknown = set(self.matrices) - set(self.spec.matrices)
+        if unknown:
+            raise SpecError(f"unknown matrix name(s) {sorted(unknown)}; the spec has {sorted(self.spec.matrices)}")
 
     # ---------------------------------------------------------------- data loading (cached)
     def _where(self, lname: str, i: int) -> str:
@@ -416,7 +432,7 @@ class NestedSystem:
         prev_matrix = False
         for b in self.spec.loop(lname).plant:
             if b.type == "matrix":
-                M = self._mat(b.name, b.inverse)
+                M = self.block_matrix(b.name, b.inverse)
                 if prev_matrix:
                     out[-1] = M @ out[-1]
                 else:
@@ -430,14 +446,16 @@ class NestedSystem:
         Adjacent matrices are multiplied first, so an optical coupling followed by its decoupling
         inverse (``M`` then ``M^-1``) leaves the stage SISO per axis, exactly.
         """
-        for a in self.axis_names:
-            if getattr(self.spec.axes[a], loop_name) is None:
-                continue
-            for M in self._merged_matrices(f"{a}.{loop_name}"):
-                off = M - np.diag(np.diag(M))
-                if np.any(np.abs(off) > 1e-12 * max(np.abs(M).max(), 1e-300)):
-                    return True
-        return False
+        if loop_name not in self._coupled:
+            self._coupled[loop_name] = False
+            for a in self.axis_names:
+                if getattr(self.spec.axes[a], loop_name) is None:
+                    continue
+                for M in self._merged_matrices(f"{a}.{loop_name}"):
+                    off = M - np.diag(np.diag(M))
+                    if np.any(np.abs(off) > 1e-12 * max(np.abs(M).max(), 1e-300)):
+                        self._coupled[loop_name] = True
+        return self._coupled[loop_name]
 
     def _chain(self, lname: str, f: NDArray, view: str, source: str, *, closed_loops: bool = True) -> list:
         """Block responses in signal order; runs of adjacent matrices become one ``("matrix", M)``."""
@@ -447,7 +465,7 @@ class NestedSystem:
             if b.type == "closed_loop" and not closed_loops:
                 continue
             if b.type == "matrix":
-                M = self._mat(b.name, b.inverse)
+                M = self.block_matrix(b.name, b.inverse)
                 if out and isinstance(out[-1], tuple):
                     out[-1] = ("matrix", M @ out[-1][1])
                 else:
@@ -456,9 +474,14 @@ class NestedSystem:
             out.append(self._scalar_block(lname, i, b, f, view, source))
         return out
 
-    def _mat(self, name: str, inverse: bool) -> NDArray:
-        m = self.matrix(name)
-        return np.linalg.inv(m) if inverse else m
+    def block_matrix(self, name: str, inverse: bool) -> NDArray:
+        """The matrix a ``matrix`` block applies: the physical value (``matrices`` override or the
+        spec's), or the inverse of the spec's nominal matrix for an ``inverse: true`` block."""
+        if not inverse:
+            return np.asarray(self.matrices[name], dtype=float) if name in self.matrices else self.matrix(name)
+        if name not in self._matinv:
+            self._matinv[name] = np.linalg.inv(self.matrix(name))
+        return self._matinv[name]
 
     def plant_response(
         self, lname: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model", closed_loops: bool = True

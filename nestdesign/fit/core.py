@@ -30,7 +30,7 @@ from nestdesign.fit.order import Candidate, choose, whiteness_z
 from nestdesign.fit.vectfit import numerator_for_poles, split_real_complex, vectfit_poles
 from nestdesign.fit.weights import Weights, data_weights
 from nestdesign.lti.zpk import pair_conjugates
-from nestdesign.plant import FitStats, PlantModel
+from nestdesign.plant import FitCovariance, FitStats, PlantModel
 from nestdesign.provenance import provenance_record
 from nestdesign.response import FrequencyResponse
 
@@ -602,8 +602,11 @@ def _build_model(resp, chosen: Candidate, reached: bool, cands, prob: _Problem, 
         poles_sigma=ps,
         gain_sigma=ksig * gain_scale,
         delay_sigma_s=None if tsig is None else tsig / w0,
-        covariance=cov,
-        param_names=tuple(res.structure.names()),
+        fit_covariance=FitCovariance(
+            names=tuple(res.structure.names()), x=res.x, matrix=cov, w0_rad_s=w0,
+            structure={k: getattr(res.structure, k) for k in (
+                "n_real_zeros", "n_pair_zeros", "n_real_poles", "n_pair_poles", "fit_delay", "stable", "q_max")},
+            fixed_zeros_rad_s=fz, fixed_poles_rad_s=fp),
         provenance=provenance_record(resp.source, settings, seed),
         name=resp.name,
     )

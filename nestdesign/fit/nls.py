@@ -29,7 +29,7 @@ from scipy.optimize import least_squares
 
 from nestdesign.fit.vectfit import split_real_complex
 
-__all__ = ["Structure", "NlsResult", "refine", "log_residual"]
+__all__ = ["Structure", "NlsResult", "refine", "log_residual", "roots_from_parameters"]
 
 #: Bound of exponent arguments (normalised units: roots within e^+-40 of the band centre).
 _EXP_LIM = 40.0
@@ -141,6 +141,17 @@ def _roots(zr, zc, pr, pc):
     zeros = np.concatenate([zr, np.ravel(np.column_stack([zc, np.conj(zc)])) if zc.size else zc])
     poles = np.concatenate([pr, np.ravel(np.column_stack([pc, np.conj(pc)])) if pc.size else pc])
     return zeros, poles
+
+
+def roots_from_parameters(x: NDArray, st: Structure) -> tuple[NDArray, NDArray, float, float | None]:
+    """The free roots, ``log |k|`` and normalised delay of a parameter vector (normalised units).
+
+    Returns ``(zeros, poles, log_abs_gain, tau)`` with conjugate pairs complete; ``tau`` is None
+    when the structure fits no delay (the delay was fixed).
+    """
+    zr, zc, pr, pc, g, tau = _unpack(np.asarray(x, dtype=float), st)
+    zeros, poles = _roots(zr, zc, pr, pc)
+    return zeros, poles, float(g), None if tau is None else float(tau)
 
 
 def _wrap(x: NDArray) -> NDArray:

@@ -83,8 +83,7 @@ def _block_zpk(ns: Any, b: Any) -> Zpk:
 
 
 def _matrix(ns: Any, b: Any) -> np.ndarray:
-    m = ns.matrix(b.name)
-    return np.linalg.inv(m) if b.inverse else m
+    return ns.block_matrix(b.name, b.inverse)
 
 
 def _dws_plant(spec: Any, ns: Any, axis: str, idx: int) -> Zpk:
@@ -183,8 +182,13 @@ def _noise_for(sources: Mapping[str, Any], model: str, axis: str) -> Any:
     return fn if axes is None or axis in axes else None
 
 
-def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None = None) -> Any:
-    """One :class:`~nestdesign.simulate.AxisSimConfig` from a spec (see module docstring)."""
+def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None = None,
+                          system: NestedSystem | None = None) -> Any:
+    """One :class:`~nestdesign.simulate.AxisSimConfig` from a spec (see module docstring).
+
+    ``system`` (a :class:`NestedSystem` of this spec, e.g. with drawn plants and matrices) is
+    used instead of a fresh one with the spec's plant files.
+    """
 
     spec = load_any_spec(spec)
     if axis not in spec.axes:
@@ -192,7 +196,7 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
     ax = spec.axes[axis]
     if ax.dws is None or ax.aocs is None:
         raise SimulationError(f"{spec.source_path or 'spec'}: axes.{axis}: the simulation needs both a dws and an aocs loop")
-    ns = NestedSystem(spec)
+    ns = system if system is not None else NestedSystem(spec)
     idx = ns.axis_names.index(axis)
     fs = inner_rate_hz or spec.simulation.inner_rate_hz or ax.dws.fs_hz
     if fs is None:
@@ -238,13 +242,15 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
     )
 
 
-def configs_from_spec(spec: Any, *, inner_rate_hz: float | None = None) -> dict[str, Any]:
-    """Every axis of a spec that has both a dws and an aocs loop."""
+def configs_from_spec(spec: Any, *, inner_rate_hz: float | None = None,
+                      system: NestedSystem | None = None) -> dict[str, Any]:
+    """Every axis of a spec that has both a dws and an aocs loop (``system``: see
+    :func:`axis_config_from_spec`)."""
     spec = load_any_spec(spec)
     axes = [a for a, ax in spec.axes.items() if ax.dws is not None and ax.aocs is not None]
     if not axes:
         raise SimulationError(f"{spec.source_path or 'spec'}: no axis has both a dws and an aocs loop")
-    return {a: axis_config_from_spec(spec, a, inner_rate_hz=inner_rate_hz) for a in axes}
+    return {a: axis_config_from_spec(spec, a, inner_rate_hz=inner_rate_hz, system=system) for a in axes}
 
 
 def jitter_from_spec(spec: Any) -> JitterModel | dict[str, JitterSeries]:
