@@ -33,7 +33,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from nestdesign.analysis import _integrators  # noqa: E402
+from nestdesign.analysis.core import _integrators  # noqa: E402
 from nestdesign.analysis.margins import compute_margins  # noqa: E402
 from nestdesign.analysis.requirements import check_goals  # noqa: E402
 from nestdesign.spec import load_spec  # noqa: E402

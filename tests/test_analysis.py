@@ -176,7 +176,12 @@ def test_discretisation_deltas_reported_and_warned():
     from nestdesign.spec import load_spec
 
     base = ROOT / "specs" / "single-loop.yaml"
-    exact = analyze(load_spec(base)).loops["h.dws"]
+    default = analyze(load_spec(base)).loops["h.dws"]
+    # default prewarp: the UGF goal centre (docs/spec.md), sqrt(90 * 115) Hz; near the crossover
+    assert default.compensator is not None and default.discretization()["delta_ugf_rel"] != 0.0
+    assert abs(default.discretization()["delta_ugf_rel"]) < 1e-3
+    ugf_c = default.margins_continuous.ugf_hz
+    exact = analyze(load_spec(base, overrides=[f"axes.h.dws.discretization.prewarp_hz={ugf_c!r}"])).loops["h.dws"]
     d = exact.discretization()
     # Tustin prewarped at the loop's UGF: the crossover and its phase are exact
     assert abs(d["delta_ugf_rel"]) < 1e-9 and abs(d["delta_pm_deg"]) < 1e-6

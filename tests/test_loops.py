@@ -37,17 +37,9 @@ def test_sampled_view_matches_scipy_tustin_prewarp():
     fs = 19531.25
     f = np.geomspace(1, fs / 2 * 0.999, 300)
     r = sysm.loop_response("h.dws", f, view="sampled")
-    # independent: bilinear with prewarp at the continuous loop's UGF (found here by brentq)
-    from scipy.optimize import brentq
-
-    def lc(fq):
-        sq = 2j * np.pi * fq
-        wpq = 2 * np.pi * 3000.0
-        wbq = 2 * np.pi * 838.0
-        return abs(700.0 / sq * wpq / (sq + wpq) * 27723600.0 / (sq**2 + wbq / 0.9615 * sq + wbq**2)
-                   * np.sinc(fq / fs)) - 1
-
-    f0 = brentq(lc, 50, 200, xtol=1e-12)
+    # independent: bilinear with prewarp at the UGF goal centre (docs/spec.md: sqrt(90 * 115) Hz)
+    f0 = np.sqrt(90.0 * 115.0)
+    assert sysm.prewarp_hz("h.dws") == pytest.approx(f0, rel=1e-15)
     w0 = TWO_PI * f0
     fs_eff = w0 / (2 * np.tan(w0 / (2 * fs)))
     wp = TWO_PI * 3000.0

@@ -264,13 +264,18 @@ class NestedSystem:
     def prewarp_hz(self, lname: str) -> float | None:
         """Tustin prewarp frequency of a loop's controller.
 
-        The spec's ``discretization.prewarp_hz`` when given; otherwise the UGF of the loop's
-        continuous view (the crossover nearest the UGF goal), so the discrete controller is exact
-        at the loop's actual crossover; None when the loop has no crossover below Nyquist.
+        The spec's ``discretization.prewarp_hz`` when given; otherwise the centre of the loop's
+        UGF goal (geometric centre of a range, or the target), which does not depend on the
+        compensator parameters, so the tuner optimises exactly the discrete controller that
+        verification and export use; a loop without a UGF goal prewarps at the crossover of its
+        continuous view (None when it has none below Nyquist).
         """
         loop = self.spec.loop(lname)
         if loop.discretization.prewarp_hz:
             return loop.discretization.prewarp_hz
+        goal = self.ugf_goal_centre_hz(lname)
+        if goal is not None and (loop.fs_hz is None or goal < 0.5 * loop.fs_hz):
+            return goal
         if lname not in self._prewarp:
             self._prewarp[lname] = self._continuous_ugf(lname)
         return self._prewarp[lname]

@@ -36,7 +36,7 @@ from nestdesign.tuning.blocks import CX
 from nestdesign.tuning.problem import FreqSet, TuningProblem
 from nestdesign.units import TWO_PI
 
-__all__ = ["CasadiSolver", "StartResult", "SOFT_WEIGHT", "GM_WEDGE_DEG", "MM_GUARD"]
+__all__ = ["CasadiSolver", "StartResult", "PredictedCrossover", "SOFT_WEIGHT", "GM_WEDGE_DEG", "MM_GUARD"]
 
 SOFT_WEIGHT = 10.0
 BEST_EFFORT_WEIGHT = 1e3
@@ -67,6 +67,21 @@ class StartResult:
     wall_s: float
     max_violation: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    predicted: dict[str, "PredictedCrossover"] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PredictedCrossover:
+    """What the optimiser believes about a loop's designated crossover at its solution.
+
+    ``ugf_hz`` is the crossover variable ``w_c / 2 pi``; ``pm_deg`` is ``180 deg + arg L(j w_c)``
+    from the same expression the PM constraint uses.  Verification must find the same numbers
+    (the tuner and verification share the controller, prewarp, hold and delay by construction).
+    """
+
+    ugf_hz: float
+    pm_deg: float
+    abs_L: float
 
 
 def _subset(fs: FreqSet, idx: np.ndarray) -> FreqSet:
@@ -119,6 +134,10 @@ class CasadiSolver:
         full = self._assemble(None)
         self.g_labels, self.lbg, self.ubg, self._origin = full["labels"], full["lbg"], full["ubg"], full["origin"]
         self.g_fn = ca.Function("g", [self._x], [full["g"]])
+        self._lc_fns = {}
+        for j, lname in enumerate(self.xloops):
+            re, im = self._lfun(lname)(self._z, p.plans[lname].xfit.data_at(p.chain(lname), self._u[j]))
+            self._lc_fns[lname] = ca.Function("Lc", [self._z, self._u], [re, im])
         self.objective_fn = ca.Function("J", [self._z], [full["J"]])
         self.lbx = np.concatenate([np.zeros(p.n), full["lbu"], np.zeros(len(self.soft_names)),
                                    np.zeros(self._t.shape[0])])
@@ -364,10 +383,15 @@ class CasadiSolver:
         g = np.asarray(self.g_fn(x)).ravel()
         viol = float(np.max(np.concatenate([[0.0], self.lbg - g, g - self.ubg]))) if g.size else 0.0
         status = str(st.get("return_status", "unknown"))
+        predicted = {}
+        for i, k in enumerate(self.xloops):
+            re, im = (float(v) for v in self._lc_fns[k](z, u))
+            predicted[k] = PredictedCrossover(float(np.exp(u[i]) / TWO_PI),
+                                              float(180.0 + np.degrees(np.arctan2(im, re))), float(np.hypot(re, im)))
         return StartResult(
             start=start, z0=z0, z=z, crossovers_hz={k: float(np.exp(u[i]) / TWO_PI) for i, k in enumerate(self.xloops)},
             objective=float(self.objective_fn(z)), solver_status=status,
             success=bool(st.get("success", False)), iterations=iters, wall_s=wall,
             max_violation=viol,
-            extra={"slack": float(x[-1]) if self.best_effort else None},
+            extra={"slack": float(x[-1]) if self.best_effort else None}, predicted=predicted,
         )
