@@ -302,7 +302,7 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuo
             warn_list.append(msg)
             warnings.warn(msg, MarginWarning, stacklevel=2)
     S = 1.0 / (1.0 + designated_L)
-    goals = check_goals(loop.goals, m, designated_f, S)
+    goals = check_goals(loop.goals, m, designated_f, S, L=designated_L)
     return LoopAnalysis(
         name=lname, fs_hz=loop.fs_hz, view=view, margins=m, margins_continuous=m_cont, margins_raw=m_raw,
         goals=goals, f_hz=designated_f, L=designated_L, L_continuous=L_cont, raw_f_hz=raw_f, raw_L=raw_L,

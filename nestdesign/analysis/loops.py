@@ -672,6 +672,10 @@ class NestedSystem:
         for b in loop.plant:
             if b.type == "model":
                 zs.append(self.plant_model(b.path).to_zpk())
+            elif b.type == "zpk":  # an analytic plant's resonances matter as much as a fitted one's
+                zs.append(Zpk(_roots_from_hz(b.zeros_hz or [], ""), _roots_from_hz(b.poles_hz or [], ""), 1.0))
+            elif b.type in ("lowpass", "lead_lag", "notch"):
+                zs.append(block_zpk(b.type, dict(b.params or {})))
         for z in zs:
             for r in np.concatenate([z.zeros, z.poles]):
                 if abs(r) > 0 and abs(r.imag) > 0.2 * abs(r.real):

@@ -8,7 +8,7 @@ from pydantic import Field, field_validator, model_validator
 
 from nestdesign.spec.base import SpecModel
 
-__all__ = ["UgfRange", "SBound", "Goals", "Objective", "Tuning"]
+__all__ = ["UgfRange", "SBound", "LBound", "Goals", "GainAt", "Objective", "Tuning"]
 
 
 class UgfRange(SpecModel):
@@ -34,19 +34,45 @@ class UgfRange(SpecModel):
         return self.min or 0.0, self.max or float("inf")
 
 
-class SBound(SpecModel):
-    """Upper bound on |S| (or |T| with ``function: T``) at one frequency or over a band."""
+class _Bound(SpecModel):
+    """A bound in dB at one frequency (``f_hz``) or over a band (``band_hz``).
+
+    ``max_db``: the response stays at or below it (the largest value on the band counts);
+    ``min_db``: at or above it (the smallest value counts).  Exactly one of each pair.
+    """
 
     f_hz: float | None = Field(default=None, gt=0)
     band_hz: tuple[float, float] | None = None
-    max_db: float
-    function: Literal["S", "T"] = "S"
+    max_db: float | None = None
+    min_db: float | None = None
 
     @model_validator(mode="after")
-    def _one(self) -> "SBound":
+    def _one(self) -> "_Bound":
         if (self.f_hz is None) == (self.band_hz is None):
             raise ValueError("give exactly one of f_hz or band_hz")
+        if (self.max_db is None) == (self.min_db is None):
+            raise ValueError("give exactly one of max_db (upper bound) or min_db (lower bound)")
         return self
+
+    @property
+    def sense(self) -> str:
+        """``"max"`` for an upper bound, ``"min"`` for a lower bound."""
+        return "max" if self.max_db is not None else "min"
+
+    @property
+    def limit_db(self) -> float:
+        """The bound in dB (``max_db`` or ``min_db``)."""
+        return float(self.max_db if self.max_db is not None else self.min_db)
+
+
+class SBound(_Bound):
+    """Bound on |S| (or |T| with ``function: T``) at one frequency or over a band."""
+
+    function: Literal["S", "T"] = "S"
+
+
+class LBound(_Bound):
+    """Bound on the open-loop gain |L| at one frequency or over a band."""
 
 
 class Goals(SpecModel):
@@ -58,6 +84,11 @@ class Goals(SpecModel):
     modulus_margin_min: float | None = Field(default=None, gt=0, le=1)
     s_peak_max_db: float | None = None
     s_bounds: tuple[SBound, ...] = ()
+    l_bounds: tuple[LBound, ...] = ()
+    #: False (default): every gain crossover of the loop must lie in the ``ugf_hz`` range
+    allow_extra_crossovers: bool = False
+    #: every local maximum of |L| above the UGF stays at least this far below unity (dB)
+    gain_stabilised_min_db: float | None = Field(default=None, gt=0)
     soft: tuple[str, ...] = ()
 
     @field_validator("ugf_hz", mode="before")
@@ -72,19 +103,42 @@ class Goals(SpecModel):
     @field_validator("soft")
     @classmethod
     def _soft(cls, v: tuple[str, ...]) -> tuple[str, ...]:
-        allowed = {"ugf_hz", "pm_min_deg", "gm_min_db", "modulus_margin_min", "s_peak_max_db", "s_bounds"}
+        allowed = {"ugf_hz", "pm_min_deg", "gm_min_db", "modulus_margin_min", "s_peak_max_db", "s_bounds",
+                   "l_bounds", "gain_stabilised_min_db"}
         bad = set(v) - allowed
         if bad:
             raise ValueError(f"soft goals {sorted(bad)} unknown; expected some of {sorted(allowed)}")
         return v
 
 
+class GainAt(SpecModel):
+    """One frequency (Hz) at which the objective maximises |L|."""
+
+    f_hz: float = Field(gt=0)
+
+
 class Objective(SpecModel):
-    """Tuning objective."""
+    """Tuning objective (what each computes: ``docs/usage/tune.md``).
+
+    ``max_low_freq_gain`` maximises the geometric-mean |L| over ``band_hz`` (default: the decade
+    below the UGF range), or |L| at one frequency with ``max_gain_at: {f_hz: ...}``;
+    ``min_pointing_rms`` / ``min_ttl`` minimise a band-limited rms of the pointing budget.
+    """
 
     type: Literal["max_low_freq_gain", "min_pointing_rms", "min_ttl"] = "max_low_freq_gain"
     band_hz: tuple[float, float] | None = None
+    max_gain_at: GainAt | None = None
     loops: tuple[str, ...] | None = None
+
+    @model_validator(mode="after")
+    def _gain_at(self) -> "Objective":
+        if self.max_gain_at is not None:
+            if self.type != "max_low_freq_gain":
+                raise ValueError(f"max_gain_at: only with type max_low_freq_gain, found type {self.type}")
+            if self.band_hz is not None:
+                raise ValueError("give band_hz (geometric mean over a band) or max_gain_at (one frequency), "
+                                 "not both")
+        return self
 
 
 class Tuning(SpecModel):

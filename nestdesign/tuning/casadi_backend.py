@@ -7,13 +7,17 @@ same expression graph).  Unknowns: the log-scaled parameters ``z`` and, per loop
 
 =====================  ===============================================================================
 crossover              ``ln |L(j w_c)|^2 = 0`` with ``w_c`` inside the UGF range (bounds on ``u_c``)
-``ugf_hz``             ``ln |L|^2 >= 0`` on grid points below the range, ``<= 0`` above it
+``ugf_hz``             ``ln |L|^2 >= 0`` on grid points below the range, ``<= 0`` above it (every
+                       crossover in the range; only ``w_c`` with ``allow_extra_crossovers``)
 ``pm_min_deg``         ``ln |1 + L(j w_c)|^2 >= ln (2 sin(PM/2))^2`` and ``-Im L(j w_c) >= 0``
 ``gm_min_db``          Nyquist curve outside a thin wedge (half-angle 10 deg) around the ray ``(-inf, -a]``,
                        ``a = 10^(-GM/20)``: ``(Re L + a + k |Im L|) / (|L| + a) >= 0`` from half the UGF up
 ``modulus_margin_min`` ``ln |1 + L|^2 >= ln mm^2`` on the whole grid (to Nyquist)
 ``s_peak_max_db``      the same with ``mm = 10^(-max_db/20)``
-``s_bounds[i]``        ``|S|`` (or ``|T|``) below the bound at its frequency / on its band
+``s_bounds[i]``        ``|S|`` (or ``|T|``) below (``max_db``) / above (``min_db``) the bound at its
+                       frequency / on its band; ``l_bounds[i]`` the same on ``|L|``
+``gain_stabilised``    ``ln |L|^2 <= -2 N ln10 / 20`` on grid points above the UGF range near the loop's
+                       resonances and near the local maxima of ``|L|`` at the compile-time design
 pointing mask          ``ln PSD_total <= ln mask^2`` on the mask band (when ``requirements.pointing.goal``)
 (implicit)             ``|1 + L| >= 0.1`` everywhere: a stability guard as systune's implicit constraints
 =====================  ===============================================================================
@@ -32,6 +36,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from nestdesign.analysis.requirements import GoalId
 from nestdesign.tuning.blocks import CX
 from nestdesign.tuning.problem import FreqSet, TuningProblem
 from nestdesign.units import TWO_PI
@@ -199,7 +204,7 @@ class CasadiSolver:
                     return
                 if len(m) < len(pts):
                     expr, pts = expr[m], [pts[i] for i in m]
-            base = goal.split("[")[0]
+            base = GoalId.parse(goal).name
             key = f"{loop}:{goal}" if f"{loop}:{goal}" in soft_names else f"{loop}:{base}"
             if relax and key in soft_names:
                 expr = expr + sl[soft_names.index(key)] * (1 if np.isinf(hi) else -1)
@@ -245,10 +250,17 @@ class CasadiSolver:
                 if relax_ugf:
                     add(f"{lname}:ugf_hz", u[j] - float(np.log(TWO_PI * lo_t)))
                     add(f"{lname}:ugf_hz", float(np.log(TWO_PI * hi_t)) - u[j])
-                for mask, sign in ((f < lo_t, 1.0), (f > hi_t, -1.0)):
-                    loc, pts = rows(mask)
-                    if loc:
-                        add(f"{lname}:ugf_hz", sign * lnL2[loc], pts)
+                if not goals.allow_extra_crossovers:
+                    # every crossover in the range: |L| >= 1 below it, <= 1 above it
+                    for mask, sign in ((f < lo_t, 1.0), (f > hi_t, -1.0)):
+                        loc, pts = rows(mask)
+                        if loc:
+                            add(f"{lname}:ugf_hz", sign * lnL2[loc], pts)
+            if goals.gain_stabilised_min_db is not None and plan.peak_idx is not None:
+                lim = 2.0 * (goals.gain_stabilised_min_db + tight.get("gain_stabilised_min_db", 0.0)) / 20.0 * LN10
+                loc, pts = rows(np.isin(gidx, plan.peak_idx))
+                if loc:
+                    add(f"{lname}:gain_stabilised_min_db", -lim - lnL2[loc], pts)
             if goals.pm_min_deg is not None and Lc is not None:
                 pm = np.radians(goals.pm_min_deg + tight.get("pm_min_deg", 0.0))
                 add(f"{lname}:pm_min_deg", _ln_abs2(1.0 + Lc) - float(np.log((2 * np.sin(pm / 2)) ** 2)))
@@ -274,20 +286,23 @@ class CasadiSolver:
                 add(f"{lname}:{gname}", ln1L2 - float(np.log(mm**2)), all_pts)
             if not mm_floor or best_effort:
                 add(f"{lname}:stability_guard", ln1L2 - float(np.log(MM_GUARD**2)), all_pts, relax=best_effort)
-            for i, b in enumerate(goals.s_bounds):
-                lim = 2.0 * (b.max_db - tight.get("s_bounds", 0.0)) / 20.0 * LN10
-                fg = plan.grid.f_hz
-                if b.f_hz is not None:
-                    mask = np.isin(gidx, [int(np.argmin(np.abs(fg - b.f_hz)))])
-                else:
-                    mask = (f >= b.band_hz[0]) & (f <= b.band_hz[1])
-                loc, pts = rows(mask)
-                if not loc:
-                    continue
-                if b.function == "S":
-                    add(f"{lname}:s_bounds[{i}]", ln1L2[loc] + lim, pts)
-                else:
-                    add(f"{lname}:s_bounds[{i}]", lim - (lnL2[loc] - ln1L2[loc]), pts)
+            for kind, bounds in (("s_bounds", goals.s_bounds), ("l_bounds", goals.l_bounds)):
+                for i, b in enumerate(bounds):
+                    fg = plan.grid.f_hz
+                    if b.f_hz is not None:
+                        mask = np.isin(gidx, [int(np.argmin(np.abs(fg - b.f_hz)))])
+                    else:
+                        mask = (f >= b.band_hz[0]) & (f <= b.band_hz[1])
+                    loc, pts = rows(mask)
+                    if not loc:
+                        continue
+                    # ln|X|^2 of the bounded response, and the bound with its safety margin, both signed
+                    # so that "expr >= 0" means met
+                    fn = getattr(b, "function", "L")
+                    ln_x2 = {"S": -ln1L2[loc], "T": lnL2[loc] - ln1L2[loc], "L": lnL2[loc]}[fn]
+                    sign = 1.0 if b.sense == "max" else -1.0
+                    lim = 2.0 * (b.limit_db - sign * tight.get(kind, 0.0)) / 20.0 * LN10
+                    add(f"{lname}:{kind}[{i}]", sign * (lim - ln_x2), pts)
         for axis, d in p.pointing.items():
             if d["goal"]:
                 idx = np.flatnonzero(d["mask_sel"]).tolist()

@@ -46,10 +46,10 @@ BACKENDS = ("auto", "casadi", "cvxpy")
 #: safety margins the constraints add to every goal (deg, dB or relative), so that a design
 #: that sits exactly on a limit on the tuning grid still verifies on the fine grid
 DEFAULT_TIGHTEN = {"ugf_hz": 2e-4, "pm_min_deg": 0.02, "gm_min_db": 0.02, "modulus_margin_min": 1e-3,
-                   "s_peak_max_db": 0.01, "s_bounds": 0.01}
+                   "s_peak_max_db": 0.01, "s_bounds": 0.01, "l_bounds": 0.01, "gain_stabilised_min_db": 0.01}
 #: extra tightening per repair round
 REPAIR_STEP = {"ugf_hz": 2e-3, "pm_min_deg": 0.3, "gm_min_db": 0.2, "modulus_margin_min": 0.01,
-               "s_peak_max_db": 0.2, "s_bounds": 0.2}
+               "s_peak_max_db": 0.2, "s_bounds": 0.2, "l_bounds": 0.2, "gain_stabilised_min_db": 0.2}
 
 Progress = Callable[[str, int, int], None]
 
@@ -356,10 +356,13 @@ def tune(
     j = float(full.objective_value(full.params(full.z_of(params))))
     objective = {"type": full.objective, "value": full.objective_display(j), "sense": full.objective_sense,
                  "loops": full.objective_loops,
-                 "unit": {"max_low_freq_gain": "1 (geometric-mean |L| over the band)",
+                 "unit": {"max_low_freq_gain": "1 (|L| at f_hz)" if spec.tuning.objective.max_gain_at
+                          else "1 (geometric-mean |L| over the band)",
                           "min_pointing_rms": "rad (band-limited rms, root-sum-square over axes)",
                           "min_ttl": "m (band-limited rms of the linear TTL path length)"}[full.objective]}
-    if full.objective == "max_low_freq_gain":
+    if full.objective == "max_low_freq_gain" and spec.tuning.objective.max_gain_at is not None:
+        objective["f_hz"] = float(spec.tuning.objective.max_gain_at.f_hz)
+    elif full.objective == "max_low_freq_gain":
         objective["band_hz"] = {k: [float(full.plans[k].low_band.f_hz[0]), float(full.plans[k].low_band.f_hz[-1])]
                                 for k in full.objective_loops}
     elif full.objective == "min_pointing_rms" and ver.pointing:

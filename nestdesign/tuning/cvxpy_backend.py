@@ -367,8 +367,8 @@ def _weights(problem: Any, lname: str) -> tuple[dict[str, NDArray], NDArray | No
         if g.gm_min_db is not None:
             aS[f > lo] = np.maximum(aS[f > lo], 1 - 10 ** (-g.gm_min_db / 20))
     for b in g.s_bounds:
-        if b.function != "S":
-            continue
+        if b.function != "S" or b.sense != "max":
+            continue  # |T| bounds and lower bounds are not convex here: left to verification / casadi polish
         sel = (np.abs(f - b.f_hz) == np.min(np.abs(f - b.f_hz))) if b.f_hz is not None else \
             (f >= b.band_hz[0]) & (f <= b.band_hz[1])
         aS[sel] = np.maximum(aS[sel], 10 ** (-b.max_db / 20))

@@ -106,7 +106,7 @@ def bode_integral_bound(spec: Spec, lname: str) -> float | None:
     fn = loop.fs_hz / 2.0
     covered, total = 0.0, 0.0
     for b in g.s_bounds:
-        if b.band_hz is None or b.function != "S":
+        if b.band_hz is None or b.function != "S" or b.sense != "max":
             continue
         lo, hi = max(b.band_hz[0], 0.0), min(b.band_hz[1], fn)
         if hi > lo:

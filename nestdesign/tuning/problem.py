@@ -143,6 +143,8 @@ class LoopPlan:
     low_band: FreqSet | None
     goals: Any
     tighten: dict[str, float] = field(default_factory=dict)
+    #: grid indices where ``gain_stabilised_min_db`` is enforced (None without that goal)
+    peak_idx: NDArray | None = None
 
 
 @dataclass
@@ -429,7 +431,7 @@ def _tuning_grid(system: NestedSystem, lname: str, band: tuple[float, float] | N
         if top > band[0]:
             dense = np.geomspace(band[0], top, int(np.ceil(np.log10(top / band[0]) * TUNE_DENSE_POINTS_PER_DECADE)) + 1)
             f = np.unique(np.concatenate([f, dense]))
-    pts = [b.f_hz for b in loop.goals.s_bounds if b.f_hz is not None] + list(extra)
+    pts = [b.f_hz for b in (*loop.goals.s_bounds, *loop.goals.l_bounds) if b.f_hz is not None] + list(extra)
     if pts:
         f = np.unique(np.concatenate([f, [p for p in pts if f[0] <= p <= f[-1]]]))
     if loop.fs_hz is not None:
@@ -565,7 +567,14 @@ def compile_problem(
                                                            else 0.45 * spec.loop(lname).fs_hz)) if wide else band
             xfit = crossover_fit(system, ch, fit_band, source)
         low = None
-        if objective == "max_low_freq_gain" and lname in ob_loops:
+        gain_at = spec.tuning.objective.max_gain_at
+        if objective == "max_low_freq_gain" and lname in ob_loops and gain_at is not None:
+            fa = gain_at.f_hz
+            if not f[0] <= fa <= f[-1]:
+                raise TuningError(f"{lname}: tuning.objective.max_gain_at.f_hz {fa} Hz is outside the loop's "
+                                  f"{'measured data' if source == 'raw' else 'band'} {f[0]:.4g}-{f[-1]:.4g} Hz")
+            low = freq_set(system, ch, np.array([fa]), source)
+        elif objective == "max_low_freq_gain" and lname in ob_loops:
             if spec.tuning.objective.band_hz is not None:
                 lb = spec.tuning.objective.band_hz
             elif band is not None:
@@ -585,4 +594,35 @@ def compile_problem(
     pointing = _pointing_data(system, objective, source) if spec.requirements.pointing else {}
     if objective in ("min_pointing_rms", "min_ttl") and not pointing:
         raise TuningError(f"objective {objective} needs requirements.pointing with sources")
-    return TuningProblem(spec, system, loops, variables, fixed, plans, closures, pointing, objective, ob_loops, source)
+    prob = TuningProblem(spec, system, loops, variables, fixed, plans, closures, pointing, objective, ob_loops, source)
+    if not objective_only:
+        for plan in plans.values():
+            if plan.goals.gain_stabilised_min_db is not None:
+                plan.peak_idx = _peak_points(prob, plan, params)
+    return prob
+
+
+#: relative half-width of the frequency clusters where ``gain_stabilised_min_db`` is enforced
+PEAK_CLUSTER = 0.2
+
+
+def _peak_points(prob: TuningProblem, plan: LoopPlan, params: Mapping[str, float]) -> NDArray:
+    """Grid indices above the UGF range near the loop's resonances and near the local maxima of
+    ``|L|`` at ``params`` (the design the problem is compiled at): where a resonance can rise back
+    towards unity."""
+    f = plan.grid.f_hz
+    L = prob.loop_L(plan.name, plan.grid, prob.params(prob.z_of(params)))
+    a = np.abs(L)
+    if plan.ugf_band_hz is not None:
+        f_above = plan.ugf_band_hz[1]
+    else:
+        f_above = float(f[np.flatnonzero(a >= 1.0)[-1]]) if np.any(a >= 1.0) else float(f[0])
+    peaks = list(prob.system.resonance_features(plan.name))
+    up = np.r_[False, a[1:] > a[:-1]]
+    down = np.r_[a[:-1] >= a[1:], True]
+    peaks.extend(f[up & down])
+    near = np.zeros(f.size, bool)
+    for fp in peaks:
+        if fp > f_above:
+            near |= (f >= fp / (1 + PEAK_CLUSTER)) & (f <= fp * (1 + PEAK_CLUSTER))
+    return np.flatnonzero(near & (f > f_above))

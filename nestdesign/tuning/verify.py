@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import warnings
 from collections import OrderedDict
-from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from nestdesign.analysis.core import LoopAnalysis, PointingBudget, analyze_loop, pointing_budget
 from nestdesign.analysis.loops import NestedSystem, tunable_parameters
-from nestdesign.analysis.requirements import GoalCheck, check_goals
+from nestdesign.analysis.requirements import GoalCheck, GoalId, check_goals
 from nestdesign.errors import AnalysisError
 from nestdesign.spec.schema import Spec
 
@@ -99,26 +99,36 @@ def cached_system(spec: Spec, params: Mapping[str, float]) -> NestedSystem:
     return sys_
 
 
+def _in_band(b: Any, f: np.ndarray) -> bool:
+    return bool((b.f_hz is not None and f[0] <= b.f_hz <= f[-1])
+                or (b.band_hz is not None and np.any((f >= b.band_hz[0]) & (f <= b.band_hz[1]))))
+
+
 def _raw_goals(system: NestedSystem, lname: str, la: LoopAnalysis) -> list[GoalCheck]:
     """The loop's goals on its raw measured data (``<goal>@raw``) when the designated view is a model.
 
     Stability is left to the model view (a measured grid rarely reaches the Nyquist frequency);
-    ``s_bounds`` outside the measured band are skipped.
+    ``s_bounds`` / ``l_bounds`` outside the measured band are skipped.
     """
     if la.margins_raw is None or la.view == "raw" or la.raw_L is None:
         return []
     goals = system.spec.loop(lname).goals
     f = la.raw_f_hz
-    keep = tuple(b for b in goals.s_bounds if (b.f_hz is not None and f[0] <= b.f_hz <= f[-1])
-                 or (b.band_hz is not None and np.any((f >= b.band_hz[0]) & (f <= b.band_hz[1]))))
-    checks = check_goals(goals.model_copy(update={"s_bounds": keep}), la.margins_raw, f, 1.0 / (1.0 + la.raw_L))
-    return [GoalCheck(f"{g.goal}@raw", g.value, g.limit, g.normalized, g.met, g.hard)
-            for g in checks if g.goal != "stable"]
+    kept = {k: [i for i, b in enumerate(getattr(goals, k)) if _in_band(b, f)] for k in ("s_bounds", "l_bounds")}
+    sub = goals.model_copy(update={k: tuple(getattr(goals, k)[i] for i in v) for k, v in kept.items()})
+    checks = check_goals(sub, la.margins_raw, f, 1.0 / (1.0 + la.raw_L), L=la.raw_L)
+    out = []
+    for g in checks:
+        if g.id.name == "stable":
+            continue
+        gid = GoalId(g.id.name, kept[g.id.name][g.id.index] if g.id.name in kept else g.id.index, "raw")
+        out.append(replace(g, id=gid))
+    return out
 
 
 def _pointing_goal(pb: PointingBudget) -> GoalCheck:
     norm = float(10 ** (-pb.worst_margin_db / 20.0))
-    return GoalCheck("pointing_mask", pb.worst_margin_db, 0.0, norm, norm <= 1.0, True)
+    return GoalCheck(GoalId("pointing_mask"), pb.worst_margin_db, 0.0, norm, norm <= 1.0, True)
 
 
 def verify_design(spec: Spec, params: Mapping[str, float], loops: Sequence[str] | None = None, *,
