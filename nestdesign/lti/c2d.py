@@ -13,8 +13,9 @@ Methods (``discretize(zpk, fs_hz, method)``):
     right and integrators / differentiators are handled (python-control's ``matched`` gets both
     wrong, issues #950 and #1241).
 ``"zoh"``
-    step-invariant (zero-order-hold) equivalent: state-space cascade, matrix exponential, zeros
-    from the Rosenbrock pencil, poles ``exp(p T)``.
+    step-invariant (zero-order-hold) equivalent, by :func:`nestdesign.lti.plant_c2d.discretize_plant`
+    (real modal cascade, matrix exponential, zeros from the Rosenbrock pencil, gain from the
+    leading Markov parameter, poles ``exp(p T)``).
 
 In every method a pole at ``s = 0`` becomes a pole at exactly ``z = 1.0``, which the SOS builder
 keeps exact.  The discrete controller is the controller alone (no computation delay, no hold);
@@ -26,12 +27,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from nestdesign.errors import ExportError
+from nestdesign.lti.plant_c2d import discretize_plant
 from nestdesign.lti.sos import sos_response, sos_to_zpk, zpk_to_sos
-from nestdesign.lti.zpk import Zpk, pair_conjugates, zpk_response_z
+from nestdesign.lti.zpk import Zpk, zpk_response_z
 from nestdesign.units import TWO_PI
 
 __all__ = ["METHODS", "DiscreteController", "discretize"]
@@ -124,84 +125,10 @@ def _matched(zpk: Zpk, T: float) -> tuple[NDArray, NDArray, float]:
     return zz, pz, float(np.real(cont / disc))
 
 
-def _cascade_ss(zpk: Zpk) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """Real state-space realisation as a cascade of first/second-order blocks (no high-order poly)."""
-    if len(zpk.zeros) > len(zpk.poles):
-        raise ExportError(f"zoh: {len(zpk.zeros)} zeros > {len(zpk.poles)} poles; expected proper")
-    zs = list(pair_conjugates(zpk.zeros))
-    ps = list(pair_conjugates(zpk.poles))
-    blocks = []
-    while ps:
-        bp = [ps.pop(0)]
-        if bp[0].imag != 0 or (ps and ps[0].imag == 0):
-            bp.append(ps.pop(0))
-        bz: list[complex] = []
-        if zs and (len(bp) == 2 or zs[0].imag == 0):
-            if zs[0].imag != 0:
-                bz = [zs.pop(0), zs.pop(0)]
-            else:
-                bz = [zs.pop(0)]
-                if len(bp) == 2 and zs and zs[0].imag == 0:
-                    bz.append(zs.pop(0))
-        blocks.append((bz, bp))
-    if zs:  # complex zero pairs left for blocks that took a single real zero: cannot happen
-        raise ExportError("zoh: could not realise zeros as a proper cascade")  # pragma: no cover
-    A = np.zeros((0, 0)); B = np.zeros((0, 1)); C = np.zeros((1, 0)); D = np.array([[1.0]])
-    for bz, bp in blocks:
-        num = np.real(np.poly(bz)) if bz else np.array([1.0])
-        den = np.real(np.poly(bp))
-        a_i, b_i, c_i, d_i = _tf_ss(num, den)
-        n1 = A.shape[0]
-        A = np.block([[A, np.zeros((n1, a_i.shape[0]))], [b_i @ C, a_i]])
-        B = np.vstack([B, b_i @ D])
-        C = np.hstack([d_i @ C, c_i])
-        D = d_i @ D
-    return A, B, C * zpk.k, D * zpk.k
-
-
-def _tf_ss(num: NDArray, den: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """Controllable canonical form of a proper transfer function of order <= 2."""
-    n = len(den) - 1
-    num = np.concatenate([np.zeros(n + 1 - len(num)), num])
-    d = num[0]
-    r = num[1:] - d * den[1:]
-    A = np.zeros((n, n))
-    A[0, :] = -den[1:]
-    if n > 1:
-        A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1)); B[0, 0] = 1.0
-    return A, B, r[None, :], np.array([[d]])
-
-
 def _zoh(zpk: Zpk, T: float) -> tuple[NDArray, NDArray, float]:
-    A, B, C, D = _cascade_ss(zpk)
-    n = A.shape[0]
-    if n == 0:
-        return np.zeros(0, complex), np.zeros(0, complex), float(zpk.k)
-    M = scipy.linalg.expm(np.block([[A, B], [np.zeros((1, n + 1))]]) * T)
-    Ad, Bd = M[:n, :n], M[:n, n:]
-    pz = np.exp(zpk.poles * T)
-    pz[zpk.poles == 0] = 1.0
-    # zeros are invariant under state scaling and under scaling the input column / output row:
-    # balance both so that the Rosenbrock pencil is well conditioned
-    _, (sc, _) = scipy.linalg.matrix_balance(Ad, permute=False, separate=True)
-    Ab, Bb, Cb = Ad / sc[:, None] * sc[None, :], Bd / sc[:, None], C * sc[None, :]
-    bn, cn = np.linalg.norm(np.vstack([Bb, D])), np.linalg.norm(np.hstack([Cb, D]))
-    ros = np.block([[Ab, Bb / bn], [Cb / cn, D / (bn * cn)]])
-    E = np.zeros((n + 1, n + 1)); E[:n, :n] = np.eye(n)
-    ev = scipy.linalg.eigvals(ros, E)
-    ev = ev[np.isfinite(ev)]
-    # generic count of finite zeros of a step-invariant model: n (biproper) or n - 1 (strictly proper)
-    n_zeros = n if D[0, 0] != 0 else n - 1
-    zz = ev[np.argsort(np.abs(ev))][:n_zeros]
-    zz = pair_conjugates(zz, tol=1e-7)
-    # gain: evaluate the state space at a point on the unit circle away from the roots
-    test = np.exp(1j * np.pi * np.array([0.37, 0.61, 0.83]))
-    ks = []
-    for z0 in test:
-        h = (C @ np.linalg.solve(z0 * np.eye(n) - Ad, Bd) + D)[0, 0]
-        ks.append(h * np.prod(z0 - pz) / np.prod(z0 - zz))
-    return zz, pz, float(np.real(np.median(np.real(ks))))
+    """Step-invariant equivalent: the plant discretisation (one ZOH implementation)."""
+    d = discretize_plant(zpk, 1.0 / T)
+    return d.zeros_z, d.poles_z, d.k
 
 
 def discretize(

@@ -45,12 +45,13 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 from scipy import signal
 
 from nestdesign.errors import SimulationError
+from nestdesign.lti.plant_c2d import discretize_plant
 from nestdesign.lti.sos import sos_response
+from nestdesign.lti.stability import DiscreteZpk, closed_loop_poles
 from nestdesign.lti.spectra import gaussian_noise_from_psd
 from nestdesign.lti.zpk import Zpk
 from nestdesign.sim.hexapod import HexapodModel, HexapodNonlinearity
@@ -71,55 +72,6 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- discrete models
-
-
-def _zoh_fractional(plant: Zpk, fs: float) -> tuple[NDArray, NDArray, float]:
-    """z-plane zeros, poles, gain of the ZOH equivalent of a strictly proper zpk with delay.
-
-    The delay ``tau = (d + eps) T`` gives ``x[k+1] = Phi x + G2 u[k-d] + G1 u[k-d-1]`` with
-    ``G2 = int_0^{(1-eps)T} e^{A s} ds B`` and ``G1 = e^{A (1-eps) T} int_0^{eps T} e^{A s} ds B``;
-    the integer part adds ``d`` poles at ``z = 0``.
-    """
-    if len(plant.zeros) >= len(plant.poles):
-        raise SimulationError("inner-loop model: expected a strictly proper zpk (more poles than zeros)")
-    T = 1.0 / fs
-    A, B, C, D = signal.zpk2ss(plant.zeros, plant.poles, plant.k)
-    A, B, C = np.real(A), np.real(B), np.real(C)
-    n = A.shape[0]
-    tau = plant.delay_s * fs
-    d = int(math.floor(tau + 1e-12))
-    eps = tau - d
-    if eps < 1e-12:
-        eps = 0.0
-
-    def phi_int(t: float) -> tuple[NDArray, NDArray]:
-        M = scipy.linalg.expm(np.block([[A, B], [np.zeros((1, n + 1))]]) * t)
-        return M[:n, :n], M[:n, n:]
-
-    Phi, _ = phi_int(T)
-    Ph1, G2 = phi_int((1.0 - eps) * T)
-    _, Ieps = phi_int(eps * T)
-    G1 = Ph1 @ Ieps
-    if eps > 0.0:
-        Ad = np.block([[Phi, G1], [np.zeros((1, n + 1))]])
-        Bd = np.vstack([G2, [[1.0]]])
-        Cd = np.hstack([C, [[0.0]]])
-        poles = np.concatenate([np.exp(plant.poles * T), [0.0]])
-    else:
-        Ad, Bd, Cd = Phi, G2, C
-        poles = np.exp(plant.poles * T)
-    nd = Ad.shape[0]
-    ros = np.block([[Ad, Bd], [Cd, np.zeros((1, 1))]])
-    E = np.zeros((nd + 1, nd + 1))
-    E[:nd, :nd] = np.eye(nd)
-    ev = scipy.linalg.eigvals(ros, E)
-    zeros = ev[np.isfinite(ev) & (np.abs(ev) < 1e8)]
-    zeros = _conj_clean(zeros)
-    z0 = np.exp(1j * 0.7)
-    h = (Cd @ np.linalg.solve(z0 * np.eye(nd) - Ad, Bd))[0, 0]
-    k = h * np.prod(z0 - poles) / np.prod(z0 - zeros)
-    poles = np.concatenate([poles, np.zeros(d)])
-    return zeros, poles, float(np.real(k))
 
 
 def _conj_clean(r: NDArray) -> NDArray:
@@ -147,29 +99,6 @@ def _conj_clean(r: NDArray) -> NDArray:
 def _sos_zpk(sos: NDArray) -> tuple[NDArray, NDArray, float]:
     z, p, k = signal.sos2zpk(sos)
     return np.asarray(z, complex), np.asarray(p, complex), float(k)
-
-
-def _prod_eval(roots: NDArray, z: complex) -> complex:
-    return complex(np.prod(z - roots)) if roots.size else 1.0 + 0j
-
-
-def _polish(r: complex, za: NDArray, pa: NDArray, k: float) -> complex:
-    """Newton steps on f(z) = prod(z - pa) + k prod(z - za) in product form."""
-    for _ in range(4):
-        fp = _prod_eval(pa, r)
-        fz = k * _prod_eval(za, r)
-        dp = fp * np.sum(1.0 / (r - pa)) if np.all(r != pa) else None
-        dz = fz * np.sum(1.0 / (r - za)) if np.all(r != za) else None
-        if dp is None or dz is None:
-            return r
-        df = dp + dz
-        if df == 0:
-            return r
-        step = (fp + fz) / df
-        r = r - step
-        if abs(step) < 1e-16 * max(1.0, abs(r)):
-            break
-    return r
 
 
 @dataclass(frozen=True)
@@ -221,25 +150,22 @@ def build_closed_dws_loop(
 ) -> ClosedDwsLoop:
     """Discretise the inner loop (ZOH, exact fractional delay) and close the DWS loop.
 
-    Closed-loop poles are the roots of ``D(z) + N(z)`` (open-loop ``L = N/D`` with delays as poles
-    at 0), computed with ``numpy.roots`` and polished by Newton steps in product form; zeros are
-    known exactly (S: open-loop poles; T: open-loop zeros; SP: plant zeros and controller poles).
+    The plant is discretised by :func:`nestdesign.lti.plant_c2d.discretize_plant` (exact ZOH
+    equivalent, well-conditioned modal realisation).  Closed-loop poles are the eigenvalues of the
+    closed-loop state matrix (:func:`nestdesign.lti.stability.closed_loop_poles`, no polynomial is
+    expanded); zeros are known exactly (S: open-loop poles; T: open-loop zeros; SP: plant zeros
+    and controller poles).
     """
-    zp, pp, kp = _zoh_fractional(ass_closed_loop, fs_hz)
+    plant = discretize_plant(ass_closed_loop, fs_hz)
+    zp, pp, kp = plant.zeros_z, plant.poles_z, plant.k
     zc, pc, kc = _sos_zpk(np.atleast_2d(np.asarray(controller_sos, float)))
     pc = np.concatenate([pc, np.zeros(int(computation_delay_samples))])
     zl = np.concatenate([zp, zc])
     pl = np.concatenate([pp, pc])
     kl = kp * kc
-    den = np.real(np.poly(pl)) if pl.size else np.array([1.0])
-    num = kl * np.real(np.poly(zl)) if zl.size else np.array([kl])
-    char = np.polyadd(den, num)
-    roots = np.roots(char)
-    roots = np.array([_polish(r, zl, pl, kl) for r in roots])
-    roots = _conj_clean(roots)
+    roots = _conj_clean(closed_loop_poles(DiscreteZpk(zl, pl, kl, fs_hz))[0])
     if offset_coupling:
-        za = np.roots(np.polyadd(den, -offset_coupling * num))
-        za = _conj_clean(np.array([_polish(r, zl, pl, -offset_coupling * kl) for r in za]))
+        za = _conj_clean(closed_loop_poles(DiscreteZpk(zl, pl, -offset_coupling * kl, fs_hz))[0])
         sos_s = _to_sos(za, roots, 1.0)
     else:
         sos_s = _to_sos(pl, roots, 1.0)
