@@ -42,7 +42,7 @@ from nestdesign.export.coefficients import write_coefficients
 from nestdesign.fit import fit_plant
 from nestdesign.io import read_response
 from nestdesign.plant import load_plant
-from nestdesign.report.core import assemble_inputs, check_replaceable, write_report_files
+from nestdesign.report import assemble_inputs, check_replaceable, write_report_files
 from nestdesign.response import sha256_of
 from nestdesign.spec.load import load_spec
 from nestdesign.tuning import tune as tune_fn

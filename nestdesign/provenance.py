@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+import platform
+from importlib import metadata
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -11,7 +13,7 @@ import numpy as np
 
 from nestdesign._version import __version__
 
-__all__ = ["sha256_of", "now_utc", "provenance_record", "plain"]
+__all__ = ["sha256_of", "now_utc", "package_versions", "provenance_record", "plain"]
 
 
 def sha256_of(path: str | Path) -> str:
@@ -26,6 +28,28 @@ def sha256_of(path: str | Path) -> str:
 def now_utc() -> str:
     """The current UTC time as ISO 8601 to the second."""
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+
+
+def package_versions(packages: tuple[str, ...]) -> dict[str, str | None]:
+    """Versions of nestdesign, Python and the named installed distributions (None when absent).
+
+    Parameters
+    ----------
+    packages : tuple of str
+        Distribution names (``"numpy"``, ``"casadi"``, ...).
+
+    Returns
+    -------
+    dict
+        ``{"nestdesign": ..., "python": ..., name: version or None, ...}`` in that order.
+    """
+    out: dict[str, str | None] = {"nestdesign": __version__, "python": platform.python_version()}
+    for name in packages:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
 
 
 def provenance_record(source: Any, settings: Mapping[str, Any], seed: int | None) -> dict[str, Any]:

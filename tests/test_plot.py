@@ -12,7 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from nestdesign.report.plots import analysis as plot
+from nestdesign.report import plots as plot
+from nestdesign.report.plots.style import COLORS
 from nestdesign.analysis import analyze
 from nestdesign.cli import main
 from nestdesign.spec import load_spec, load_spec_dict
@@ -183,7 +184,7 @@ def test_sensitivity_colours_a_violated_bound_red(nested):
     assert not {g.goal: g for g in la.goals}["s_bounds[0]"].met
     fig = plot.plot_sensitivity(la, goals=tight)
     (bound,) = _by_gid(fig, "s-bound-0")
-    assert bound.get_color() == plot.COLORS["violated"] and "VIOLATED" in bound.get_label()
+    assert bound.get_color() == COLORS["violated"] and "VIOLATED" in bound.get_label()
 
 
 def test_pointing_budget_total_mask_and_worst_margin(nested):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
 import re
 import shutil
@@ -15,7 +16,8 @@ matplotlib.use("Agg")
 import numpy as np
 import pytest
 
-from nestdesign.report import core as rep
+import nestdesign.report as rep
+from nestdesign.report import write as report_write
 from nestdesign.analysis import analyze
 from nestdesign.cli import main
 from nestdesign.errors import NestDesignError
@@ -53,6 +55,9 @@ def test_index_is_self_contained_and_embeds_every_figure(nested_report):
     assert not re.search(r'(src|href)="(https?:)?//', html)
     assert "<link" not in html and "<script" not in html
     assert 'id="summary-table"' in html
+    # the stylesheet is the package resource file, inlined (pyproject's package-data ships it)
+    css = (ROOT / "nestdesign" / "report" / "html" / "report.css").read_text(encoding="utf-8")
+    assert f"<style>\n{css}</style>" in html and "font-family" in css
 
 
 def test_summary_table_lists_every_goal_with_value_and_verdict(nested_report):
@@ -67,7 +72,7 @@ def test_summary_table_lists_every_goal_with_value_and_verdict(nested_report):
     assert len(rows) == n_goals
     la = inputs.analysis.loops["h.dws"]
     ugf_row = next(r for r in rows if "h.dws" in r and "ugf_hz" in r)
-    from nestdesign.report.plots.analysis import format_hz
+    from nestdesign.report.plots import format_hz
 
     assert (
         format_hz(la.margins.ugf_hz) in ugf_row and "90 Hz – 115 Hz" in ugf_row and "✓" in ugf_row
@@ -99,7 +104,7 @@ def test_summary_json_matches_the_analysis(nested_report):
         prov["spec_sha256"] == inputs.spec.resolved_sha256
         and prov["seed"] == inputs.spec.tuning.seed
     )
-    assert prov["inputs"]["spec"]["sha256"] == rep._sha256(NESTED)
+    assert prov["inputs"]["spec"]["sha256"] == hashlib.sha256(NESTED.read_bytes()).hexdigest()
     assert prov["versions"]["numpy"] == np.__version__
     assert sorted(doc["figures"]) == sorted(f"figures/{p.name}" for p in result.figures)
 
@@ -222,15 +227,15 @@ def test_failed_write_leaves_previous_report(nested_report, tmp_path, monkeypatc
     shutil.copytree(result.directory, out)
     before = {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()}
 
-    real_write = rep.atomic_write_text
+    real_write = report_write.atomic_write_text
 
     def write_then_fail(path, text, *a, **k):
         if Path(path).name == "index.html":  # figures and summary.json are already written by then
             raise RuntimeError("disk full")
         return real_write(path, text, *a, **k)
 
-    monkeypatch.setattr(rep, "render_figures", lambda inputs: {"new.png": b"\x89PNG new"})
-    monkeypatch.setattr(rep, "atomic_write_text", write_then_fail)
+    monkeypatch.setattr(report_write, "render_figures", lambda inputs: {"new.png": b"\x89PNG new"})
+    monkeypatch.setattr(report_write, "atomic_write_text", write_then_fail)
     with pytest.raises(RuntimeError, match="disk full"):
         rep.write_report(inputs, out)
     after = {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()}
@@ -288,3 +293,13 @@ def test_violated_goal_is_flagged_in_the_page(tmp_path):
     assert "pm_min_deg" in row and "≥ 80°" in row and f"{100 * bad['slack']:+.1f} %" in row
     overview = html[html.index('id="overview-table"') :]
     assert "5/6" in overview[: overview.index("</table>")]
+
+
+def test_pyproject_ships_the_stylesheet():
+    """The CSS is read with importlib.resources, so an installed wheel must contain it."""
+    import fnmatch
+    import tomllib
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    patterns = cfg["tool"]["setuptools"]["package-data"]["nestdesign.report.html"]
+    assert any(fnmatch.fnmatch("report.css", p) for p in patterns)

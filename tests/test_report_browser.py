@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 
 import pytest
 
-from nestdesign.report import core as rep
+import nestdesign.report as rep
 from nestdesign.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]

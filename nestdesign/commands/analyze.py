@@ -8,8 +8,8 @@ from pathlib import Path
 from nestdesign.analysis.core import analyze
 from nestdesign.atomic import atomic_write_text
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
-from nestdesign.report.core import fsm_only_budgets
-from nestdesign.report.plots.analysis import write_analysis_figures
+from nestdesign.report import fsm_only_budgets
+from nestdesign.report.plots import write_analysis_figures
 
 NAME = "analyze"
 HELP = "margins, goals and pointing budget of every loop of a spec"

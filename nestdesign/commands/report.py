@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from nestdesign.report.core import check_out_dir, collect_inputs, write_report
+from nestdesign.report import check_out_dir, collect_inputs, write_report
 
 NAME = "report"
 HELP = "write the HTML/JSON/PNG design report of a tuner output folder, design.json or spec"

@@ -19,7 +19,7 @@ def plot_fit(resp: FrequencyResponse, model: PlantModel, *, fig=None, title: str
     the data by a multiple of 360); residual ``log(H_model/H_data)/sigma`` of log-magnitude and
     phase with the +-1 and +-3 sigma bands; the quality column sigma (relative, per quadrature).
     """
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib loads only when drawing
 
     if fig is None:
         fig = plt.figure(figsize=(8.0, 9.0))

@@ -25,7 +25,7 @@ def bode_raw(responses: Sequence[FrequencyResponse], *, labels: Sequence[str] | 
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib loads only when drawing
 
     if axes is None:
         fig, (ax_m, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))

@@ -1,4 +1,4 @@
-"""Figures of a :class:`~nestdesign.simulate.SimulationResult`, after the paper's Figs. 3-5.
+"""Figures of a :class:`~nestdesign.sim.SimulationResult`, after the paper's Figs. 3-5.
 
 * :func:`plot_attitude` -- spacecraft attitude angles (SAA) vs time, FSM-only vs nested;
 * :func:`plot_pointing_asd` -- pointing-error ASD per axis (jitter, FSM-only, nested) with the
@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from nestdesign.atomic import atomic_write_bytes
 from nestdesign.lti.spectra import lpsd, nsf
+from nestdesign.report.plots.png import save_figure
+from nestdesign.report.plots.style import figure_axes
 
 __all__ = ["plot_attitude", "plot_pointing_asd", "plot_lps", "save_figures"]
 
@@ -24,12 +25,9 @@ _COLORS = {"fsm-only": "tab:red", "nested": "tab:green", "jitter": "tab:blue"}
 
 
 def _fig(ax: Any, nrows: int, figsize: tuple[float, float]):
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, axs = plt.subplots(nrows, 1, figsize=figsize, squeeze=False)
-        return fig, list(axs[:, 0])
-    axs = list(np.atleast_1d(ax))
+    """(figure, list of axes): ``ax`` flattened, or a new column of ``nrows`` axes."""
+    _, axs = figure_axes(ax, nrows, 1, figsize=figsize, squeeze=False)
+    axs = list(np.atleast_1d(axs).ravel())
     return axs[0].figure, axs
 
 
@@ -96,21 +94,28 @@ def plot_lps(result: Any, ax: Any = None):
 
 def save_figures(result: Any, directory: str | Path, *, mask_level_rad_rthz: float = 100e-9,
                  f_c_hz: float = 3e-3) -> list[Path]:
-    """Write ``attitude.png``, ``pointing_asd.png`` and ``lps.png`` (atomically) into ``directory``."""
-    import io
+    """Write ``attitude.png``, ``pointing_asd.png`` and ``lps.png`` (atomically) into ``directory``.
 
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    result : nestdesign.sim.SimulationResult
+        The simulation.
+    directory : str or Path
+        Output folder.
+    mask_level_rad_rthz : float
+        Level of the ``level * NSF(f)`` mask on the ASD figure, rad/sqrt(Hz).
+    f_c_hz : float
+        NSF corner frequency, Hz.
 
-
-    out = []
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     figs = {
         "attitude.png": plot_attitude(result),
         "pointing_asd.png": plot_pointing_asd(result, mask_level_rad_rthz=mask_level_rad_rthz, f_c_hz=f_c_hz),
         "lps.png": plot_lps(result),
     }
-    for name, fig in figs.items():
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-        plt.close(fig)
-        out.append(atomic_write_bytes(Path(directory) / name, buf.getvalue()))
-    return out
+    # full RGBA: noise traces have too many shades for the report's palette reduction
+    return [save_figure(fig, Path(directory) / name, colors=None) for name, fig in figs.items()]
