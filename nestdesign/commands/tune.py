@@ -44,6 +44,9 @@ def print_result(result, out=None) -> None:
                   fmt(lim) if not isinstance(lim, str) else lim, fmt(g.normalized), "✓" if g.met else "✗",
                   "hard" if g.hard else "soft", "*" if g.active else "")
     console.print(t)
+    for g in result.goals:
+        if g.note and not g.met:
+            console.print(f"{g.loop}:{g.goal}: {g.note}", style="yellow")
     ob = result.objective
     console.print(f"objective {ob['type']}: {ob['value']:.6g} ({ob['sense']}, {ob['unit']})")
     p = Table(title="parameters")

@@ -20,7 +20,6 @@ Best effort
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
 from pathlib import Path
@@ -29,6 +28,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.analysis.requirements import gain_peaks_above
 from nestdesign.errors import TuningError
 from nestdesign.spec.load import load_spec
 from nestdesign.spec.schema import LOOP_ORDER, Spec
@@ -36,7 +36,8 @@ from nestdesign.tuning.casadi_backend import CasadiSolver
 from nestdesign.tuning.cvxpy_backend import tune_groups_cvxpy
 from nestdesign.tuning.diagnose import diagnose
 from nestdesign.tuning.problem import compile_problem
-from nestdesign.tuning.result import GoalResult, StartRecord, TuningResult
+from nestdesign.tuning.pool import StartPool
+from nestdesign.tuning.result import GoalResult, SolverStats, StartRecord, TuningResult
 from nestdesign.tuning.verify import ACTIVE_TOL, Verification, verify_design
 
 __all__ = ["tune", "DEFAULT_TIGHTEN", "BACKENDS"]
@@ -46,7 +47,7 @@ BACKENDS = ("auto", "casadi", "cvxpy")
 #: safety margins the constraints add to every goal (deg, dB or relative), so that a design
 #: that sits exactly on a limit on the tuning grid still verifies on the fine grid
 DEFAULT_TIGHTEN = {"ugf_hz": 2e-4, "pm_min_deg": 0.02, "gm_min_db": 0.02, "modulus_margin_min": 1e-3,
-                   "s_peak_max_db": 0.01, "s_bounds": 0.01, "l_bounds": 0.01, "gain_stabilised_min_db": 0.01}
+                   "s_peak_max_db": 0.01, "s_bounds": 0.01, "l_bounds": 0.01, "gain_stabilised_min_db": 0.02}
 #: extra tightening per repair round
 REPAIR_STEP = {"ugf_hz": 2e-3, "pm_min_deg": 0.3, "gm_min_db": 0.2, "modulus_margin_min": 0.01,
                "s_peak_max_db": 0.2, "s_bounds": 0.2, "l_bounds": 0.2, "gain_stabilised_min_db": 0.2}
@@ -67,33 +68,11 @@ def _critical_freqs(ver: Verification, lname: str) -> list[float]:
         return []
     m = la.margins
     out = list(m.crossovers_hz) + list(m.phase_crossovers_hz) + [m.modulus_margin_hz, m.s_peak_hz]
+    if m.ugf_hz is not None:  # resonance peaks beyond the crossover (gain stabilisation, extra crossovers)
+        out.extend(gain_peaks_above(la.f_hz, la.L, m.ugf_hz)[0])
     # a cluster around each: the critical point moves a little when the stage is re-solved
     pts = [float(x) for x in out if x is not None and np.isfinite(x) and x > 0]
     return sorted({float(v) for x in pts for v in np.geomspace(x / 1.15, x * 1.15, 15)})
-
-
-_WORKER_SOLVER: Any = None
-
-
-def _solve_one(args: tuple[np.ndarray, int]) -> Any:
-    return _WORKER_SOLVER.solve(args[0], start=args[1])
-
-
-def _solve_starts(solver: Any, z_seed: Sequence[np.ndarray], jobs: int) -> list[Any]:
-    """Local solves from every start, in forked worker processes when ``jobs > 1``.
-
-    Each solve is deterministic and independent, so the results do not depend on ``jobs``.
-    """
-    global _WORKER_SOLVER
-    jobs = min(int(jobs), len(z_seed))
-    if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
-        return [solver.solve(z0, start=i) for i, z0 in enumerate(z_seed)]
-    _WORKER_SOLVER = solver
-    try:
-        with multiprocessing.get_context("fork").Pool(jobs) as pool:
-            return pool.map(_solve_one, [(z0, i) for i, z0 in enumerate(z_seed)], chunksize=1)
-    finally:
-        _WORKER_SOLVER = None
 
 
 class _Stage:
@@ -101,10 +80,10 @@ class _Stage:
 
     def __init__(self, spec: Spec, loops: list[str], label: str, *, starts: int, rng: np.random.Generator,
                  backend: str, raw: bool, max_repairs: int, ipopt_options: Mapping[str, Any] | None,
-                 history: list[StartRecord], stats: dict[str, Any], progress: Progress | None,
-                 jobs: int = 1) -> None:
+                 history: list[StartRecord], stats: SolverStats, progress: Progress | None,
+                 pool: StartPool) -> None:
         self.spec, self.loops, self.label = spec, loops, label
-        self.jobs = jobs
+        self.pool = pool
         self.starts, self.rng, self.backend, self.raw = starts, rng, backend, raw
         self.max_repairs, self.ipopt_options = max_repairs, ipopt_options
         self.history, self.stats, self.progress = history, stats, progress
@@ -133,20 +112,20 @@ class _Stage:
                 return params, ver0, True
             best = (ver0.worst_violation(), params, ver0)
         z_seed: list[np.ndarray] | None = None
+        at = params  # the design the problem is compiled at: the incoming one, then the last verified one
         for repair in range(self.max_repairs + 1):
-            prob = compile_problem(self.spec, loops=self.loops, params=params, extra_freqs=extra_f,
+            prob = compile_problem(self.spec, loops=self.loops, params=at, extra_freqs=extra_f,
                                    tighten=self._tighten(extra_t), wide_crossover=best_effort,
                                    source=self.source)
             solver = CasadiSolver(prob, best_effort=best_effort, ipopt_options=self.ipopt_options)
-            self.stats["build_s"] += solver.build_s
-            self.stats["constraints"] = max(self.stats["constraints"], solver.n_constraints)
+            self.stats.build_s += solver.build_s
+            self.stats.constraints = max(self.stats.constraints, solver.n_constraints)
             if z_seed is None:
                 z_seed = [prob.z_of(params)] + [self.rng.uniform(size=prob.n) for _ in range(self.starts - 1)]
             results = []
-            for i, r in enumerate(_solve_starts(solver, z_seed, self.jobs)):
-                self.stats["iterations"] += r.iterations
-                self.stats["solve_s"] += r.wall_s
-                self.stats["statuses"][r.solver_status] = self.stats["statuses"].get(r.solver_status, 0) + 1
+            starts = list(enumerate(z_seed))
+            for i, r in enumerate(self.pool.map(lambda a, _s=solver: _s.solve(a[1], start=a[0]), starts)):
+                self.stats.record(r.solver_status, iterations=r.iterations, wall_s=r.wall_s)
                 results.append(r)
                 if self.progress:
                     self.progress(f"{self.label}{' (repair)' if repair else ''}: start {i + 1}/{len(z_seed)}", 1, 0)
@@ -181,11 +160,13 @@ class _Stage:
             for lname, g in ver.failing():
                 if lname not in self.loops:
                     continue
-                key = g.goal.split("@")[0].split("[")[0]
+                key = g.id.name
                 if key in REPAIR_STEP:
                     extra_t.setdefault(lname, {})[key] = extra_t.get(lname, {}).get(key, 0.0) + REPAIR_STEP[key]
             for lname in self.loops:
                 extra_f[lname] = sorted(set(extra_f.get(lname, [])) | set(_critical_freqs(ver, lname)))
+            # the next round is compiled at (and starts from) the last verified candidate
+            at = cand
             z_seed = [prob.z_of(cand)] + ([prob.z_of(params)] if repair == 0 else [])
         # the incoming design is the fallback: a stage never returns anything worse
         ver0 = verify_design(self.spec, params, self.loops, raw=self.raw)
@@ -213,7 +194,8 @@ def _goal_results(ver: Verification) -> list[GoalResult]:
         for g in gs:
             norm = float(g.normalized)
             out.append(GoalResult(lname, g.goal, g.value, g.limit, norm, 1.0 - norm, bool(g.met), bool(g.hard),
-                                  bool(np.isfinite(norm) and abs(norm - 1.0) <= ACTIVE_TOL and g.goal != "stable")))
+                                  bool(np.isfinite(norm) and abs(norm - 1.0) <= ACTIVE_TOL and g.goal != "stable"),
+                                  g.note))
     return out
 
 
@@ -231,6 +213,7 @@ def tune(
     progress: Progress | None = None,
     jobs: int | None = None,
     extra_plants: Mapping[str, Sequence[Any]] | None = None,
+    pool: StartPool | None = None,
 ) -> TuningResult:
     """Tune the compensators of a spec against its goals and objective.
 
@@ -263,6 +246,9 @@ def tune(
     extra_plants : mapping, optional
         Per loop, further plant responses (complex arrays on the loop's raw/model grid, the loop
         without its compensator) the cvxpy backend must also satisfy (robust design).
+    pool : StartPool, optional
+        Worker pool for the starts (default: a :class:`~nestdesign.tuning.pool.StartPool` of
+        ``jobs`` processes owned by this call); pass one to share it between runs.
 
     Returns
     -------
@@ -306,8 +292,8 @@ def tune(
         backend = "casadi+cvxpy" if init_cvxpy else "casadi"
     params = {t.key: t.value for t in tun}
     history: list[StartRecord] = []
-    stats: dict[str, Any] = {"backend": backend, "build_s": 0.0, "solve_s": 0.0, "iterations": 0,
-                             "constraints": 0, "statuses": {}}
+    stats = SolverStats(backend)
+    pool = StartPool(jobs) if pool is None else pool
     groups = _groups(spec, with_tunables)
     if progress:
         per_stage = starts
@@ -330,14 +316,14 @@ def tune(
                 rng = np.random.default_rng([seed, gi, si])
                 stage = _Stage(spec, st, label, starts=starts, rng=rng, backend=backend, raw=raw,
                                max_repairs=max_repairs, ipopt_options=ipopt_options, history=history,
-                               stats=stats, progress=progress, jobs=jobs)
+                               stats=stats, progress=progress, pool=pool)
                 new, ver, ok = stage.run(params)
                 params.update(new)
             if not ok:
                 rng = np.random.default_rng([seed, gi, 99])
                 stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts), rng=rng,
                                backend=backend, raw=raw, max_repairs=0, ipopt_options=ipopt_options,
-                               history=history, stats=stats, progress=progress, jobs=jobs)
+                               history=history, stats=stats, progress=progress, pool=pool)
                 new, ver, ok = stage.run(params, best_effort=True)
                 params.update(new)
             group_ok[gname] = ok

@@ -41,7 +41,7 @@ from nestdesign.analysis.loops import NestedSystem
 from nestdesign.errors import TuningError
 from nestdesign.lti.zpk import Zpk
 from nestdesign.tuning.problem import compile_problem
-from nestdesign.tuning.result import StartRecord
+from nestdesign.tuning.result import SolverStats, StartRecord
 from nestdesign.tuning.verify import verify_design
 
 #: ``a`` of the controller-pole stability constraint ``a |Ybar| <= Re(conj(Ybar_k) Ybar) / |Ybar_k|``
@@ -383,7 +383,7 @@ def _weights(problem: Any, lname: str) -> tuple[dict[str, NDArray], NDArray | No
 
 
 def tune_groups_cvxpy(spec: Any, groups: Sequence[Sequence[str]], params: dict[str, float], *, history: list,
-                      stats: dict[str, Any], raw: bool = True, progress: Any = None,
+                      stats: SolverStats, raw: bool = True, progress: Any = None,
                       extra_plants: Mapping[str, Sequence[NDArray]] | None = None
                       ) -> tuple[dict[str, float], dict[str, bool]]:
     """Tune every group loop by loop, inner -> outer, with :func:`datadriven_tune`.
@@ -431,11 +431,8 @@ def tune_groups_cvxpy(spec: Any, groups: Sequence[Sequence[str]], params: dict[s
             if better:
                 params = cand
             ok = ok and (ver.hard_met if better else ver0.hard_met)
-            stats["solve_s"] += time.perf_counter() - t0
-            stats["iterations"] += len(res.gamma_history) - 1
-            stats.setdefault("socp_solves", 0)
-            stats["socp_solves"] += res.socp_solves
-            stats["statuses"][res.status] = stats["statuses"].get(res.status, 0) + 1
+            stats.record(res.status, iterations=len(res.gamma_history) - 1, wall_s=time.perf_counter() - t0,
+                         socp_solves=res.socp_solves)
             history.append(StartRecord(
                 group=lname.partition(".")[0], start=0, stage=f"{lname}:cvxpy", solver_status=res.status,
                 success=res.feasible, objective=float(res.gamma_history[-1]) if res.gamma_history else None,

@@ -58,6 +58,8 @@ TUNE_POINTS_PER_DECADE = 40
 TUNE_DENSE_POINTS_PER_DECADE = 120
 #: points per resonance / crossover-band cluster of the tuning grids
 TUNE_CLUSTER_POINTS = 25
+#: points within +-10 % of each resonance above the UGF of a loop with ``gain_stabilised_min_db``
+PEAK_POINTS = 121
 
 
 @dataclass
@@ -431,6 +433,12 @@ def _tuning_grid(system: NestedSystem, lname: str, band: tuple[float, float] | N
         if top > band[0]:
             dense = np.geomspace(band[0], top, int(np.ceil(np.log10(top / band[0]) * TUNE_DENSE_POINTS_PER_DECADE)) + 1)
             f = np.unique(np.concatenate([f, dense]))
+    if loop.goals.gain_stabilised_min_db is not None:
+        # resonance peaks above the UGF are bounded in |L|: sample them finely (0.16 % spacing)
+        above = band[1] if band is not None else f_min
+        peaks = [np.geomspace(x / 1.1, x * 1.1, PEAK_POINTS) for x in feats if x > above]
+        if peaks:
+            f = np.unique(np.concatenate([f, *peaks]))
     pts = [b.f_hz for b in (*loop.goals.s_bounds, *loop.goals.l_bounds) if b.f_hz is not None] + list(extra)
     if pts:
         f = np.unique(np.concatenate([f, [p for p in pts if f[0] <= p <= f[-1]]]))

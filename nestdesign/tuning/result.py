@@ -6,7 +6,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-__all__ = ["TuningResult", "GoalResult", "StartRecord", "Diagnosis", "STATUSES"]
+__all__ = ["TuningResult", "GoalResult", "StartRecord", "Diagnosis", "SolverStats", "STATUSES"]
 
 #: ``met``: every hard goal verified; ``best_effort``: some hard goal not met, the design minimises the
 #: worst violation; ``infeasible``: a diagnosis proves goals incompatible (or no stable design found)
@@ -41,6 +41,40 @@ class GoalResult:
     met: bool
     hard: bool
     active: bool
+    note: str = ""  # what a violation consists of when the value alone does not say (extra crossovers)
+
+
+@dataclass
+class SolverStats:
+    """Totals over every local solve of a tuning run (``solver`` in ``design.json``).
+
+    ``socp_solves`` counts the convex backend's SOCPs (None when it did not run); ``statuses``
+    counts the solvers' return statuses (IPOPT's ``Solve_Succeeded``, ...).
+    """
+
+    backend: str
+    build_s: float = 0.0
+    solve_s: float = 0.0
+    iterations: int = 0
+    constraints: int = 0
+    statuses: dict[str, int] = field(default_factory=dict)
+    socp_solves: int | None = None
+
+    def record(self, status: str, *, iterations: int, wall_s: float, socp_solves: int | None = None) -> None:
+        """Add one local solve."""
+        self.iterations += int(iterations)
+        self.solve_s += float(wall_s)
+        self.statuses[status] = self.statuses.get(status, 0) + 1
+        if socp_solves is not None:
+            self.socp_solves = (self.socp_solves or 0) + int(socp_solves)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (the keys design.json has always had; ``socp_solves`` only when counted)."""
+        out = {"backend": self.backend, "build_s": self.build_s, "solve_s": self.solve_s,
+               "iterations": self.iterations, "constraints": self.constraints, "statuses": dict(self.statuses)}
+        if self.socp_solves is not None:
+            out["socp_solves"] = self.socp_solves
+        return out
 
 
 @dataclass(frozen=True)
@@ -91,8 +125,8 @@ class TuningResult:
         ``band_hz``.
     history : list of StartRecord
         Every local solve (group, start, stage).
-    solver : dict
-        Backend name, totals (iterations, build and solve time, constraints), IPOPT statuses.
+    solver : SolverStats
+        Backend name, totals (iterations, build and solve time, constraints), solver statuses.
     wall_s : float
     seed : int
     starts : int
@@ -108,7 +142,7 @@ class TuningResult:
     active_goals: list[str]
     objective: dict[str, Any]
     history: list[StartRecord]
-    solver: dict[str, Any]
+    solver: SolverStats
     wall_s: float
     seed: int
     starts: int
@@ -138,7 +172,7 @@ class TuningResult:
             "active_goals": list(self.active_goals),
             "objective": dict(self.objective),
             "history": [asdict(h) for h in self.history],
-            "solver": dict(self.solver),
+            "solver": self.solver.to_dict(),
             "wall_s": self.wall_s,
             "seed": self.seed,
             "starts": self.starts,

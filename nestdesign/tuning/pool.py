@@ -1,0 +1,90 @@
+"""Worker processes for the independent local solves of a stage (an explicit pool object).
+
+:class:`StartPool` is created and owned by the caller (:func:`nestdesign.tuning.tune`) and handed
+to every stage.  With ``jobs > 1`` (and the ``fork`` start method available) each :meth:`map`
+forks up to ``jobs`` processes that inherit the solver object as it is: nothing of the solver is
+pickled, only the results travel back through a pipe.  Results are returned in input order and
+do not depend on ``jobs`` (every solve is deterministic and independent).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import traceback
+from typing import Any, Callable, Sequence, TypeVar
+
+from nestdesign.errors import TuningError
+
+__all__ = ["StartPool"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def _run_chunk(fn: Callable[[Any], Any], items: list[tuple[int, Any]], conn: Any) -> None:
+    """Child process: run ``fn`` on its share of the items and send ``(index, result)`` pairs back."""
+    try:
+        conn.send(("ok", [(i, fn(x)) for i, x in items]))
+    except BaseException:  # noqa: BLE001 - any failure in the child is reported to the parent
+        conn.send(("error", traceback.format_exc()))
+    finally:
+        conn.close()
+
+
+class StartPool:
+    """Run a function over independent items, in forked worker processes when ``jobs > 1``.
+
+    Parameters
+    ----------
+    jobs : int
+        Worker processes per :meth:`map` call (1: run in this process).
+    """
+
+    def __init__(self, jobs: int = 1) -> None:
+        self.jobs = max(1, int(jobs))
+        self.forks = 0  # worker processes started so far
+        self._ctx = (multiprocessing.get_context("fork")
+                     if "fork" in multiprocessing.get_all_start_methods() else None)
+
+    @property
+    def parallel(self) -> bool:
+        """True when :meth:`map` can use worker processes."""
+        return self.jobs > 1 and self._ctx is not None
+
+    def map(self, fn: Callable[[T], R], items: Sequence[T]) -> list[R]:
+        """``[fn(x) for x in items]``, shared round-robin over at most ``jobs`` forked workers.
+
+        Raises
+        ------
+        TuningError
+            A worker failed (the message carries its traceback).
+        """
+        items = list(items)
+        n = min(self.jobs, len(items))
+        if n <= 1 or self._ctx is None:
+            return [fn(x) for x in items]
+        chunks = [[(i, items[i]) for i in range(w, len(items), n)] for w in range(n)]
+        workers = []
+        for chunk in chunks:
+            recv, send = self._ctx.Pipe(duplex=False)
+            proc = self._ctx.Process(target=_run_chunk, args=(fn, chunk, send), daemon=True)
+            proc.start()
+            send.close()
+            workers.append((proc, recv))
+            self.forks += 1
+        out: dict[int, Any] = {}
+        errors = []
+        for proc, recv in workers:
+            try:
+                kind, payload = recv.recv()
+            except EOFError:
+                kind, payload = "error", f"worker {proc.pid} exited with code {proc.exitcode} without a result"
+            recv.close()
+            proc.join()
+            if kind == "ok":
+                out.update(payload)
+            else:
+                errors.append(payload)
+        if errors:
+            raise TuningError("a tuning worker process failed:\n" + errors[0])
+        return [out[i] for i in range(len(items))]
