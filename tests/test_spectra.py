@@ -164,7 +164,7 @@ def test_cross_check_against_gpl_lpsd_package(white):
 
 
 def test_moment_accelerated_bins_equal_the_direct_single_bin_dft():
-    from nestdesign.lti.spectra import _kernel, _lpsd_bin, _lpsd_bin_hann_moments
+    from nestdesign.lti.spectra.lpsd import _kernel, _lpsd_bin, _lpsd_bin_hann_moments
 
     x = np.random.default_rng(4).standard_normal(300_000) + 3.0  # offset: mean removal must be exact
     for L, m, B in ((4096, 4.3, 64), (65536, 7.9, 1024), (196608, 5.2, 2048)):

@@ -1,4 +1,4 @@
-"""Spectral estimation on a logarithmic axis (LPSD), Welch ASDs, band-limited rms, NSF and noise synthesis.
+"""Spectral estimation on a logarithmic frequency axis (LPSD).
 
 LPSD follows Tröbs & Heinzel 2006 (Measurement 39, 120), equation numbers as in that paper:
 
@@ -34,98 +34,14 @@ the fractional bin ``m_j`` away from the window's main lobe around DC.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from nestdesign.errors import AnalysisError
+from nestdesign.lti.spectra.spectrum import Spectrum, check_series, window_samples
 
-__all__ = [
-    "Spectrum",
-    "lpsd",
-    "welch_asd",
-    "band_limited_rms",
-    "nsf",
-    "gaussian_noise_from_psd",
-]
-
-
-@dataclass(frozen=True)
-class Spectrum:
-    """A one-sided spectral estimate.
-
-    Attributes
-    ----------
-    f_hz : ndarray
-        Bin frequencies in Hz (strictly increasing).
-    psd : ndarray
-        One-sided power spectral density (unit^2/Hz).
-    asd : ndarray
-        ``sqrt(psd)`` (unit/sqrt(Hz)).
-    enbw_hz : ndarray
-        Equivalent noise bandwidth of each bin in Hz.
-    n_averages : ndarray of int
-        Number of averaged segments per bin.
-    resolution_hz : ndarray
-        Frequency resolution ``fs / L`` of each bin in Hz.
-    method : str
-        ``"lpsd"`` or ``"welch"``.
-    window : str
-        Window name.
-    overlap : float
-        Segment overlap fraction.
-    fs_hz : float
-        Sampling rate of the analysed series.
-    """
-
-    f_hz: NDArray[np.float64]
-    psd: NDArray[np.float64]
-    enbw_hz: NDArray[np.float64]
-    n_averages: NDArray[np.int64]
-    resolution_hz: NDArray[np.float64]
-    method: str
-    window: str
-    overlap: float
-    fs_hz: float
-    asd: NDArray[np.float64] = field(init=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "asd", np.sqrt(self.psd))
-
-    def relative_sigma(self) -> NDArray[np.float64]:
-        """Approximate relative standard deviation of the PSD estimate per bin (``1/sqrt(K_eff)``).
-
-        For 50 % overlapped Hann segments the effective number of independent averages is
-        ``K / (1 + 2 c^2)`` with ``c^2 = 0.028`` (Welch's overlap correlation); other cases use ``K``.
-        """
-        k = self.n_averages.astype(float)
-        c2 = 0.0278 if (self.window == "hann" and abs(self.overlap - 0.5) < 1e-9) else 0.0
-        k_eff = k / (1.0 + 2.0 * c2 * np.clip(1.0 - 1.0 / k, 0.0, None))
-        return 1.0 / np.sqrt(k_eff)
-
-
-def _window(name: str, n: int, kaiser_beta: float) -> NDArray[np.float64]:
-    if name == "hann":
-        return signal.get_window("hann", n, fftbins=True)
-    if name == "kaiser":
-        return signal.get_window(("kaiser", kaiser_beta), n, fftbins=True)
-    if name in ("boxcar", "rect"):
-        return np.ones(n)
-    raise AnalysisError(f"window={name!r}: expected 'hann', 'kaiser' or 'boxcar'")
-
-
-def _check_series(x: ArrayLike, fs_hz: float) -> NDArray[np.float64]:
-    a = np.asarray(x, dtype=float)
-    if a.ndim != 1 or a.size < 16:
-        raise AnalysisError(f"x: expected a 1-D series of at least 16 samples, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise AnalysisError("x: contains NaN or inf")
-    if not (np.isfinite(fs_hz) and fs_hz > 0):
-        raise AnalysisError(f"fs_hz={fs_hz!r}: expected a positive sampling rate")
-    return np.ascontiguousarray(a)
+__all__ = ["lpsd"]
 
 
 def _phasor(theta: float, n: int) -> NDArray[np.complex128]:
@@ -144,7 +60,7 @@ def _kernel(window: str, L: int, m: float, kaiser_beta: float) -> tuple[NDArray[
         c = _phasor(2.0 * np.pi / L, L).real
         w = 0.5 - 0.5 * c
         return w * ph, 0.5 * L, 0.375 * L
-    w = _window(window, L, kaiser_beta)
+    w = window_samples(window, L, kaiser_beta)
     return w * ph, float(w.sum()), float(np.dot(w, w))
 
 
@@ -297,10 +213,8 @@ def lpsd(
     AnalysisError
         On a series that is too short, non-finite, or inconsistent frequency limits.
     """
-    xa = _check_series(x, fs_hz)
+    xa = check_series(x, fs_hz, overlap)
     n = xa.size
-    if not (0.0 <= overlap < 1.0):
-        raise AnalysisError(f"overlap={overlap!r}: expected 0 <= overlap < 1")
     if n_freq < 2 or k_des < 1 or k_min < 1 or k_min > k_des:
         raise AnalysisError(f"n_freq={n_freq}, k_des={k_des}, k_min={k_min}: expected n_freq >= 2, 1 <= k_min <= k_des")
     r_avg = fs_hz / n * (1.0 + (1.0 - overlap) * (k_des - 1))
@@ -351,162 +265,3 @@ def lpsd(
         kk[i] = k_seg
         res[i] = fs_hz / L
     return Spectrum(f, psd, enbw, kk, res, "lpsd", window, float(overlap), float(fs_hz))
-
-
-def welch_asd(
-    x: ArrayLike,
-    fs_hz: float,
-    *,
-    nperseg: int | None = None,
-    overlap: float = 0.5,
-    window: str = "hann",
-    kaiser_beta: float = 14.0,
-    drop_dc: bool = True,
-) -> Spectrum:
-    """Welch PSD / ASD (``scipy.signal.welch``, mean detrend, one-sided density) as a :class:`Spectrum`.
-
-    Parameters
-    ----------
-    x : array_like
-        Real time series.
-    fs_hz : float
-        Sampling rate in Hz.
-    nperseg : int, optional
-        Segment length; default ``len(x) // 8`` (about 15 averages at 50 % overlap).
-    overlap : float
-        Overlap fraction in [0, 1).
-    window : {"hann", "kaiser", "boxcar"}
-        Window.
-    drop_dc : bool
-        Drop the DC bin (default).
-    """
-    xa = _check_series(x, fs_hz)
-    if not (0.0 <= overlap < 1.0):
-        raise AnalysisError(f"overlap={overlap!r}: expected 0 <= overlap < 1")
-    nseg = xa.size // 8 if nperseg is None else int(nperseg)
-    if not (4 <= nseg <= xa.size):
-        raise AnalysisError(f"nperseg={nseg}: expected 4 <= nperseg <= len(x) = {xa.size}")
-    w = _window(window, nseg, kaiser_beta)
-    noverlap = int(round(overlap * nseg))
-    f, p = signal.welch(xa, fs=fs_hz, window=w, nperseg=nseg, noverlap=noverlap, detrend="constant")
-    k_seg = (xa.size - noverlap) // (nseg - noverlap)
-    if drop_dc:
-        f, p = f[1:], p[1:]
-    enbw = fs_hz * float(np.dot(w, w)) / float(w.sum()) ** 2
-    return Spectrum(
-        f,
-        p,
-        np.full(f.size, enbw),
-        np.full(f.size, k_seg, dtype=np.int64),
-        np.full(f.size, fs_hz / nseg),
-        "welch",
-        window,
-        float(overlap),
-        float(fs_hz),
-    )
-
-
-def band_limited_rms(
-    f_hz: ArrayLike, asd: ArrayLike, f0_hz: float, f1_hz: float, *, method: str = "trapezoid"
-) -> float:
-    """Band-limited rms ``sigma = sqrt(int_{f0}^{f1} ASD(f)^2 df)`` (paper eq. 3).
-
-    The integral uses the given grid.  ``method="trapezoid"``: trapezoid rule in f on ASD^2.
-    ``method="powerlaw"``: exact for an ASD^2 that is a power law between neighbouring grid points
-    (the natural model on a log-spaced LPSD grid; exact for ``f^-k`` spectra).  In both cases the
-    band edges are added to the grid by log-log interpolation of ASD^2 when they fall between grid
-    points.
-
-    Raises
-    ------
-    AnalysisError
-        If ``[f0, f1]`` is not inside the grid, or the arrays are inconsistent.
-    """
-    f = np.asarray(f_hz, dtype=float)
-    a = np.asarray(asd, dtype=float)
-    if f.ndim != 1 or f.shape != a.shape or f.size < 2 or np.any(np.diff(f) <= 0):
-        raise AnalysisError("f_hz, asd: expected equal-length 1-D arrays with strictly increasing f")
-    if not (f[0] <= f0_hz < f1_hz <= f[-1]):
-        raise AnalysisError(
-            f"band [{f0_hz:g}, {f1_hz:g}] Hz: expected inside the grid [{f[0]:g}, {f[-1]:g}] Hz"
-        )
-    if method not in ("trapezoid", "powerlaw"):
-        raise AnalysisError(f"method={method!r}: expected 'trapezoid' or 'powerlaw'")
-    p = a * a
-    inside = (f > f0_hz) & (f < f1_hz)
-    if np.any(p <= 0):
-        pe = np.interp([f0_hz, f1_hz], f, p)
-    else:
-        pe = np.exp(np.interp(np.log([f0_hz, f1_hz]), np.log(f), np.log(p)))
-    fb = np.concatenate([[f0_hz], f[inside], [f1_hz]])
-    pb = np.concatenate([[pe[0]], p[inside], [pe[1]]])
-    if method == "trapezoid":
-        return float(np.sqrt(np.sum(0.5 * (pb[1:] + pb[:-1]) * np.diff(fb))))
-    fa, fbb, pa, pbb = fb[:-1], fb[1:], pb[:-1], pb[1:]
-    total = 0.0
-    for f_a, f_b, p_a, p_b in zip(fa, fbb, pa, pbb):
-        if p_a <= 0 or p_b <= 0:
-            total += 0.5 * (p_a + p_b) * (f_b - f_a)
-            continue
-        lr = np.log(f_b / f_a)
-        k = np.log(p_b / p_a) / lr
-        if abs(k + 1.0) < 1e-12:
-            total += p_a * f_a * lr
-        else:
-            total += p_a * f_a / (k + 1.0) * ((f_b / f_a) ** (k + 1.0) - 1.0)
-    return float(np.sqrt(total))
-
-
-def nsf(f_hz: ArrayLike, f_c_hz: float = 3e-3) -> NDArray[np.float64]:
-    """GRACE-FO noise shaping function ``NSF(f) = sqrt(1 + (f_c / f)^4)``."""
-    f = np.asarray(f_hz, dtype=float)
-    return np.sqrt(1.0 + (f_c_hz / f) ** 4)
-
-
-def gaussian_noise_from_psd(
-    psd: Callable[[NDArray[np.float64]], NDArray],
-    n: int,
-    fs_hz: float,
-    rng: np.random.Generator,
-) -> NDArray[np.float64]:
-    """Synthesise Gaussian series with a given one-sided PSD (matrix) by FFT (frequency-domain method).
-
-    Parameters
-    ----------
-    psd : callable
-        ``psd(f_hz)`` for the rfft frequencies ``f_hz[1:]`` (DC excluded, set to zero) returning
-        either an array ``(n_f,)`` (one series) or ``(n_f, p, p)`` Hermitian one-sided PSD matrices
-        (p jointly Gaussian series).
-    n : int
-        Number of samples.
-    fs_hz : float
-        Sampling rate.
-    rng : numpy.random.Generator
-        Random source (seeded by the caller).
-
-    Returns
-    -------
-    ndarray
-        ``(n,)`` or ``(p, n)``.  The process is periodic with period ``n / fs``; its periodogram
-        expectation equals the PSD on the DFT grid.
-    """
-    nf = n // 2 + 1
-    f = np.arange(1, nf) * fs_hz / n
-    p = np.asarray(psd(f))
-    scale = np.sqrt(n * fs_hz / 2.0)
-    if p.ndim == 1:
-        z = (rng.standard_normal(nf - 1) + 1j * rng.standard_normal(nf - 1)) / np.sqrt(2.0)
-        spec = np.zeros(nf, complex)
-        spec[1:] = z * np.sqrt(np.clip(p, 0.0, None)) * scale
-        if n % 2 == 0:
-            spec[-1] = spec[-1].real * 2.0
-        return np.fft.irfft(spec, n)
-    dim = p.shape[1]
-    lam, vec = np.linalg.eigh(p)  # robust matrix square root (PSD matrices may be singular)
-    lchol = vec * np.sqrt(np.clip(lam, 0.0, None))[:, None, :]
-    z = (rng.standard_normal((nf - 1, dim)) + 1j * rng.standard_normal((nf - 1, dim))) / np.sqrt(2.0)
-    spec = np.zeros((dim, nf), complex)
-    spec[:, 1:] = np.einsum("fij,fj->if", lchol, z) * scale
-    if n % 2 == 0:
-        spec[:, -1] = spec[:, -1].real * 2.0
-    return np.fft.irfft(spec, n, axis=1)
