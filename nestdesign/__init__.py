@@ -59,7 +59,7 @@ _LAZY = {
     "plant_from_open_loop": "nestdesign.fit.loopmeas",
     # lti
     "Zpk": "nestdesign.lti.zpk",
-    "DiscreteController": "nestdesign.lti.c2d",
+    "DiscreteController": "nestdesign.lti.discrete",
     "discretize": "nestdesign.lti.c2d",
     "zpk_to_sos": "nestdesign.lti.sos",
     "sos_response": "nestdesign.lti.sos",
@@ -143,7 +143,8 @@ if TYPE_CHECKING:  # editors and type checkers resolve the lazy names from here
         register_reader,
         write_csv,
     )
-    from nestdesign.lti.c2d import DiscreteController, discretize
+    from nestdesign.lti.c2d import discretize
+    from nestdesign.lti.discrete import DiscreteController
     from nestdesign.lti.grid import feature_frequencies, loop_grid
     from nestdesign.lti.sos import sos_response, zpk_to_sos
     from nestdesign.lti.spectra import Spectrum, band_limited_rms, lpsd, nsf, welch_asd

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from nestdesign.lti.c2d import *  # noqa: F401,F403
 from nestdesign.lti.c2d import __all__ as _c2d_all
+from nestdesign.lti.discrete import *  # noqa: F401,F403
+from nestdesign.lti.discrete import __all__ as _discrete_all
 from nestdesign.lti.grid import *  # noqa: F401,F403
 from nestdesign.lti.grid import __all__ as _grid_all
 from nestdesign.lti.hold import *  # noqa: F401,F403
@@ -20,4 +22,5 @@ from nestdesign.lti.stability import __all__ as _stability_all
 from nestdesign.lti.zpk import *  # noqa: F401,F403
 from nestdesign.lti.zpk import __all__ as _zpk_all
 
-__all__ = [*_zpk_all, *_sos_all, *_c2d_all, *_hold_all, *_plant_c2d_all, *_stability_all, *_grid_all, *_spectra_all]
+__all__ = [*_zpk_all, *_sos_all, *_discrete_all, *_c2d_all, *_hold_all, *_plant_c2d_all, *_stability_all,
+           *_grid_all, *_spectra_all]

@@ -24,66 +24,19 @@ keeps exact.  The discrete controller is the controller alone (no computation de
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from nestdesign.errors import ExportError
 from nestdesign.lti.plant_c2d import discretize_plant
-from nestdesign.lti.sos import sos_response, sos_to_zpk, zpk_to_sos
-from nestdesign.lti.zpk import Zpk, zpk_response_z
+from nestdesign.lti.discrete import DiscreteController
+from nestdesign.lti.sos import zpk_to_sos
+from nestdesign.lti.zpk import Zpk
 from nestdesign.units import TWO_PI
 
-__all__ = ["METHODS", "DiscreteController", "discretize"]
+__all__ = ["METHODS", "discretize"]
 
 METHODS = ("tustin_prewarp", "tustin", "matched", "zoh")
-
-
-@dataclass(frozen=True)
-class DiscreteController:
-    """A discrete-time controller: z-plane zpk, its SOS realisation and how it was made.
-
-    Attributes
-    ----------
-    zeros_z, poles_z : ndarray of complex
-        Roots of ``H(z) = k * prod(z - z_i) / prod(z - p_j)``.
-    k : float
-        Gain of that form.
-    fs_hz : float
-        Sample rate in Hz.
-    method : str
-        Discretisation method (one of :data:`METHODS`, or ``"sos"`` when built from coefficients).
-    prewarp_hz : float or None
-        Prewarp frequency (``"tustin_prewarp"`` only).
-    sos : ndarray, shape (n, 6)
-        ``[b0, b1, b2, 1, a1, a2]`` rows, gain distributed, integrators at ``z = 1`` exact.
-    """
-
-    zeros_z: NDArray[np.complex128]
-    poles_z: NDArray[np.complex128]
-    k: float
-    fs_hz: float
-    method: str
-    prewarp_hz: float | None
-    sos: NDArray[np.float64] = field(repr=False)
-
-    def response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Controller response at ``z = exp(2j pi f / fs)`` (product of root factors)."""
-        return zpk_response_z(self.zeros_z, self.poles_z, self.k, f_hz, self.fs_hz)
-
-    def sos_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Response of the exported SOS rows (equals :meth:`response` to rounding)."""
-        return sos_response(self.sos, f_hz, self.fs_hz)
-
-    @classmethod
-    def from_sos(cls, sos: ArrayLike, fs_hz: float, *, method: str = "sos",
-                 prewarp_hz: float | None = None) -> "DiscreteController":
-        """Wrap existing SOS rows (e.g. a quantised or read-back set) as a controller."""
-
-        sos = np.atleast_2d(np.asarray(sos, dtype=float))
-        z, p, k = sos_to_zpk(sos)
-        return cls(z, p, k, float(fs_hz), method, prewarp_hz, sos)
 
 
 def _check_fs(fs_hz: float) -> float:
@@ -193,6 +146,6 @@ def discretize(
         zz, pz, k = _zoh(zpk, T)
     sos = zpk_to_sos(zz, pz, k, pairing=pairing, order=order, fs_hz=fs)
     return DiscreteController(
-        np.asarray(zz, complex), np.asarray(pz, complex), float(k), fs, method,
-        None if prewarp_hz is None else float(prewarp_hz), sos,
+        np.asarray(zz, complex), np.asarray(pz, complex), float(k), fs, method=method,
+        prewarp_hz=None if prewarp_hz is None else float(prewarp_hz), sos=sos, continuous=zpk,
     )

@@ -25,13 +25,13 @@ Closed-loop poles of a rational model
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nestdesign.errors import AnalysisError
-from nestdesign.lti.zpk import Zpk, pair_conjugates, zpk_response_z
+from nestdesign.lti.discrete import DiscreteController
+from nestdesign.lti.zpk import Zpk, pair_conjugates
 from nestdesign.units import TWO_PI
 
 __all__ = [
@@ -52,51 +52,8 @@ PADE_PHASE_TOL_DEG = 0.5
 PADE_MAX_ORDER = 20
 
 
-@dataclass(frozen=True)
-class DiscreteZpk:
-    """A discrete-time open loop ``k prod(z - z_i) / prod(z - p_j) * z**(-delay_samples)``.
-
-    Attributes
-    ----------
-    zeros_z, poles_z : ndarray of complex
-        z-plane roots.
-    k : float
-        Gain of that form.
-    fs_hz : float
-        Sample rate (Hz).
-    delay_samples : int
-        Whole-sample delay (exact: poles at ``z = 0``).
-    """
-
-    zeros_z: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, complex))
-    poles_z: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, complex))
-    k: float = 1.0
-    fs_hz: float = 1.0
-    delay_samples: int = 0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "zeros_z", np.atleast_1d(np.asarray(self.zeros_z, dtype=complex)))
-        object.__setattr__(self, "poles_z", np.atleast_1d(np.asarray(self.poles_z, dtype=complex)))
-        object.__setattr__(self, "k", float(np.real(self.k)))
-        object.__setattr__(self, "fs_hz", float(self.fs_hz))
-        object.__setattr__(self, "delay_samples", int(self.delay_samples))
-        if not (math.isfinite(self.fs_hz) and self.fs_hz > 0):
-            raise AnalysisError(
-                f"DiscreteZpk.fs_hz = {self.fs_hz!r}: expected a sample rate > 0 Hz"
-            )
-        if self.delay_samples < 0:
-            raise AnalysisError(f"DiscreteZpk.delay_samples = {self.delay_samples}: expected >= 0")
-
-    def response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Response at ``z = exp(2j pi f / fs)`` as a product of root factors, times ``z^-delay``."""
-        z = np.exp(1j * TWO_PI * np.asarray(f_hz, dtype=float) / self.fs_hz)
-        return zpk_response_z(self.zeros_z, self.poles_z, self.k, f_hz, self.fs_hz) * z ** (-self.delay_samples)
-
-    @classmethod
-    def from_controller(cls, c, delay_samples: int = 0) -> "DiscreteZpk":
-        """From any object with ``zeros_z, poles_z, k, fs_hz`` (e.g. a ``DiscreteController``)."""
-        d = int(getattr(c, "delay_samples", delay_samples))
-        return cls(c.zeros_z, c.poles_z, c.k, c.fs_hz, d)
+#: former name of :class:`~nestdesign.lti.discrete.DiscreteController` (one discrete type now)
+DiscreteZpk = DiscreteController
 
 
 def winding(L_contour: ArrayLike) -> tuple[float, float]:
