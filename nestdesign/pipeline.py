@@ -36,9 +36,10 @@ from typing import Any
 
 from nestdesign._version import __version__
 from nestdesign.analysis.core import analyze
-from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.analysis.loops import tunable_parameters
 from nestdesign.atomic import atomic_directory, atomic_write_text
 from nestdesign.export.coefficients import write_coefficients
+from nestdesign.export.design import Design, build_design
 from nestdesign.fit import fit_plant
 from nestdesign.io import read_response
 from nestdesign.plant import load_plant
@@ -214,42 +215,10 @@ def _portable(path: str | None) -> str | None:
         return str(p)
 
 
-def _fixed_design(spec, analysis) -> dict[str, Any]:
-    """A ``nestdesign-design`` document of the spec's fixed compensators (sampled loops), for export."""
-
-    system = NestedSystem(spec, dict(analysis.params))
-    comps = {}
-    for lname, la in analysis.loops.items():
-        loop = spec.loop(lname)
-        if loop.fs_hz is None:
-            continue
-        dc = system.discrete_compensator(lname)
-        z = system.compensator(lname)
-        comps[lname] = {
-            "fs_hz": loop.fs_hz,
-            "ugf_hz": la.margins.ugf_hz,
-            "computation_delay_samples": loop.computation_delay_samples,
-            "method": dc.method,
-            "prewarp_hz": dc.prewarp_hz,
-            "zpk": {
-                "zeros_rad_s": [[float(r.real), float(r.imag)] for r in z.zeros],
-                "poles_rad_s": [[float(r.real), float(r.imag)] for r in z.poles],
-                "k": float(z.k),
-            },
-        }
-    return {
-        "schema": "nestdesign-design",
-        "schema_version": 1,
-        "status": "fixed",
-        "compensators": comps,
-        "loops": {k: v.to_dict() for k, v in analysis.loops.items()},
-        "provenance": {
-            "spec_path": _portable(spec.source_path),
-            "spec_sha256": spec.resolved_sha256,
-            "nestdesign_version": __version__,
-            "seed": spec.tuning.seed,
-        },
-    }
+def _fixed_design(spec, analysis) -> Design:
+    """The :class:`Design` of the spec's fixed compensators, for export."""
+    return build_design(spec, dict(analysis.params), analysis, status="fixed",
+                        provenance={"spec_path": _portable(spec.source_path)})
 
 
 class _Timer:

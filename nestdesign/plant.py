@@ -9,6 +9,7 @@ f_hz = 0 a root at s = 0).  Spec files load them with ``load_plant(path).respons
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -269,14 +270,15 @@ def _roots_from_yaml(items: Any, where: str) -> tuple[NDArray, NDArray | None]:
 
 @dataclass(frozen=True, eq=False)
 class PlantModel:
-    """A continuous plant ``gain * prod(s - z) / prod(s - p) * exp(-s delay_s)``, roots in rad/s.
+    """A continuous plant ``k * prod(s - z) / prod(s - p) * exp(-s delay_s)``, roots in rad/s.
 
     Attributes
     ----------
     zeros, poles : ndarray of complex
         Roots in rad/s (conjugate pairs complete).
-    gain : float
-        Gain of the ``k * prod(s - z) / prod(s - p)`` form.
+    k : float
+        Gain of the ``k * prod(s - z) / prod(s - p)`` form (``gain`` is its deprecated alias;
+        the YAML key stays ``gain``).
     delay_s : float
         Pure delay in seconds.
     band_hz : (float, float) or None
@@ -285,8 +287,8 @@ class PlantModel:
         Fit quality figures.
     zeros_sigma, poles_sigma : ndarray of complex or None
         1-sigma of the real and imaginary parts (``sigma_re + 1j*sigma_im``) of each root, rad/s.
-    gain_sigma, delay_sigma_s : float or None
-        1-sigma of gain and delay.
+    k_sigma, delay_sigma_s : float or None
+        1-sigma of gain and delay (``gain_sigma`` is the deprecated alias of ``k_sigma``).
     fit_covariance : FitCovariance or None
         The fit's parameter vector and covariance (``covariance`` and ``param_names`` are views
         of it), stored in the YAML file so plants can be drawn in the fit's parametrisation.
@@ -298,13 +300,13 @@ class PlantModel:
 
     zeros: NDArray[np.complex128]
     poles: NDArray[np.complex128]
-    gain: float
+    k: float
     delay_s: float = 0.0
     band_hz: tuple[float, float] | None = None
     stats: FitStats | None = None
     zeros_sigma: NDArray | None = None
     poles_sigma: NDArray | None = None
-    gain_sigma: float | None = None
+    k_sigma: float | None = None
     delay_sigma_s: float | None = None
     fit_covariance: FitCovariance | None = field(default=None, repr=False)
     provenance: Mapping[str, Any] = field(default_factory=dict)
@@ -330,24 +332,37 @@ class PlantModel:
                 pair_conjugates(arr, tol=1e-9)
             except ValueError as exc:
                 raise SpecError(f"PlantModel.{label}: {exc}") from None
-        if not np.isfinite(self.gain) or not np.isfinite(self.delay_s) or self.delay_s < 0:
+        if not np.isfinite(self.k) or not np.isfinite(self.delay_s) or self.delay_s < 0:
             raise SpecError(
-                f"PlantModel: gain must be finite and delay_s >= 0, got {self.gain}, {self.delay_s}"
+                f"PlantModel: k must be finite and delay_s >= 0, got {self.k}, {self.delay_s}"
             )
         object.__setattr__(self, "zeros", z)
         object.__setattr__(self, "poles", p)
-        object.__setattr__(self, "gain", float(self.gain))
+        object.__setattr__(self, "k", float(self.k))
         object.__setattr__(self, "delay_s", float(self.delay_s))
         object.__setattr__(self, "provenance", dict(self.provenance))
+
+    @property
+    def gain(self) -> float:
+        """Deprecated alias of :attr:`k`."""
+        warnings.warn("PlantModel.gain is deprecated; use PlantModel.k", DeprecationWarning, stacklevel=2)
+        return self.k
+
+    @property
+    def gain_sigma(self) -> float | None:
+        """Deprecated alias of :attr:`k_sigma`."""
+        warnings.warn("PlantModel.gain_sigma is deprecated; use PlantModel.k_sigma", DeprecationWarning,
+                      stacklevel=2)
+        return self.k_sigma
 
     # ----------------------------------------------------------------- evaluation
     def response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """Complex response at ``f_hz`` (Hz), delay included."""
-        return zpk_response(self.zeros, self.poles, self.gain, f_hz, self.delay_s)
+        return zpk_response(self.zeros, self.poles, self.k, f_hz, self.delay_s)
 
     def to_zpk(self) -> Zpk:
         """The model as a :class:`nestdesign.zpk.Zpk` (delay kept)."""
-        return Zpk(self.zeros, self.poles, self.gain, self.delay_s)
+        return Zpk(self.zeros, self.poles, self.k, self.delay_s)
 
     def to_control(self, pade_order: int | None = None):
         """python-control TransferFunction; the delay is dropped (see ``delay_s``) unless
@@ -367,7 +382,7 @@ class PlantModel:
     # ----------------------------------------------------------------- text
     def __str__(self) -> str:
         lines = [f"PlantModel {self.name or ''}".rstrip()]
-        lines.append(f"  gain    k = {self.gain:.6g}" + (f" +- {self.gain_sigma:.2g}" if self.gain_sigma else ""))
+        lines.append(f"  gain    k = {self.k:.6g}" + (f" +- {self.k_sigma:.2g}" if self.k_sigma else ""))
         d = f"  delay   {self.delay_s * 1e6:.4g} us"
         if self.delay_sigma_s:
             d += f" +- {self.delay_sigma_s * 1e6:.2g} us"
@@ -393,11 +408,11 @@ class PlantModel:
             "schema": PLANT_SCHEMA,
             "schema_version": SCHEMA_VERSION,
             "name": self.name,
-            "gain": self.gain,
+            "gain": self.k,
             "delay_s": self.delay_s,
         }
-        if self.gain_sigma is not None:
-            d["gain_sigma"] = float(self.gain_sigma)
+        if self.k_sigma is not None:
+            d["gain_sigma"] = float(self.k_sigma)
         if self.delay_sigma_s is not None:
             d["delay_sigma_s"] = float(self.delay_sigma_s)
         d["zeros"] = _roots_to_yaml(self.zeros, self.zeros_sigma)
@@ -443,13 +458,13 @@ class PlantModel:
             return cls(
                 zeros=zeros,
                 poles=poles,
-                gain=float(d["gain"]),
+                k=float(d["gain"]),
                 delay_s=float(d.get("delay_s", 0.0)),
                 band_hz=None if band is None else (float(band[0]), float(band[1])),
                 stats=None if d.get("stats") is None else FitStats.from_dict(d["stats"]),
                 zeros_sigma=zs,
                 poles_sigma=ps,
-                gain_sigma=None if d.get("gain_sigma") is None else float(d["gain_sigma"]),
+                k_sigma=None if d.get("gain_sigma") is None else float(d["gain_sigma"]),
                 delay_sigma_s=None if d.get("delay_sigma_s") is None else float(d["delay_sigma_s"]),
                 fit_covariance=(None if d.get("fit_covariance") is None
                                 else FitCovariance.from_dict(d["fit_covariance"], f"{where}: fit_covariance")),
@@ -458,6 +473,25 @@ class PlantModel:
             )
         except (TypeError, ValueError, KeyError) as exc:
             raise SpecError(f"{where}: invalid value ({exc})") from None
+
+
+_plant_init = PlantModel.__init__
+
+
+def _plant_init_with_aliases(self: PlantModel, *args: Any, gain: float | None = None,
+                             gain_sigma: float | None = None, **kwargs: Any) -> None:
+    """``PlantModel(...)``; the keywords ``gain`` / ``gain_sigma`` are deprecated (``k`` / ``k_sigma``)."""
+    for old, new, value in (("gain", "k", gain), ("gain_sigma", "k_sigma", gain_sigma)):
+        if value is None:
+            continue
+        if new in kwargs:
+            raise TypeError(f"PlantModel: give {new}= only (not also its deprecated alias {old}=)")
+        warnings.warn(f"PlantModel({old}=...) is deprecated; use {new}=", DeprecationWarning, stacklevel=2)
+        kwargs[new] = value
+    _plant_init(self, *args, **kwargs)
+
+
+PlantModel.__init__ = _plant_init_with_aliases  # type: ignore[method-assign]
 
 
 def _read_yaml(path: str | Path) -> Any:

@@ -141,7 +141,7 @@ def test_fixed_tables(exported):
     for name, (fs, table) in got["loops"].items():
         ints = np.array(doc["loops"][name]["integers"])
         assert np.all(np.abs(ints) < 2**31)
-        np.testing.assert_allclose(table, res.quantization[name].quantized.table, rtol=0, atol=0)
+        np.testing.assert_allclose(table, res.quantisation[name].quantised.table, rtol=0, atol=0)
         lc = res.coefficients.loops[name]
         np.testing.assert_allclose(table[:, 3:], lc.sos[:, 4:], atol=2**-31)
         assert doc["loops"][name]["check"]["max_dev_db"] < 1e-5
@@ -166,7 +166,7 @@ def test_limits_fail_and_write_nothing(tmp_path):
         write_coefficients(DESIGN, tmp_path / "o", "fixed", word_bits=32, frac_bits=30,
                            min_pole_margin=0.05)  # v.aocs has a 3 mHz pole at 2.38 Hz
     res = write_coefficients(DESIGN, tmp_path / "b", "fixed", fixed_format="float32", form="biquad")
-    assert res.quantization["v.aocs"].form == "biquad"
+    assert res.quantisation["v.aocs"].form == "biquad"
 
 
 def _bad(tmp_path, mutate):
@@ -209,7 +209,7 @@ def test_tuner_design_fields_prewarp_method_and_continuous_loops(tmp_path):
                                                         "k": 1.0}}
     res = write_coefficients(d, tmp_path)
     h = res.coefficients.loops["h.dws"]
-    assert h.prewarp_hz == 100.0 and h.ugf_hz == 112.77
+    assert h.prewarp_hz == 100.0 and res.coefficients.ugf_hz["h.dws"] == 112.77
     c = Zpk.from_dict(d["compensators"]["h.dws"]["zpk"])
     assert abs(h.response([100.0])[0] / c.response([100.0])[0] - 1) < 1e-9
     assert res.coefficients.loops["v.dws"].method == "matched"

@@ -11,7 +11,6 @@ from nestdesign.lti.c2d import discretize
 from nestdesign.errors import ExportError
 from nestdesign.export.fixedpoint import (
     FORMS,
-    check_quantised,
     filter_form,
     form_response,
     from_form,
@@ -20,6 +19,7 @@ from nestdesign.export.fixedpoint import (
     section_poles,
     to_form,
 )
+from nestdesign.export.quantisation import check_quantised
 from nestdesign.lti.sos import sos_response
 from nestdesign.lti.zpk import Zpk
 

@@ -16,13 +16,13 @@ F = np.geomspace(0.1, 1e4, 50)
 
 
 def _model(**kw):
-    return PlantModel(zeros=[TWO_PI * 300.0], poles=pair(40.0, 8.0) + [0j], gain=-3.0e4,
+    return PlantModel(zeros=[TWO_PI * 300.0], poles=pair(40.0, 8.0) + [0j], k=-3.0e4,
                       delay_s=2e-4, band_hz=(0.1, 1e4), name="demo", **kw)
 
 
 def test_response_matches_scipy_freqs_zpk():
     m = _model()
-    w, h = signal.freqs_zpk(m.zeros, m.poles, m.gain, worN=TWO_PI * F)
+    w, h = signal.freqs_zpk(m.zeros, m.poles, m.k, worN=TWO_PI * F)
     np.testing.assert_allclose(m.response(F), h * np.exp(-1j * w * m.delay_s), rtol=1e-10)
     assert m.to_zpk().delay_s == 2e-4
 
@@ -40,7 +40,7 @@ def test_to_control_keeps_delay_separate_or_as_pade():
 
 
 def test_yaml_round_trip_is_exact_and_readable(tmp_path):
-    m = _model(poles_sigma=np.array([1 + 2j, 1 + 2j, 0j]), gain_sigma=10.0)
+    m = _model(poles_sigma=np.array([1 + 2j, 1 + 2j, 0j]), k_sigma=10.0)
     p = m.save(tmp_path / "demo.yaml")
     doc = yaml.safe_load(p.read_text())
     assert doc["schema"] == "nestdesign-plant" and doc["schema_version"] == 1
@@ -49,7 +49,7 @@ def test_yaml_round_trip_is_exact_and_readable(tmp_path):
     assert len(doc["poles"]) == 2  # the pair once, the integrator once
     back = load_plant(p)
     np.testing.assert_allclose(back.response(F), m.response(F), rtol=1e-12)
-    assert back.gain_sigma == 10.0 and back.name == "demo"
+    assert back.k_sigma == 10.0 and back.name == "demo"
     np.testing.assert_allclose(np.sort_complex(back.poles_sigma), np.sort_complex(m.poles_sigma))
 
 
@@ -92,7 +92,7 @@ def test_str_lists_roots_in_hz_with_q():
 
 def test_unpaired_complex_root_rejected():
     with pytest.raises(SpecError, match="conjugate"):
-        PlantModel(zeros=[], poles=[complex(-1, 3)], gain=1.0)
+        PlantModel(zeros=[], poles=[complex(-1, 3)], k=1.0)
 
 
 def test_coupling_matrix_yaml_round_trip(tmp_path):
@@ -125,3 +125,17 @@ def test_shipped_example_plants_load_and_match_their_generating_models():
     np.testing.assert_allclose(m.response(fd), lm.dws_plant("h", fd), rtol=1e-2)
     cm = load_coupling_matrix(root / "matrix2_fsm_from_hex.yaml")
     np.testing.assert_allclose(cm.matrix, lm.M_FSM_FROM_HEX, atol=5 * cm.sigma.max())
+
+
+def test_gain_is_a_deprecated_alias_of_k():
+    with pytest.warns(DeprecationWarning, match="use k="):
+        m = PlantModel(zeros=[], poles=[-3.0], gain=2.5, gain_sigma=0.1)
+    assert m.k == 2.5 and m.k_sigma == 0.1
+    with pytest.warns(DeprecationWarning, match="PlantModel.k"):
+        assert m.gain == 2.5
+    with pytest.warns(DeprecationWarning):
+        assert m.gain_sigma == 0.1
+    with pytest.raises(TypeError, match="not also"):
+        PlantModel(zeros=[], poles=[-3.0], k=1.0, gain=2.0)
+    # the YAML key stays "gain" (file format unchanged)
+    assert m.to_dict()["gain"] == 2.5 and m.to_dict()["gain_sigma"] == 0.1

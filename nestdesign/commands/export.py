@@ -66,7 +66,7 @@ def run(args) -> int:
                 + (f" @ {fmt(lc.prewarp_hz, '.5g')} Hz" if lc.prewarp_hz else "")
                 + f", {len(lc.sos)} section(s), deviation to fs/20 {fmt(lc.max_dev_db, '.3g')} dB / "
                   f"{fmt(lc.max_dev_deg, '.3g')} deg")
-        rep = res.quantization.get(name)
+        rep = res.quantisation.get(name)
         if rep is not None:
             line += (f"; {rep.fmt} {rep.form}: {fmt(rep.max_dev_db, '.3g')} dB / "
                      f"{fmt(rep.max_dev_deg, '.3g')} deg, pole margin {fmt(rep.pole_margin, '.3g')}")

@@ -86,7 +86,7 @@ def plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
                     + (f"<br>{escape(pm.name)}" if pm.name else ""),
                     roots(pm.poles),
                     roots(pm.zeros),
-                    num(pm.gain, ".6g"),
+                    num(pm.k, ".6g"),
                     seconds(pm.delay_s, pm.delay_sigma_s),
                     "-"
                     if not pm.band_hz
