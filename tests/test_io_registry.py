@@ -12,7 +12,9 @@ from nestdesign.io import RawFile, read_raw, readers
 
 
 def test_builtin_order():
-    assert [r.name for r in readers()][:4] == ["other-instrument", "srmeasure", "tfsr785", "csv"]
+    assert [r.name for r in readers()][:8] == [
+        "other-instrument", "dtt-xml", "srmeasure", "tfsr785", "moku", "csv", "dtt-ascii",
+        "dtt-ascii-reim"]
 
 
 def test_register_custom_reader_and_select_by_format(tmp_path):

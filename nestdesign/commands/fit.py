@@ -15,7 +15,7 @@ from nestdesign.report.plots.fit import plot_fit
 NAME = "fit"
 HELP = "fit a zpk + delay model to a measured frequency response"
 DESCRIPTION = (
-    "Fit k*prod(s-z)/prod(s-p)*exp(-s*tau) to a measurement (SR785 export or CSV): order chosen "
+    "Fit k*prod(s-z)/prod(s-p)*exp(-s*tau) to a measurement (SR785, DTT XML/ASCII, Moku or CSV): order chosen "
     "automatically as the smallest model that reaches the noise floor, delay estimated jointly, "
     "weights from the file's quality figures. Prints poles/zeros in Hz with Q, delay, gain, fit "
     "statistics and warnings; writes the model as plants/NAME.yaml with -o."
@@ -36,7 +36,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--integrator", action="store_true", help="fix a pole at s = 0")
     p.add_argument("--relative-degree", type=int, default=None, help="force poles - zeros")
     p.add_argument("--unstable", action="store_true", help="allow right-half-plane poles")
-    p.add_argument("--format", default=None, help="skip sniffing: srmeasure, tfsr785 or csv")
+    p.add_argument("--format", default=None,
+                   help="skip sniffing: srmeasure, tfsr785, dtt-xml, dtt-ascii, moku or csv")
+    p.add_argument("--channel", default=None, metavar="NUM/DEN|N",
+                   help="which response of a multi-response file: DTT XML 'NUM/DEN' channel pair "
+                        "(e.g. DARM1_IN1/DARM1_IN2), Moku channel 1 or 2, generic ':<tag>'")
     p.add_argument("--name", default=None, help="model name (default: file stem)")
     p.add_argument("--seed", type=int, default=0, help="recorded in the output")
     p.add_argument("-o", "--output", metavar="NAME.yaml", default=None, help="write the model")
@@ -74,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
 
-    resp = read_response(args.file, args.format)
+    resp = read_response(args.file, args.format, channel=args.channel)
     name = args.name or Path(resp.source.path if resp.source else args.file).stem
     resp = replace(resp, name=name)
     model = fit_plant(

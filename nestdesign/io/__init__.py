@@ -10,9 +10,17 @@ Registered formats, tried in this order when ``format`` is not given:
     FFT-group files (spectra) are refused with the group, measurements and units found;
 ``tfsr785``
     SR785 ``NAME.dat`` + ``NAME.par`` pair (either file may be given);
+``dtt-xml``
+    LIGO DTT (diaggui) XML transfer-function results with coherence and averages
+    (:mod:`nestdesign.io.dtt`; ``channel="NUM/DEN"``); spectra are refused by name;
+``moku``
+    Moku frequency-response-analyzer CSV, either channel (:mod:`nestdesign.io.moku`);
 ``csv``
     generic delimited text with a header row naming the columns (:mod:`nestdesign.io.generic`);
-    also what :meth:`nestdesign.io.write_csv` writes.
+    also what :meth:`nestdesign.io.write_csv` writes;
+``dtt-ascii``
+    headerless ``freq re im`` / ``freq mag phase`` (DTT ASCII export); ``dtt-ascii-reim`` and
+    ``dtt-ascii-magdeg`` force the reading.
 
 Every failure is a :class:`~nestdesign.errors.MeasurementFormatError` whose message starts with
 the file name.  Python-control FRD objects and numpy arrays need no reader: use

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Callable
 
 from nestdesign.errors import MeasurementFormatError
-from nestdesign.io import generic, refuse, sr785
+from nestdesign.io import dtt, generic, moku, refuse, sr785
 from nestdesign.io._raw import RawFile
 from nestdesign.response import FrequencyResponse
 
@@ -25,7 +25,12 @@ class Reader:
 
 
 _READERS: list[Reader] = []
-_ALIASES = {"generic": "csv", "sr785-srmeasure": "srmeasure", "sr785-tfsr785": "tfsr785"}
+
+
+def _never(raw: RawFile) -> bool:
+    """Sniffer of readers selected by format name only."""
+    return False
+_ALIASES = {"dtt": "dtt-xml", "diaggui": "dtt-xml", "generic": "csv", "sr785-srmeasure": "srmeasure", "sr785-tfsr785": "tfsr785"}
 
 
 def register_reader(
@@ -76,12 +81,22 @@ register_reader(
     "other-instrument", refuse.sniff_other_instrument, refuse.refuse_other_instrument,
     description="unsupported instrument (refused)",
 )
+register_reader("dtt-xml", dtt.sniff_dtt_xml, dtt.read_dtt_xml,
+                description="LIGO DTT (diaggui) XML transfer-function results")
 register_reader("srmeasure", sr785.sniff_srmeasure, sr785.read_srmeasure,
                 description="SR785 SRmeasure single file")
 register_reader("tfsr785", sr785.sniff_tfsr785, sr785.read_tfsr785,
                 description="SR785 TFSR785 .dat + .par pair")
+register_reader("moku", moku.sniff_moku, moku.read_moku,
+                description="Moku frequency-response-analyzer CSV")
 register_reader("csv", generic.sniff_generic, generic.read_generic,
                 description="generic delimited text with a header row")
+register_reader("dtt-ascii", dtt.sniff_dtt_ascii, dtt.read_dtt_ascii,
+                description="DTT ASCII export, headerless freq re im / freq mag phase")
+register_reader("dtt-ascii-reim", _never, dtt.read_dtt_ascii_reim,
+                description="DTT ASCII export read as freq re im (by format name only)")
+register_reader("dtt-ascii-magdeg", _never, dtt.read_dtt_ascii_magdeg,
+                description="DTT ASCII export read as freq |H| deg (by format name only)")
 
 
 def _choose(raw: RawFile, format: str | None) -> Reader:
@@ -101,13 +116,15 @@ def _choose(raw: RawFile, format: str | None) -> Reader:
     elif first and all(c in "0123456789+-.eE \t," for c in first):
         names = sr785.pair_names(raw.name)
         par = f" (looked for {names[1]})" if names else ""
-        what = f"headerless numeric data and no SR785 parameter file beside it{par}"
+        what = (f"headerless numeric data that is neither an SR785 .dat with its parameter file"
+                f"{par} nor a 3-column DTT ASCII export")
     else:
         what = f"unrecognised format (first line {first[:60]!r})"
     raise MeasurementFormatError(
         f"{raw.name}: {what}; supported: SR785 SRmeasure ('# SR785 Measurement' header), SR785 "
-        "TFSR785 .dat + .par pair, delimited text whose header row names 'freq_hz' and "
-        "'re'/'im' or magnitude/phase columns"
+        "TFSR785 .dat + .par pair, DTT (diaggui) XML, DTT ASCII (headerless freq re im / "
+        "freq mag phase), Moku FRA CSV ('% Moku' header), delimited text whose header row names "
+        "'freq_hz' and 're'/'im' or magnitude/phase columns"
     )
 
 

@@ -1,0 +1,76 @@
+"""Run LIGO IIRrational (``wield.iirrational`` 2.9.5) on one response; a helper of fit_bench.py.
+
+IIRrational 2.9.5 needs NumPy < 2, so it runs in its own venv, e.g.::
+
+    python3 -m venv /work/iirvenv
+    /work/iirvenv/bin/pip install "wield.iirrational==2.9.5" wield.declarative "numpy<2" "scipy<1.13"
+
+and is called as ``/work/iirvenv/bin/python benchmarks/iirrational_runner.py < in.json``.
+Input JSON: ``{"f_hz": [...], "re": [...], "im": [...], "snr": [...] | null,
+"coherence": [...] | null}``; output JSON: the fitted response at ``f_hz`` (re, im), the
+numbers of zeros/poles, the delay, the fit time and the package versions.
+
+2.9.5 does not import as shipped (``version.py`` star-imports ``_version`` which defines no
+``__all__``, so ``__version__`` is missing): the runner registers a ``version`` module first.
+This file imports nothing from nestdesign.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import sys
+import time
+import types
+
+
+def _load():
+    mod = types.ModuleType("wield.iirrational.version")
+    try:
+        from importlib.metadata import version as _v
+
+        ver = _v("wield.iirrational")
+    except Exception:  # metadata missing: still runnable
+        ver = "unknown"
+    mod.version = mod.__version__ = ver
+    sys.modules["wield.iirrational.version"] = mod
+    import wield.iirrational.v2 as v2
+
+    return v2, ver
+
+
+def main() -> int:
+    import numpy as np
+    import scipy
+
+    args = json.load(sys.stdin)
+    v2, ver = _load()
+    f = np.asarray(args["f_hz"], float)
+    h = np.asarray(args["re"], float) + 1j * np.asarray(args["im"], float)
+    kw = {}
+    if args.get("coherence") is not None:
+        kw["coherence"] = np.asarray(args["coherence"], float)
+    elif args.get("snr") is not None:
+        kw["SNR"] = np.asarray(args["snr"], float)
+    t0 = time.perf_counter()
+    log = io.StringIO()
+    with contextlib.redirect_stdout(log):
+        res = v2.data2filter(data=h, F_Hz=f, **kw)
+        fitter = res.fitter
+        hf = np.asarray(fitter.xfer_fit, complex)
+    dt = time.perf_counter() - t0
+    out = {
+        "re": hf.real.tolist(), "im": hf.imag.tolist(), "seconds": dt,
+        "n_zeros": int(len(fitter.zeros) + len(fitter.zeros_overlay)),
+        "n_poles": int(len(fitter.poles) + len(fitter.poles_overlay)),
+        "delay_s": float(getattr(fitter, "delay_s", 0.0) or 0.0),
+        "versions": {"wield.iirrational": ver, "numpy": np.__version__,
+                     "scipy": scipy.__version__, "python": sys.version.split()[0]},
+    }
+    json.dump(out, sys.stdout)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
