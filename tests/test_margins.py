@@ -12,6 +12,7 @@ import math
 import warnings
 from pathlib import Path
 
+import control
 import numpy as np
 import pytest
 from scipy.special import lambertw
@@ -318,7 +319,6 @@ def _discrete_resonant_loop(fs=10_000.0, fr=4500.0, Q=500.0, c=0.02, ugf_rad_s=T
 
 
 def test_discrete_sharp_resonance_vs_dense_and_python_control():
-    control = pytest.importorskip("control")
     L, num, den, fs = _discrete_resonant_loop()
     f = loop_grid(0.1, None, nyquist_hz=fs / 2)
     m = compute_margins(f, L(f), L_func=L, integrators=1, discrete_fs_hz=fs)
@@ -333,16 +333,17 @@ def test_discrete_sharp_resonance_vs_dense_and_python_control():
     # closed-loop poles inside the unit circle
     assert max(abs(np.roots(np.polyadd(den, num)))) < 1
     assert m.stable is True and m.encirclements == 0
-    # python-control 0.10 ('best' -> polynomial method, and 'frd' on its default 1000-point grid)
-    # misses the minimum by more than an order of magnitude (0.92 and 0.65 against 0.0276)
-    if not control.__version__.startswith("0.10."):
-        return
     sys = control.tf(num, den, 1 / fs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sm_best = control.stability_margins(sys)[2]
         sm_frd = control.stability_margins(sys, method="frd")[2]
-    assert sm_best > 10 * a[i] and sm_frd > 10 * a[i]
+    # python-control's minimum of |1 + L| can never be below the true one (brute force above)
+    assert min(sm_best, sm_frd) >= a[i] * (1 - 1e-4)
+    if control.__version__.startswith("0.10."):
+        # 0.10 ('best' -> polynomial method, 'frd' on its default 1000-point grid) misses the
+        # minimum by more than an order of magnitude (0.92 and 0.65 against 0.0276)
+        assert sm_best > 10 * a[i] and sm_frd > 10 * a[i]
 
 
 def test_discrete_resonance_found_with_features_and_without_model():
@@ -404,7 +405,6 @@ def test_disk_margin_closed_form():
 
 
 def test_disk_margin_vs_python_control():
-    control = pytest.importorskip("control")
     num, den = [20.0 * 1e4], [1, 60.0, 1e4, 0]
     L = tf_func(num, den)
     f = loop_grid(1e-2, 1e4)
@@ -464,7 +464,6 @@ def test_detect_integrators():
 
 @pytest.mark.parametrize("order", [1, 3, 6, 12])
 def test_pade_matches_python_control(order):
-    control = pytest.importorskip("control")
     tau = 0.01
     num, den = control.pade(tau, order)
     f = np.geomspace(0.1, 1000, 301)
@@ -637,7 +636,6 @@ REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / 
 
 def test_real_sr785_open_loop_matches_python_control_frd():
     """Measured open loop (SR785, 100 points, 30 Hz-100 kHz): raw-grid margins vs python-control."""
-    control = pytest.importorskip("control")
     path = REALDATA / "gautamvenugopalan_labutils_CM_OL.dat"
     if not path.exists():
         pytest.skip("real SR785 data not available")

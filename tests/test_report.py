@@ -268,9 +268,7 @@ def test_residuals_restored_for_a_model_loaded_from_yaml():
     from nestdesign.io import read_response
     from nestdesign.plant import load_plant
 
-    path = ROOT / "plants" / "dws_fsm_h.yaml"
-    if not path.exists():
-        pytest.skip("no fitted example plant")
+    path = ROOT / "plants" / "dws_fsm_h.yaml"  # committed: a missing file fails the test
     model, meas = load_plant(path), read_response(ROOT / "plants" / "dws_fsm_h.txt")
     assert model.stats.residual is None
     st = rep.with_residuals(model, meas).stats

@@ -131,7 +131,6 @@ def test_screenshot_is_written(rendered):
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 50_000
 
 
-@pytest.mark.skipif(not EXAMPLE.exists(), reason="no committed example report")
 def test_committed_example_report_renders(tmp_path):
     html = EXAMPLE.read_text(encoding="utf-8")
     dom = _probe(html, tmp_path, "example")

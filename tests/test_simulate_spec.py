@@ -91,8 +91,6 @@ SHIPPED = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested.yaml"
 
 
 def test_shipped_spec_builds_when_its_plants_exist():
-    if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
-        pytest.skip("fitted plant files not present yet")
     cfgs = {a: axis_config_from_spec(str(SHIPPED), a, inner_rate_hz=FS) for a in ("h", "v")}
     for a, c in cfgs.items():
         assert c.decimation == 1024
@@ -101,8 +99,6 @@ def test_shipped_spec_builds_when_its_plants_exist():
 
 def test_linear_simulation_matches_the_analysis_pointing_budget():
     """Issue 7 item 4: simulated pointing ASD (nonlinearity off) vs nestdesign.analysis' budget."""
-    if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
-        pytest.skip("fitted plant files not present yet")
     from nestdesign.analysis import pointing_budget
     from nestdesign.analysis.loops import NestedSystem
     from nestdesign.spec import load_spec
@@ -148,8 +144,6 @@ def test_exported_coefficients_replace_the_controllers(tmp_path):
 @pytest.mark.slow
 def test_shipped_spec_24h_done_when():
     """Issue 7 done-when on the shipped spec: 24 h, both configurations, the spec's 19.53 kHz."""
-    if not (SHIPPED.parent.parent / "plants" / "hexapod_h.yaml").exists():
-        pytest.skip("fitted plant files not present yet")
     r = simulate(str(SHIPPED), duration_s="24h", config="both", seed=0)
     for ax, m in r.to_json_dict()["axes"].items():
         assert m["pointing_improvement_db"] > 0, ax
