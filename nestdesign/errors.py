@@ -22,6 +22,7 @@ __all__ = [
     "FitQualityWarning",
     "MarginWarning",
     "DiscretizationWarning",
+    "SpecDeprecationWarning",
 ]
 
 
@@ -75,3 +76,7 @@ class MarginWarning(NestDesignWarning):
 
 class DiscretizationWarning(NestDesignWarning):
     """The discrete controller departs from the continuous design beyond a threshold."""
+
+
+class SpecDeprecationWarning(NestDesignWarning, DeprecationWarning):
+    """A spec uses a form that still works but will go (the message names the new form)."""

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from nestdesign.lti.hold import hold_response
-from nestdesign.analysis.loops import NestedSystem, decimator_response, tunable_parameters
+from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.lti.hold import decimator_response, hold_response
 from nestdesign.spec import load_spec, load_spec_dict
 
 ROOT = Path(__file__).resolve().parents[1]

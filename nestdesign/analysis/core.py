@@ -33,8 +33,6 @@ from nestdesign.analysis.sampled import margin_deltas
 from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
 from nestdesign.lti.grid import loop_grid
 from nestdesign.lti.spectra import band_limited_rms as _blrms
-from nestdesign.lti.zpk import Zpk
-from nestdesign.spec.compensators import _roots_from_hz, block_zpk
 from nestdesign.spec.schema import Spec
 
 __all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
@@ -206,13 +204,9 @@ def _integrators(system: NestedSystem, lname: str) -> int:
     n = _origin_excess(system.compensator(lname))
     loop = system.spec.loop(lname)
     for b in loop.plant:
-        if b.type == "model":
-            n += _origin_excess(system.plant_model(b.path).to_zpk())
-        elif b.type == "zpk":
-            n += _origin_excess(Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"),
-                                    _roots_from_hz(b.poles_hz or [], "poles_hz"), 1.0))
-        elif b.type in ("lowpass", "lead_lag", "notch", "integrator"):
-            n += _origin_excess(block_zpk(b.type, dict(b.params or {})))
+        z = b.block_type.rational(b, system) if b.role == "lti" else None
+        if z is not None:
+            n += _origin_excess(z)
     return max(n, 0)
 
 

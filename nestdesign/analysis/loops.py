@@ -39,10 +39,10 @@ from nestdesign.errors import AnalysisError, SpecError
 from nestdesign.io import read_response
 from nestdesign.lti.c2d import discretize
 from nestdesign.lti.grid import loop_grid, refine_crossings
-from nestdesign.lti.hold import decimator_response, hold_and_delay, hold_response
+from nestdesign.lti.hold import hold_and_delay
 from nestdesign.lti.zpk import Zpk
 from nestdesign.plant import load_coupling_matrix, load_plant
-from nestdesign.spec.compensators import REGISTRY, _roots_from_hz, block_zpk
+from nestdesign.spec.compensators import REGISTRY, block_zpk
 from nestdesign.spec.schema import LOOP_ORDER, CompBlock, PlantBlock, Spec, Tunable
 from nestdesign.units import TWO_PI
 
@@ -333,50 +333,18 @@ class NestedSystem:
 
     # ---------------------------------------------------------------- plant chains
     def _scalar_block(self, lname: str, i: int, b: PlantBlock, f: NDArray, view: str, source: str) -> NDArray | None:
-        """Response of a non-matrix block; None for matrices."""
-        s = 1j * TWO_PI * f
-        t = b.type
-        if t == "model":
-            if source == "raw" and b.measurement:
-                return self._raw_on(b.measurement, f, lname, i)
-            return self.plant_model(b.path).response(f)
-        if t == "measurement":
-            if source != "raw":
-                raise AnalysisError(
-                    f"{self._where(lname, i)}: a measurement-only block has no model view; "
-                    "add a fitted model (type: model, path: ..., measurement: ...) or analyse the raw view"
-                )
-            return self._raw_on(b.path, f, lname, i)
-        if t == "gain":
-            return np.full(f.shape, complex(b.k))
-        if t == "matrix":
+        """Response of a non-matrix block (from the plant-block registry); None for matrices."""
+        if b.role == "matrix":
             return None
-        if t == "delay":
-            return np.exp(-s * b.delay_s)
-        if t == "zoh":
-            
-            return hold_response(f, b.fs_hz, "zoh")
-        if t == "decimator":
-            order = b.order or 1
-            if b.kind == "average":
-                order = 1
-            return decimator_response(f, b.fs_hz, order, b.input_fs_hz)
-        if t == "zpk":
-
-            z = Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"), _roots_from_hz(b.poles_hz or [], "poles_hz"),
-                    1.0 if b.k is None else b.k, b.delay_s or 0.0)
-            return z.response(f)
-        if t == "closed_loop":
-            a = lname.partition(".")[0]
-            inner_name = f"{a}.{b.loop}"
-            # an inner loop enters the raw view of an outer loop through its model when it has one:
-            # its measurements cover its own band, not the outer loop's
-            inner_source = "model" if self.has_model_view(inner_name) else source
-            inner = self.loop_response(inner_name, f, view=view, source=inner_source)
-            return inner.T if b.function == "T" else inner.S
-        if t in ("lowpass", "lead_lag", "notch", "integrator"):
-            return block_zpk(t, dict(b.params or {})).response(f)
-        raise AnalysisError(f"{self._where(lname, i)}: unsupported block type {t!r}")  # pragma: no cover
+        if b.role == "data" and source != "raw":
+            raise AnalysisError(
+                f"{self._where(lname, i)}: a measurement-only block has no model view; "
+                "add a fitted model (type: model, path: ..., measurement: ...) or analyse the raw view"
+            )
+        try:
+            return b.block_type.evaluate(b, f, _ChainEnv(self, lname, i, view, source))
+        except SpecError as exc:
+            raise SpecError(f"{self._where(lname, i)}: {exc}") from None
 
     def _raw_on(self, path: str, f: NDArray, lname: str, i: int) -> NDArray:
         m = self.measurement(path)
@@ -398,9 +366,9 @@ class NestedSystem:
         loop = self.spec.loop(lname)
         a = lname.partition(".")[0]
         for b in loop.plant:
-            if b.type == "measurement":
+            if b.role == "data":
                 return False
-            if b.type == "closed_loop" and not self.has_model_view(f"{a}.{b.loop}"):
+            if b.role == "inner_loop" and not self.has_model_view(f"{a}.{b.loop}"):
                 return False
         return True
 
@@ -410,11 +378,9 @@ class NestedSystem:
         a = lname.partition(".")[0]
         out: list[str] = []
         for b in loop.plant:
-            if b.type == "measurement":
-                out.append(b.path)
-            elif b.type == "model" and b.measurement:
-                out.append(b.measurement)
-            elif b.type == "closed_loop" and not self.has_model_view(f"{a}.{b.loop}"):
+            if b.block_type.raw_path(b):
+                out.append(b.block_type.raw_path(b))
+            elif b.role == "inner_loop" and not self.has_model_view(f"{a}.{b.loop}"):
                 out.extend(self.raw_paths(f"{a}.{b.loop}"))
         return out
 
@@ -436,13 +402,13 @@ class NestedSystem:
         out: list[NDArray] = []
         prev_matrix = False
         for b in self.spec.loop(lname).plant:
-            if b.type == "matrix":
+            if b.role == "matrix":
                 M = self.block_matrix(b.name, b.inverse)
                 if prev_matrix:
                     out[-1] = M @ out[-1]
                 else:
                     out.append(M)
-            prev_matrix = b.type == "matrix"
+            prev_matrix = b.role == "matrix"
         return out
 
     def _stage_is_coupled(self, loop_name: str) -> bool:
@@ -467,9 +433,9 @@ class NestedSystem:
         loop = self.spec.loop(lname)
         out: list = []
         for i, b in enumerate(loop.plant):
-            if b.type == "closed_loop" and not closed_loops:
+            if b.role == "inner_loop" and not closed_loops:
                 continue
-            if b.type == "matrix":
+            if b.role == "matrix":
                 M = self.block_matrix(b.name, b.inverse)
                 if out and isinstance(out[-1], tuple):
                     out[-1] = ("matrix", M @ out[-1][1])
@@ -625,23 +591,12 @@ class NestedSystem:
         a = lname.partition(".")[0]
         i = self.axis_names.index(a)
         for b in loop.plant:
-            if b.type == "model":
-                pm = self.plant_model(b.path)
-                z = z * pm.to_zpk()
-            elif b.type == "gain":
-                z = z * Zpk([], [], b.k)
-            elif b.type == "matrix":
+            if b.role == "matrix":
                 continue  # merged below
-            elif b.type == "delay":
-                z = z * Zpk([], [], 1.0, b.delay_s)
-            elif b.type == "zpk":
-
-                z = z * Zpk(_roots_from_hz(b.zeros_hz or [], ""), _roots_from_hz(b.poles_hz or [], ""),
-                            1.0 if b.k is None else b.k, b.delay_s or 0.0)
-            elif b.type in ("lowpass", "lead_lag", "notch", "integrator"):
-                z = z * block_zpk(b.type, dict(b.params or {}))
-            else:
+            zb = b.block_type.rational(b, self) if b.role == "lti" else None
+            if zb is None:
                 return None
+            z = z * zb
         if self._stage_is_coupled(lname.partition(".")[2]):
             return None
         for M in self._merged_matrices(lname):
@@ -670,17 +625,39 @@ class NestedSystem:
         zs = [self.compensator(lname)]
         loop = self.spec.loop(lname)
         for b in loop.plant:
-            if b.type == "model":
-                zs.append(self.plant_model(b.path).to_zpk())
-            elif b.type == "zpk":  # an analytic plant's resonances matter as much as a fitted one's
-                zs.append(Zpk(_roots_from_hz(b.zeros_hz or [], ""), _roots_from_hz(b.poles_hz or [], ""), 1.0))
-            elif b.type in ("lowpass", "lead_lag", "notch"):
-                zs.append(block_zpk(b.type, dict(b.params or {})))
+            zb = b.block_type.rational(b, self) if b.role == "lti" else None
+            if zb is not None:
+                zs.append(zb)
         for z in zs:
             for r in np.concatenate([z.zeros, z.poles]):
                 if abs(r) > 0 and abs(r.imag) > 0.2 * abs(r.real):
                     feats.append(abs(r) / TWO_PI)
         return feats
+
+
+@dataclass(frozen=True)
+class _ChainEnv:
+    """What a plant block may ask while one loop's chain is evaluated (plant-block registry env)."""
+
+    system: NestedSystem
+    lname: str
+    index: int
+    view: str
+    source: str
+
+    def plant_model(self, path: str) -> Any:
+        return self.system.plant_model(path)
+
+    def raw_response(self, path: str, f: NDArray) -> NDArray:
+        return self.system._raw_on(path, f, self.lname, self.index)
+
+    def inner_loop(self, loop: str, function: str, f: NDArray) -> NDArray:
+        # an inner loop enters the raw view of an outer loop through its model when it has one:
+        # its measurements cover its own band, not the outer loop's
+        inner_name = f"{self.lname.partition('.')[0]}.{loop}"
+        source = "model" if self.system.has_model_view(inner_name) else self.source
+        inner = self.system.loop_response(inner_name, f, view=self.view, source=source)
+        return inner.T if function == "T" else inner.S
 
 
 def loops_of_axis(spec: Spec, axis: str) -> list[str]:

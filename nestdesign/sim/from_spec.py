@@ -37,7 +37,6 @@ from nestdesign.lti.zpk import Zpk
 from nestdesign.sim.config import AxisSimConfig
 from nestdesign.sim.hexapod import HexapodModel
 from nestdesign.sim.jitter import JitterModel, JitterSeries, grace_fo_jitter_asd, read_jitter_file
-from nestdesign.spec.compensators import _roots_from_hz
 from nestdesign.spec.load import load_spec
 from nestdesign.spec.schema import TTL as TtlCoefficients
 from nestdesign.spec.schema import Spec
@@ -69,17 +68,11 @@ def _where(spec: Any, lname: str, i: int | None = None) -> str:
 
 
 def _block_zpk(ns: Any, b: Any) -> Zpk:
-    if b.type == "model":
-        return ns.plant_model(b.path).to_zpk()
-    if b.type == "gain":
-        return Zpk([], [], float(b.k))
-    if b.type == "delay":
-        return Zpk([], [], 1.0, float(b.delay_s))
-    if b.type == "zpk":
-
-        return Zpk(_roots_from_hz(b.zeros_hz or [], "zeros_hz"), _roots_from_hz(b.poles_hz or [], "poles_hz"),
-                   1.0 if b.k is None else b.k, b.delay_s or 0.0)
-    raise KeyError(b.type)
+    """The block's rational model from the plant-block registry (KeyError when it has none)."""
+    z = b.block_type.rational(b, ns) if b.role == "lti" else None
+    if z is None:
+        raise KeyError(b.type)
+    return z
 
 
 def _matrix(ns: Any, b: Any) -> np.ndarray:
@@ -91,7 +84,7 @@ def _dws_plant(spec: Any, ns: Any, axis: str, idx: int) -> Zpk:
     z = Zpk([], [], 1.0)
     mat = np.eye(len(ns.axis_names))
     for i, b in enumerate(spec.loop(lname).plant):
-        if b.type == "matrix":
+        if b.role == "matrix":
             mat = _matrix(ns, b) @ mat
             continue
         try:
@@ -99,7 +92,7 @@ def _dws_plant(spec: Any, ns: Any, axis: str, idx: int) -> Zpk:
         except KeyError:
             raise SimulationError(
                 f"{_where(spec, lname, i)}: block type {b.type!r} is not supported in the simulated DWS plant "
-                "(expected model, zpk, gain, delay or matrix)"
+                "(expected a rational block, e.g. model, zpk, gain, delay, lowpass, or a matrix)"
             ) from None
     return Zpk(z.zeros, z.poles, z.k * float(mat[idx, idx]), z.delay_s)
 
@@ -111,24 +104,25 @@ def _aocs_chain(spec: Any, ns: Any, axis: str, idx: int) -> dict[str, Any]:
     hexa: Zpk | None = None
     order, fs_out, extra_delay = 1, None, 0.0
     for i, b in enumerate(spec.loop(lname).plant):
-        if b.type == "matrix":
+        meaning = b.block_type.sampled_meaning(b, ns)
+        if meaning.kind == "matrix":
             if hexa is None:
                 before = _matrix(ns, b) @ before
             else:
                 after = _matrix(ns, b) @ after
-        elif b.type in ("model", "zpk"):
+        elif meaning.kind == "decimator":
+            order, fs_out = meaning.order, meaning.fs_hz
+        elif meaning.kind in ("inner_loop", "hold"):
+            continue
+        elif meaning.kind == "lti":
+            z = _block_zpk(ns, b)
+            if not z.zeros.size and not z.poles.size:  # static: a gain and/or a delay
+                after = after * float(np.real(z.k))
+                extra_delay += float(z.delay_s)
+                continue
             if hexa is not None:
                 raise SimulationError(f"{_where(spec, lname, i)}: a second dynamic block; expected one hexapod model")
-            hexa = _block_zpk(ns, b)
-        elif b.type == "delay":
-            extra_delay += float(b.delay_s)
-        elif b.type == "gain":
-            after = after * float(b.k)
-        elif b.type == "decimator":
-            order = 1 if b.kind == "average" else int(b.order or 1)
-            fs_out = float(b.fs_hz)
-        elif b.type in ("closed_loop", "zoh"):
-            continue
+            hexa = z
         else:
             raise SimulationError(f"{_where(spec, lname, i)}: block type {b.type!r} is not supported in the simulated AOCS plant")
     if hexa is None:

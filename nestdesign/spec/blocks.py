@@ -1,15 +1,34 @@
-"""Plant and compensator blocks of a loop, and tunable parameters."""
+"""Plant and compensator blocks of a loop, and tunable parameters.
+
+Both kinds of block are written the same way: ``type`` plus the type's parameters inline
+(``{type: lowpass, f_hz: 838, order: 2, q: 0.96}``).  The parameters a type has are declared in
+its registry (:data:`~nestdesign.spec.compensators.REGISTRY`,
+:data:`~nestdesign.spec.plant_blocks.PLANT_BLOCKS`); a key the type does not use is an error naming
+the type and its keys, ``zeta`` is accepted wherever ``q`` is (one or the other), and a plant block
+of a compensator-style type still accepts the old ``params: {...}`` form with a
+:class:`~nestdesign.errors.SpecDeprecationWarning`.
+"""
 
 from __future__ import annotations
 
-from typing import Any, Literal, Mapping
+import warnings
+from typing import Any, Mapping
 
-from pydantic import ConfigDict, Field, ValidationError, model_validator
+from pydantic import ConfigDict, model_validator
 
-from nestdesign.spec.base import LOOP_ORDER, SpecModel
+from nestdesign.errors import SpecDeprecationWarning
+from nestdesign.spec.base import SpecModel, spec_error
 from nestdesign.spec.compensators import REGISTRY
+from nestdesign.spec.params import ParamError, ParamSpec, check_number
+from nestdesign.spec.plant_blocks import COMPENSATOR_STYLE, PLANT_BLOCKS, PlantBlockType
 
-__all__ = ["Tunable", "CompBlock", "PlantBlock", "PlantType"]
+__all__ = ["Tunable", "CompBlock", "PlantBlock", "check_block_values"]
+
+_TUNABLE_KEYS = ("value", "min", "max", "tune")
+
+
+def _raise(exc: ParamError) -> None:
+    raise spec_error(exc.message, exc.path) from None
 
 
 class Tunable(SpecModel):
@@ -23,10 +42,86 @@ class Tunable(SpecModel):
     @model_validator(mode="after")
     def _check(self) -> "Tunable":
         if self.min is not None and self.max is not None and self.min > self.max:
-            raise ValueError(f"min {self.min} is above max {self.max}")
+            raise spec_error(f"found min {self.min!r} above max {self.max!r}, expected min <= max", "min")
         if self.min is not None and self.value < self.min or self.max is not None and self.value > self.max:
-            raise ValueError(f"value {self.value} outside [{self.min}, {self.max}]")
+            raise spec_error(f"found {self.value!r}, expected a start value within [min, max] = "
+                             f"[{self.min}, {self.max}]", "value")
         return self
+
+
+def _tunable(ps: ParamSpec, v: Mapping[str, Any], path: str) -> Tunable:
+    bad = [k for k in v if k not in _TUNABLE_KEYS]
+    if bad or "value" not in v:
+        raise ParamError(path, f"found {dict(v)!r}, expected a number or {{value, min, max, tune}}")
+    vals = {k: ps.check(v[k], f"{path}.{k}") for k in ("value", "min", "max") if v.get(k) is not None}
+    tune = v.get("tune", True)
+    if not isinstance(tune, bool):
+        raise ParamError(f"{path}.tune", f"found {tune!r}, expected true or false")
+    lo, hi = vals.get("min"), vals.get("max")
+    if lo is not None and hi is not None and lo > hi:
+        raise ParamError(f"{path}.min", f"found min {v['min']!r} above max {v['max']!r}, expected min <= max")
+    if lo is not None and vals["value"] < lo or hi is not None and vals["value"] > hi:
+        raise ParamError(f"{path}.value", f"found {v['value']!r}, expected a start value within "
+                                          f"[min, max] = [{lo}, {hi}]")
+    return Tunable.model_construct(value=vals["value"], min=lo, max=hi, tune=tune)
+
+
+def _zeta_to_q(given: dict[str, Any], names: tuple[str, ...], path: str = "") -> None:
+    """Replace ``zeta`` by ``q = 1/(2 zeta)`` in place where the type has a ``q`` parameter."""
+    if "zeta" not in given or "q" not in names or "zeta" in names:
+        return
+    if "q" in given:
+        raise ParamError(path + "zeta" if path else "zeta",
+                         f"found both q ({given['q']!r}) and zeta ({given['zeta']!r}), expected one of them")
+    z = given.pop("zeta")
+    if isinstance(z, Mapping):
+        t = dict(z)
+        for k in ("value", "min", "max"):
+            if t.get(k) is not None:
+                t[k] = 1.0 / (2.0 * check_number("q", t[k], f"zeta.{k}"))
+        if t.get("min") is not None or t.get("max") is not None:
+            t["min"], t["max"] = t.get("max"), t.get("min")
+        given["q"] = t
+    else:
+        given["q"] = 1.0 / (2.0 * check_number("q", z, "zeta"))
+
+
+def check_block_values(kind: str, type_name: str, params: tuple[ParamSpec, ...],
+                       given: dict[str, Any], *, tunable: bool) -> dict[str, Any]:
+    """Validate the parameters of one block against its declaration; returns normalised values.
+
+    Raises
+    ------
+    ParamError
+        An unused key (naming the block type and its keys), a missing required one, or a bad value.
+    """
+    names = tuple(p.name for p in params)
+    _zeta_to_q(given, names)
+    unknown = [k for k in given if k not in names]
+    if unknown:
+        keys = ", ".join(["type", "name", *names, *(["zeta"] if "q" in names else [])])
+        shown = repr(unknown[0]) if len(unknown) == 1 else f"{unknown}"
+        raise ParamError(unknown[0], f"found key {shown}, which {kind} block {type_name!r} does not use; "
+                                     f"expected its keys: {keys}")
+    out: dict[str, Any] = {}
+    for p in params:
+        if p.name not in given or given[p.name] is None:
+            if p.required:
+                raise ParamError(p.name, f"missing; {kind} block {type_name!r} needs {p.name!r} "
+                                         f"(its keys: {', '.join(names)})")
+            continue
+        v = given[p.name]
+        if isinstance(v, Mapping) and p.kind != "roots":
+            if not (tunable and p.tunable):
+                raise ParamError(p.name, f"found {dict(v)!r}, expected a fixed value (a {kind} block "
+                                         "parameter is not tuned)" if not tunable else
+                                 f"found {dict(v)!r}, expected a fixed value ({p.kind} is never tuned)")
+            out[p.name] = _tunable(p, v, p.name)
+        elif isinstance(v, Tunable):
+            out[p.name] = v
+        else:
+            out[p.name] = p.check(v)
+    return out
 
 
 class CompBlock(SpecModel):
@@ -39,43 +134,14 @@ class CompBlock(SpecModel):
     @model_validator(mode="after")
     def _check_params(self) -> "CompBlock":
         if self.type not in REGISTRY:
-            raise ValueError(f"unknown compensator block type {self.type!r}; expected one of {sorted(REGISTRY)}")
+            raise spec_error(f"found {self.type!r}, expected a compensator block type, one of {sorted(REGISTRY)} "
+                             f"(unknown compensator block type {self.type!r})", "type")
         bt = REGISTRY[self.type]
-        extra = dict(self.model_extra or {})
-        unknown = set(extra) - set(bt.param_names)
-        if unknown:
-            raise ValueError(
-                f"unknown parameter(s) {sorted(unknown)} for block {self.type!r}; expected {list(bt.param_names)}"
-            )
-        for p in bt.params:
-            if p.name not in extra:
-                if p.required:
-                    raise ValueError(f"block {self.type!r} needs parameter {p.name!r}")
-                continue
-            v = extra[p.name]
-            if p.kind == "roots":
-                if not isinstance(v, list):
-                    raise ValueError(f"{p.name} must be a list of roots in Hz, found {v!r}")
-                continue
-            if p.kind == "int":
-                if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                    raise ValueError(f"{p.name} must be a non-negative integer, found {v!r}")
-                continue
-            if isinstance(v, Mapping):
-                try:
-                    t = Tunable(**v)
-                except ValidationError as exc:
-                    raise ValueError(f"{p.name}: {exc.errors()[0]['msg']} (found {v!r})") from None
-                if t.value <= 0 and p.kind in ("frequency", "q", "gain") and p.kind != "gain":
-                    raise ValueError(f"{p.name} must be > 0, found {t.value!r}")
-                extra[p.name] = t
-            elif isinstance(v, (int, float)) and not isinstance(v, bool):
-                if p.kind in ("frequency", "q") and v <= 0:
-                    raise ValueError(f"{p.name} must be > 0, found {v!r}")
-            elif isinstance(v, Tunable):
-                pass
-            else:
-                raise ValueError(f"{p.name} must be a number or {{value, min, max}}, found {v!r}")
+        try:
+            extra = check_block_values("compensator", self.type, bt.params, dict(self.model_extra or {}),
+                                       tunable=True)
+        except ParamError as exc:
+            _raise(exc)
         object.__setattr__(self, "__pydantic_extra__", extra)
         return self
 
@@ -85,67 +151,82 @@ class CompBlock(SpecModel):
         return dict(self.model_extra or {})
 
 
-PlantType = Literal[
-    "model", "measurement", "gain", "matrix", "delay", "zoh", "decimator", "zpk", "closed_loop",
-    "lowpass", "lead_lag", "notch", "integrator",
-]
-
-
 class PlantBlock(SpecModel):
-    """One block of a plant chain (signal order).
+    """One block of a plant chain (signal order): ``type`` from the plant-block registry and its keys.
 
-    ``model`` (``path``: fitted plant YAML; optional ``measurement``: its raw file for the raw-data
-    view), ``measurement`` (``path``: raw file used as FRD), ``gain`` (``k``), ``matrix`` (``name``
-    of a top-level matrix, ``inverse``), ``delay`` (``delay_s``), ``zoh`` (``fs_hz``),
-    ``decimator`` (``kind`` cic|average, ``order``, ``fs_hz`` output rate, optional
-    ``input_fs_hz``), ``zpk`` (``zeros_hz``, ``poles_hz``, ``k``, ``delay_s``), ``closed_loop``
-    (``loop``: inner loop name, ``function``: T|S), and fixed compensator-style blocks (``lowpass``,
-    ``lead_lag``, ``notch``, ``integrator`` with their registry parameters under ``params``).
+    Types and their keys (see :mod:`nestdesign.spec.plant_blocks`): ``model`` (``path``, optional
+    ``measurement``), ``measurement`` (``path``), ``gain`` (``k``), ``matrix`` (``name`` of a
+    top-level matrix, ``inverse``), ``delay`` (``delay_s``), ``zoh`` (``fs_hz``), ``decimator``
+    (``kind`` cic|average, ``order``, ``fs_hz`` output rate, ``input_fs_hz``), ``zpk``
+    (``zeros_hz``, ``poles_hz``, ``k``, ``delay_s``), ``closed_loop`` (``loop``, ``function``
+    T|S), and every compensator block type as a fixed filter (``lowpass``, ``lead_lag``, ...).
+    A key a type does not declare reads as its default (``None`` when it has none).
     """
 
-    type: PlantType
+    model_config = ConfigDict(extra="allow", frozen=True)
+    type: str
     name: str | None = None
-    path: str | None = None
-    measurement: str | None = None
-    k: float | None = None
-    inverse: bool = False
-    delay_s: float | None = Field(default=None, ge=0)
-    fs_hz: float | None = Field(default=None, gt=0)
-    input_fs_hz: float | None = Field(default=None, gt=0)
-    kind: Literal["cic", "average"] | None = None
-    order: int | None = Field(default=None, ge=1, le=8)
-    zeros_hz: list[Any] | None = None
-    poles_hz: list[Any] | None = None
-    loop: str | None = None
-    function: Literal["T", "S"] = "T"
-    params: dict[str, float | int] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _inline_params(cls, data: Any) -> Any:
+        if not isinstance(data, Mapping) or "params" not in data:
+            return data
+        t = data.get("type")
+        if t not in COMPENSATOR_STYLE:
+            return data  # 'params' is reported as a key the type does not use
+        params = data["params"]
+        if not isinstance(params, Mapping):
+            raise spec_error(f"found {params!r}, expected the block's parameters (better written inline)",
+                             "params")
+        clash = sorted(set(params) & (set(data) - {"params"}))
+        if clash:
+            raise spec_error(f"found {clash} both inline and under params, expected each once", "params")
+        warnings.warn(f"plant block {t!r}: 'params: {{...}}' is deprecated; write the parameters inline "
+                      f"({{type: {t}, {', '.join(f'{k}: ...' for k in params)}}})",
+                      SpecDeprecationWarning, stacklevel=2)
+        out = {k: v for k, v in data.items() if k != "params"}
+        out.update(params)
+        return out
 
     @model_validator(mode="after")
-    def _need(self) -> "PlantBlock":
-        need = {
-            "model": ["path"],
-            "measurement": ["path"],
-            "gain": ["k"],
-            "matrix": ["name"],
-            "delay": ["delay_s"],
-            "zoh": ["fs_hz"],
-            "decimator": ["fs_hz"],
-            "closed_loop": ["loop"],
-        }.get(self.type, [])
-        missing = [n for n in need if getattr(self, n) is None]
-        if missing:
-            raise ValueError(f"plant block {self.type!r} needs {missing}")
-        if self.type in ("lowpass", "lead_lag", "notch", "integrator"):
-            bt = REGISTRY[self.type]
-            p = self.params or {}
-            unknown = set(p) - set(bt.param_names)
-            if unknown:
-                raise ValueError(f"unknown params {sorted(unknown)} for {self.type!r}; expected {list(bt.param_names)}")
-            for ps in bt.params:
-                if ps.required and ps.name not in p:
-                    raise ValueError(f"plant block {self.type!r} needs params.{ps.name}")
-        if self.type == "closed_loop" and self.loop not in LOOP_ORDER:
-            raise ValueError(f"closed_loop.loop must be one of {LOOP_ORDER}, found {self.loop!r}")
+    def _check(self) -> "PlantBlock":
+        bt = PLANT_BLOCKS.get(self.type)
+        if bt is None:
+            raise spec_error(f"found {self.type!r}, expected a plant block type, one of {sorted(PLANT_BLOCKS)}",
+                             "type")
+        given = dict(self.model_extra or {})
+        if "name" in bt.field_names and self.name is not None:
+            given["name"] = self.name
+        try:
+            vals = check_block_values("plant", self.type, bt.fields, given, tunable=False)
+        except ParamError as exc:
+            _raise(exc)
+        vals.pop("name", None)
+        object.__setattr__(self, "__pydantic_extra__", vals)
         return self
 
+    def __getattr__(self, item: str) -> Any:
+        try:
+            return super().__getattr__(item)
+        except AttributeError:
+            bt = self.block_type if item != "block_type" and "type" in self.__dict__ else None
+            if bt is not None and item in bt.field_names:
+                return bt.param(item).default
+            raise
 
+    @property
+    def block_type(self) -> PlantBlockType | None:
+        """The block's :class:`~nestdesign.spec.plant_blocks.PlantBlockType`."""
+        return PLANT_BLOCKS.get(self.__dict__.get("type"))
+
+    @property
+    def role(self) -> str:
+        """The type's role: ``lti``, ``matrix``, ``inner_loop`` or ``data``."""
+        return self.block_type.role
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """Every declared key of the type with its value (defaults filled in)."""
+        bt = self.block_type
+        return {n: getattr(self, n) for n in bt.field_names}

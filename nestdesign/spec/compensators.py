@@ -36,30 +36,10 @@ import numpy as np
 
 from nestdesign.errors import SpecError
 from nestdesign.lti.zpk import Zpk
+from nestdesign.spec.params import ParamSpec, quadratic_roots, roots_from_hz
 from nestdesign.units import TWO_PI
 
 __all__ = ["BlockType", "REGISTRY", "block_zpk", "compensator_zpk", "ParamSpec"]
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One parameter of a block type.
-
-    ``kind`` is one of ``gain`` (positive, tuned in log), ``frequency`` (Hz, positive, log),
-    ``q`` (positive, log), ``ratio`` (positive, log), ``int`` (fixed integer, never tuned),
-    ``roots`` (list of roots in Hz, never tuned).
-    """
-
-    name: str
-    kind: str
-    default: Any = None
-    required: bool = True
-    lower_factor: float = 0.1
-    upper_factor: float = 10.0
-
-    def default_bounds(self, value: float) -> tuple[float, float]:
-        """Default (min, max) tuning bounds around a start value."""
-        return value * self.lower_factor, value * self.upper_factor
 
 
 def _w(f_hz: float) -> float:
@@ -85,16 +65,6 @@ def _lead_lag(p: Mapping[str, Any]) -> Zpk:
     return Zpk([-wz], [-wp], wp / wz)
 
 
-def _pair(w: float, q: float) -> list[complex]:
-    """Roots of s^2 + w s / q + w^2."""
-    disc = 1.0 - 4.0 * q * q
-    if disc >= 0:
-        r = np.sqrt(disc)
-        return [complex(-w / (2 * q) * (1 - r)), complex(-w / (2 * q) * (1 + r))]
-    im = w * np.sqrt(-disc) / (2 * q)
-    return [complex(-w / (2 * q), im), complex(-w / (2 * q), -im)]
-
-
 def _lowpass(p: Mapping[str, Any]) -> Zpk:
     w = _w(p["f_hz"])
     order = int(p.get("order", 1))
@@ -102,7 +72,7 @@ def _lowpass(p: Mapping[str, Any]) -> Zpk:
         return Zpk([], [-w], w)
     if order == 2:
         q = float(p.get("q", 1 / np.sqrt(2)))
-        return Zpk([], _pair(w, q), w * w)
+        return Zpk([], quadratic_roots(w, q), w * w)
     raise SpecError(f"lowpass order must be 1 or 2, found {order}")
 
 
@@ -111,14 +81,14 @@ def _highpass(p: Mapping[str, Any]) -> Zpk:
 
 
 def _biquad_ratio(w: float, q_num: float, q_den: float) -> Zpk:
-    return Zpk(_pair(w, q_num), _pair(w, q_den), 1.0)
+    return Zpk(quadratic_roots(w, q_num), quadratic_roots(w, q_den), 1.0)
 
 
 def _notch(p: Mapping[str, Any]) -> Zpk:
     q, depth = float(p["q"]), float(p.get("depth", 0.0))
     if depth <= 0:
         z = [complex(0, _w(p["f_hz"])), complex(0, -_w(p["f_hz"]))]
-        return Zpk(z, _pair(_w(p["f_hz"]), q), 1.0)
+        return Zpk(z, quadratic_roots(_w(p["f_hz"]), q), 1.0)
     return _biquad_ratio(_w(p["f_hz"]), q / depth, q)
 
 
@@ -127,22 +97,10 @@ def _resonant(p: Mapping[str, Any]) -> Zpk:
     return _biquad_ratio(_w(p["f_hz"]), q / g, q)
 
 
-def _roots_from_hz(items: list, where: str) -> list[complex]:
-    out: list[complex] = []
-    for i, it in enumerate(items or []):
-        if isinstance(it, Mapping):
-            if set(it) - {"f_hz", "q"} or "f_hz" not in it or "q" not in it:
-                raise SpecError(f"{where}[{i}]: expected a number (Hz) or {{f_hz, q}}, found {it!r}")
-            out.extend(_pair(_w(it["f_hz"]), float(it["q"])))
-        else:
-            out.append(complex(-_w(float(it))) if float(it) != 0 else 0j)
-    return out
-
-
 def _zpk(p: Mapping[str, Any]) -> Zpk:
     return Zpk(
-        _roots_from_hz(p.get("zeros_hz", []), "zeros_hz"),
-        _roots_from_hz(p.get("poles_hz", []), "poles_hz"),
+        roots_from_hz(p.get("zeros_hz", []), "zeros_hz"),
+        roots_from_hz(p.get("poles_hz", []), "poles_hz"),
         p.get("k", 1.0),
     )
 
@@ -174,7 +132,7 @@ REGISTRY: dict[str, BlockType] = {
         BlockType("gain", (ParamSpec("k", "gain", lower_factor=1e-2, upper_factor=1e2),), _gain, "static gain"),
         BlockType(
             "integrator",
-            (ParamSpec("n", "int", 1, required=False), ParamSpec("f_unity_hz", "frequency", None, required=False)),
+            (ParamSpec("n", "int", 1, required=False, lo=0, hi=4), ParamSpec("f_unity_hz", "frequency", None, required=False)),
             _integrator,
             "n integrators (w0/s)^n",
         ),
@@ -189,7 +147,7 @@ REGISTRY: dict[str, BlockType] = {
             "lowpass",
             (
                 ParamSpec("f_hz", "frequency"),
-                ParamSpec("order", "int", 1, required=False),
+                ParamSpec("order", "int", 1, required=False, lo=1, hi=2),
                 ParamSpec("q", "q", 0.7071067811865476, required=False, lower_factor=0.3, upper_factor=3.0),
             ),
             _lowpass,
@@ -201,7 +159,7 @@ REGISTRY: dict[str, BlockType] = {
             (
                 ParamSpec("f_hz", "frequency", lower_factor=0.7, upper_factor=1.4),
                 ParamSpec("q", "q", lower_factor=0.2, upper_factor=5.0),
-                ParamSpec("depth", "ratio", 0.0, required=False, lower_factor=0.1, upper_factor=10.0),
+                ParamSpec("depth", "ratio", 0.0, required=False, lower_factor=0.1, upper_factor=10.0, lo=0.0),
             ),
             _notch,
             "notch at f_hz with width Q and residual depth",

@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from nestdesign.spec.base import SpecModel
+from nestdesign.spec.base import Band, Db, Hz, Seed, SpecModel, spec_error
 
 __all__ = ["UgfRange", "SBound", "LBound", "Goals", "GainAt", "Objective", "Tuning"]
 
@@ -14,17 +14,20 @@ __all__ = ["UgfRange", "SBound", "LBound", "Goals", "GainAt", "Objective", "Tuni
 class UgfRange(SpecModel):
     """UGF goal: a ``target`` (with relative ``tolerance``) or a ``[min, max]`` range, Hz."""
 
-    target: float | None = Field(default=None, gt=0)
+    target: Hz | None = None
     tolerance: float = Field(default=0.01, gt=0, lt=1)
-    min: float | None = Field(default=None, gt=0)
-    max: float | None = Field(default=None, gt=0)
+    min: Hz | None = None
+    max: Hz | None = None
 
     @model_validator(mode="after")
     def _one(self) -> "UgfRange":
         if self.target is None and self.min is None and self.max is None:
-            raise ValueError("ugf_hz needs target or min/max")
+            raise spec_error("found none of target, min, max; expected a target or a [min, max] range")
+        if self.target is not None and (self.min is not None or self.max is not None):
+            raise spec_error("found both target and min/max, expected one of them")
         if self.min is not None and self.max is not None and self.min >= self.max:
-            raise ValueError(f"ugf_hz.min {self.min} must be below max {self.max}")
+            what = "an empty" if self.min == self.max else "a reversed"
+            raise spec_error(f"found {what} range [{self.min:g}, {self.max:g}], expected [min, max] with min < max")
         return self
 
     def bounds(self) -> tuple[float, float]:
@@ -41,17 +44,19 @@ class _Bound(SpecModel):
     ``min_db``: at or above it (the smallest value counts).  Exactly one of each pair.
     """
 
-    f_hz: float | None = Field(default=None, gt=0)
-    band_hz: tuple[float, float] | None = None
-    max_db: float | None = None
-    min_db: float | None = None
+    f_hz: Hz | None = None
+    band_hz: Band | None = None
+    max_db: Db | None = None
+    min_db: Db | None = None
 
     @model_validator(mode="after")
     def _one(self) -> "_Bound":
         if (self.f_hz is None) == (self.band_hz is None):
-            raise ValueError("give exactly one of f_hz or band_hz")
+            raise spec_error("found " + ("both f_hz and band_hz" if self.f_hz is not None else "neither f_hz nor band_hz")
+                             + ", expected exactly one of them")
         if (self.max_db is None) == (self.min_db is None):
-            raise ValueError("give exactly one of max_db (upper bound) or min_db (lower bound)")
+            raise spec_error("found " + ("both max_db and min_db" if self.max_db is not None else "neither max_db nor min_db")
+                             + ", expected exactly one of max_db (upper bound) or min_db (lower bound)")
         return self
 
     @property
@@ -78,27 +83,36 @@ class LBound(_Bound):
 class Goals(SpecModel):
     """Loop goals (checked by ``analyze``, enforced by ``tune``)."""
 
-    ugf_hz: float | UgfRange | None = None
+    ugf_hz: UgfRange | None = None
     pm_min_deg: float | None = Field(default=None, ge=0, le=90)
-    gm_min_db: float | None = Field(default=None, ge=0)
+    gm_min_db: float | None = Field(default=None, ge=0, le=400)
     modulus_margin_min: float | None = Field(default=None, gt=0, le=1)
-    s_peak_max_db: float | None = None
+    s_peak_max_db: Db | None = None
     s_bounds: tuple[SBound, ...] = ()
     l_bounds: tuple[LBound, ...] = ()
     #: False (default): every gain crossover of the loop must lie in the ``ugf_hz`` range
     allow_extra_crossovers: bool = False
     #: every local maximum of |L| above the UGF stays at least this far below unity (dB)
-    gain_stabilised_min_db: float | None = Field(default=None, gt=0)
+    gain_stabilised_min_db: float | None = Field(default=None, gt=0, le=400)
     soft: tuple[str, ...] = ()
 
     @field_validator("ugf_hz", mode="before")
     @classmethod
     def _ugf(cls, v: Any) -> Any:
+        if isinstance(v, str):
+            try:
+                v = float(v)  # '1e2': PyYAML 1.1 reads it as a string
+            except ValueError:
+                pass
         if isinstance(v, (int, float)) and not isinstance(v, bool):
-            return UgfRange(target=float(v))
-        if isinstance(v, (list, tuple)) and len(v) == 2:
-            return UgfRange(min=float(v[0]), max=float(v[1]))
-        return v
+            return {"target": v}
+        if isinstance(v, (list, tuple)):
+            if len(v) != 2:
+                raise spec_error(f"found {list(v)!r}, expected [min, max] in Hz")
+            return {"min": v[0], "max": v[1]}
+        if v is None or isinstance(v, (dict, UgfRange)):
+            return v
+        raise spec_error(f"found {v!r}, expected a frequency in Hz, [min, max] or {{target, tolerance}}")
 
     @field_validator("soft")
     @classmethod
@@ -107,14 +121,14 @@ class Goals(SpecModel):
                    "l_bounds", "gain_stabilised_min_db"}
         bad = set(v) - allowed
         if bad:
-            raise ValueError(f"soft goals {sorted(bad)} unknown; expected some of {sorted(allowed)}")
+            raise spec_error(f"found unknown goal(s) {sorted(bad)}, expected some of {sorted(allowed)}")
         return v
 
 
 class GainAt(SpecModel):
     """One frequency (Hz) at which the objective maximises |L|."""
 
-    f_hz: float = Field(gt=0)
+    f_hz: Hz
 
 
 class Objective(SpecModel):
@@ -126,7 +140,7 @@ class Objective(SpecModel):
     """
 
     type: Literal["max_low_freq_gain", "min_pointing_rms", "min_ttl"] = "max_low_freq_gain"
-    band_hz: tuple[float, float] | None = None
+    band_hz: Band | None = None
     max_gain_at: GainAt | None = None
     loops: tuple[str, ...] | None = None
 
@@ -147,7 +161,7 @@ class Tuning(SpecModel):
     objective: Objective = Objective()
     backend: Literal["auto", "casadi", "cvxpy"] = "auto"
     starts: int = Field(default=4, ge=1, le=200)
-    seed: int = 0
+    seed: Seed = 0
     sequential: bool = False
 
 

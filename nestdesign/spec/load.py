@@ -13,13 +13,16 @@ import json
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import yaml
 from pydantic import ValidationError
 
 from nestdesign.errors import SpecError
+from nestdesign.spec.messages import format_validation_error
 from nestdesign.spec.schema import Spec
+from nestdesign.spec.yaml_read import load_yaml_text, read_yaml_file
 
-__all__ = ["load_spec", "load_spec_dict", "resolve_yaml"]
+__all__ = ["load_spec", "load_spec_dict", "resolve_yaml", "MAX_INHERIT_DEPTH"]
+
+MAX_INHERIT_DEPTH = 32
 
 
 def _merge(base: Any, over: Any) -> Any:
@@ -37,20 +40,12 @@ def _merge(base: Any, over: Any) -> Any:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError(f"{path}: file not found") from None
-    except UnicodeDecodeError as exc:
-        raise SpecError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise SpecError(f"{path}: {where}invalid YAML ({getattr(exc, 'problem', exc)})") from None
+    data = read_yaml_file(path)
     if not isinstance(data, dict):
-        raise SpecError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
+        raise SpecError(f"{path}: found {type(data).__name__} at the top level, expected a mapping")
+    bad = [k for k in data if not isinstance(k, str)]
+    if bad:
+        raise SpecError(f"{path}: {bad[0]!r}: found a key that is not text, expected key names")
     return data
 
 
@@ -66,28 +61,37 @@ def _absolutize(data: Any, base_dir: Path, key: str | None = None) -> Any:
 
 
 def resolve_yaml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
-    """Read a spec file and apply ``+inherit`` chains; returns plain data with absolute paths."""
+    """Read a spec file and apply ``+inherit`` chains; returns plain data with absolute paths.
+
+    Raises
+    ------
+    SpecError
+        Unreadable or invalid YAML (see :mod:`nestdesign.spec.yaml_read` for the limits), an
+        ``+inherit`` cycle, or a chain deeper than ``MAX_INHERIT_DEPTH`` files.
+    """
+    if "\x00" in str(path):
+        raise SpecError(f"{str(path)!r}: a NUL character in the file name")
     path = Path(path).resolve()
+    if len(_seen) >= MAX_INHERIT_DEPTH:
+        raise SpecError(f"{_seen[0]}: +inherit: a chain of more than {MAX_INHERIT_DEPTH} files "
+                        f"(at {path}), expected at most {MAX_INHERIT_DEPTH}")
     if path in _seen:
         raise SpecError(f"{path}: +inherit cycle ({' -> '.join(str(p) for p in _seen + (path,))})")
     data = _absolutize(_read_yaml(path), path.parent)
     parent = data.pop("+inherit", None)
     if parent is None:
         return data
-    if not isinstance(parent, str):
-        raise SpecError(f"{path}: +inherit: expected a file name, found {parent!r}")
+    if not isinstance(parent, str) or not parent:
+        raise SpecError(f"{path}: +inherit: found {parent!r}, expected a file name")
     base = resolve_yaml(path.parent / parent, _seen + (path,))
     return _merge(base, data)
 
 
 def _apply_set(data: dict[str, Any], assignment: str, where: str) -> None:
     key, eq, raw = assignment.partition("=")
-    if not eq or not key:
+    if not eq or not key or any(not p for p in key.split(".")):
         raise SpecError(f"{where}: --set {assignment!r}: expected key.path=value")
-    try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError:
-        raise SpecError(f"{where}: --set {assignment!r}: value is not valid YAML") from None
+    value = load_yaml_text(raw, f"{where}: --set {key}")
     node: Any = data
     parts = key.split(".")
     for i, part in enumerate(parts[:-1]):
@@ -114,22 +118,6 @@ def _apply_set(data: dict[str, Any], assignment: str, where: str) -> None:
         raise SpecError(f"{where}: --set {key}: {'.'.join(parts[:-1])} is not a mapping")
 
 
-def _format_errors(err: ValidationError, where: str, data: Any) -> str:
-    msgs = []
-    for e in err.errors()[:6]:
-        loc = ".".join(str(p) for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-        msg = e["msg"].removeprefix("Value error, ")
-        if e["type"] == "extra_forbidden":
-            msg = "unknown key"
-        val = e.get("input")
-        shown = "" if isinstance(val, (dict, list)) or e["type"] == "missing" else f" (found {val!r})"
-        msgs.append(f"{where}: {loc or '<top>'}: {msg}{shown}")
-    more = len(err.errors()) - 6
-    if more > 0:
-        msgs.append(f"... and {more} more")
-    return "; ".join(msgs)
-
-
 def load_spec_dict(data: Mapping[str, Any], *, where: str = "spec", source_path: str | None = None) -> Spec:
     """Validate plain spec data (already inherited/merged)."""
     data = dict(data)
@@ -137,7 +125,7 @@ def load_spec_dict(data: Mapping[str, Any], *, where: str = "spec", source_path:
     try:
         spec = Spec.model_validate(data)
     except ValidationError as exc:
-        raise SpecError(_format_errors(exc, where, data)) from None
+        raise SpecError(format_validation_error(exc, where, Spec)) from None
     digest = hashlib.sha256(json.dumps(spec.to_yaml_dict(), sort_keys=True).encode()).hexdigest()
     return spec.model_copy(update={"source_path": source_path, "resolved_sha256": digest})
 

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from nestdesign.spec.base import LOOP_ORDER, SpecModel
+from nestdesign.spec.base import LOOP_ORDER, Band, Duration, Factor, Hz, Positive, Seconds, Seed, SpecModel, spec_error
 
 __all__ = ["AsdSpec", "Source", "Mask", "Pointing", "TTL", "Requirements", "Hexapod", "Jitter", "Simulation"]
 
@@ -24,15 +25,15 @@ class AsdSpec(SpecModel):
     """
 
     model: AsdModel
-    level: float | None = Field(default=None, gt=0)
-    f_corner_hz: float | None = Field(default=None, gt=0)
-    alpha: float = 2.0
-    a0: float | None = Field(default=None, gt=0)
-    f0_hz: float = 1e-3
-    f_lo_hz: float = 5e-5
-    f2_hz: float = 2e-2
+    level: Positive | None = None
+    f_corner_hz: Hz | None = None
+    alpha: float = Field(default=2.0, ge=-20, le=20)
+    a0: Positive | None = None
+    f0_hz: Hz = 1e-3
+    f_lo_hz: Hz = 5e-5
+    f2_hz: Hz = 2e-2
     path: str | None = None
-    scale: float = 1.0
+    scale: Factor = 1.0
 
     @model_validator(mode="after")
     def _need(self) -> "AsdSpec":
@@ -46,7 +47,7 @@ class AsdSpec(SpecModel):
         }[self.model]
         missing = [n for n in need if getattr(self, n) is None]
         if missing:
-            raise ValueError(f"ASD model {self.model!r} needs {missing}")
+            raise spec_error(f"missing {missing}, which ASD model {self.model!r} needs")
         return self
 
 
@@ -63,29 +64,36 @@ class Source(SpecModel):
     axes: tuple[str, ...] | None = None
     description: str = ""
 
-    @field_validator("through")
+    @field_validator("through", mode="before")
     @classmethod
-    def _through(cls, v: tuple) -> tuple:
-        for item in v:
+    def _through(cls, v: Any) -> Any:
+        if not isinstance(v, (list, tuple)):
+            raise spec_error(f"found {v!r}, expected a list of factors S.<loop>, T.<loop> or numbers")
+        out: list[Any] = []
+        for i, item in enumerate(v):
             if isinstance(item, str):
                 fn, _, loop = item.partition(".")
-                if fn not in ("S", "T") or loop not in LOOP_ORDER:
-                    raise ValueError(f"factor {item!r}: expected S.<loop> or T.<loop> with loop in {LOOP_ORDER}")
-        return v
+                if fn in ("S", "T") and loop in LOOP_ORDER:
+                    out.append(item)
+                    continue
+                try:
+                    item = float(item)
+                except ValueError:
+                    raise spec_error(f"found {item!r}, expected S.<loop> or T.<loop> with loop in {LOOP_ORDER}, "
+                                     "or a number", str(i)) from None
+            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item) \
+                    or (item != 0 and not 1e-30 <= abs(item) <= 1e30):
+                raise spec_error(f"found {item!r}, expected S.<loop>, T.<loop> or a finite number", str(i))
+            out.append(float(item))
+        return tuple(out)
 
 
 class Mask(SpecModel):
     """Pointing-error mask ``level * NSF(f)``, ``NSF = sqrt(1 + (f_c/f)^4)``, on ``band_hz``."""
 
-    level_rad_rthz: float = Field(gt=0)
-    f_c_hz: float = Field(default=3e-3, gt=0)
-    band_hz: tuple[float, float]
-
-    @model_validator(mode="after")
-    def _band(self) -> "Mask":
-        if not 0 < self.band_hz[0] < self.band_hz[1]:
-            raise ValueError(f"band_hz must be increasing and > 0, found {list(self.band_hz)}")
-        return self
+    level_rad_rthz: Positive
+    f_c_hz: Hz = 3e-3
+    band_hz: Band
 
 
 class Pointing(SpecModel):
@@ -93,17 +101,17 @@ class Pointing(SpecModel):
 
     mask: Mask
     sources: dict[str, Source] = {}
-    rms_band_hz: tuple[float, float] | None = None
+    rms_band_hz: Band | None = None
     goal: bool = False
 
 
 class TTL(SpecModel):
     """Tilt-to-length coefficients: LPS = a1 alpha + a2 alpha^2 + b1 beta + b2 beta^2 (paper eq. 4)."""
 
-    a1_m_per_rad: float = 50e-6
-    a2_m_per_rad2: float = 0.3
-    b1_m_per_rad: float = -30e-6
-    b2_m_per_rad2: float = 0.2
+    a1_m_per_rad: Factor = 50e-6
+    a2_m_per_rad2: Factor = 0.3
+    b1_m_per_rad: Factor = -30e-6
+    b2_m_per_rad2: Factor = 0.2
     alpha_axis: str = "h"
     beta_axis: str = "v"
 
@@ -126,9 +134,9 @@ class Requirements(SpecModel):
 class Hexapod(SpecModel):
     """Hexapod nonlinearity for the time-domain simulation."""
 
-    quantum_rad: float = Field(default=2.5e-6, ge=0)
-    backlash_rad: float = Field(default=10e-6, ge=0)
-    rate_limit_rad_s: float | None = Field(default=10e-3, gt=0)
+    quantum_rad: float = Field(default=2.5e-6, ge=0, le=1)
+    backlash_rad: float = Field(default=10e-6, ge=0, le=1)
+    rate_limit_rad_s: Positive | None = 10e-3
     enabled: bool = True
 
 
@@ -136,28 +144,35 @@ class Jitter(SpecModel):
     """Jitter injection for the time-domain simulation (physics sheet §4.2)."""
 
     asd: AsdSpec | None = None
-    orbital_line_amplitude_rad: float = 100e-6
-    orbital_frequency_hz: float = 0.1765e-3
-    n_lines: int = Field(default=10, ge=0)
-    thruster_rate_per_day: float = Field(default=300.0, ge=0)
+    orbital_line_amplitude_rad: float = Field(default=100e-6, ge=0, le=1)
+    orbital_frequency_hz: Hz = 0.1765e-3
+    n_lines: int = Field(default=10, ge=0, le=1000)
+    thruster_rate_per_day: float = Field(default=300.0, ge=0, le=1e6)
     thruster_rate_step_rad_s: tuple[float, float] = (1e-6, 5e-6)
-    thruster_damping_s: float = 100.0
-    update_s: float = Field(default=1.0, gt=0)
+    thruster_damping_s: Positive = 100.0
+    update_s: Positive = 1.0
     file: str | None = None
-    scale: float = 1.0
+    scale: Factor = 1.0
+
+    @field_validator("thruster_rate_step_rad_s")
+    @classmethod
+    def _steps(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if not 0 <= v[0] <= v[1] <= 1:
+            raise spec_error(f"found {list(v)}, expected [low, high] with 0 <= low <= high <= 1 rad/s")
+        return v
 
 
 class Simulation(SpecModel):
     """Time-domain simulation settings."""
 
-    inner_rate_hz: float | None = Field(default=None, gt=0)
-    duration_s: float = Field(default=86400.0, gt=0)
-    seed: int = 0
+    inner_rate_hz: Hz | None = None
+    duration_s: Duration = 86400.0
+    seed: Seed = 0
     jitter: Jitter = Jitter()
     hexapod: Hexapod = Hexapod()
-    jitter_hexapod_tau_s: float = 0.774
-    jitter_hexapod_delay_s: float = 0.1
-    dws_offset_coupling: float = Field(default=0.0, ge=0)
+    jitter_hexapod_tau_s: Seconds = 0.774
+    jitter_hexapod_delay_s: Seconds = 0.1
+    dws_offset_coupling: float = Field(default=0.0, ge=0, le=1e6)
     """Pointing error (rad) per rad of spacecraft attitude from the SAA-dependent DWS offset
     (the paper: "the DWS offset ... varies with the SAA"); 0 disables it."""
 

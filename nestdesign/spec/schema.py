@@ -23,8 +23,8 @@ from typing import Any, Literal
 from pydantic import ConfigDict, Field, model_validator
 
 from nestdesign.errors import SpecError
-from nestdesign.spec.base import LOOP_ORDER, SPEC_SCHEMA, SPEC_SCHEMA_VERSION, SpecModel
-from nestdesign.spec.blocks import CompBlock, PlantBlock, PlantType, Tunable
+from nestdesign.spec.base import LOOP_ORDER, SPEC_SCHEMA, SPEC_SCHEMA_VERSION, Factor, Hz, SpecModel, spec_error
+from nestdesign.spec.blocks import CompBlock, PlantBlock, Tunable
 from nestdesign.spec.goals import Goals, Objective, SBound, Tuning, UgfRange
 from nestdesign.spec.requirements import (
     TTL,
@@ -46,32 +46,48 @@ __all__ = [
     "Discretization",
     "json_schema",
     # defined in the sibling modules, re-exported here for the schema's readers
-    "Tunable", "CompBlock", "PlantBlock", "PlantType", "Goals", "UgfRange", "SBound", "Objective",
+    "Tunable", "CompBlock", "PlantBlock", "Goals", "UgfRange", "SBound", "Objective",
     "Tuning", "AsdSpec", "Source", "Mask", "Pointing", "TTL", "Requirements", "Hexapod", "Jitter",
     "Simulation", "SPEC_SCHEMA", "SPEC_SCHEMA_VERSION", "LOOP_ORDER",
 ]
+
+
+MAX_DELAY_SAMPLES = 100.0
+"""Largest computation delay (samples) a loop may declare; real controllers have 0-2."""
 
 
 class Discretization(SpecModel):
     """How the loop's controller is discretised at ``fs_hz``."""
 
     method: Literal["tustin_prewarp", "tustin", "matched", "zoh"] = "tustin_prewarp"
-    prewarp_hz: float | None = Field(default=None, gt=0)
+    prewarp_hz: Hz | None = None
 
 
 class LoopSpec(SpecModel):
     """One loop of one axis."""
 
-    fs_hz: float | None = Field(default=None, gt=0)
-    computation_delay_samples: float = Field(default=0.0, ge=0)
+    fs_hz: Hz | None = None
+    computation_delay_samples: float = Field(default=0.0, ge=0, le=MAX_DELAY_SAMPLES)
     hold: Literal["zoh", "none"] = "zoh"
     plant: tuple[PlantBlock, ...]
     compensator: tuple[CompBlock, ...] = ()
     goals: Goals = Goals()
     discretization: Discretization = Discretization()
-    f_min_hz: float | None = Field(default=None, gt=0)
-    f_max_hz: float | None = Field(default=None, gt=0)
+    f_min_hz: Hz | None = None
+    f_max_hz: Hz | None = None
     description: str = ""
+
+    @model_validator(mode="after")
+    def _band(self) -> "LoopSpec":
+        if self.f_min_hz is not None and self.f_max_hz is not None and not self.f_min_hz < self.f_max_hz:
+            raise spec_error(f"found f_min_hz {self.f_min_hz:g} >= f_max_hz {self.f_max_hz:g}, "
+                             "expected f_min_hz < f_max_hz", "f_min_hz")
+        if self.fs_hz is not None and self.f_max_hz is not None and self.f_max_hz > self.fs_hz / 2:
+            raise spec_error(f"found {self.f_max_hz:g}, expected at most the Nyquist frequency "
+                             f"{self.fs_hz / 2:g} Hz of fs_hz {self.fs_hz:g}", "f_max_hz")
+        if not self.plant:
+            raise spec_error("found an empty plant chain, expected at least one block", "plant")
+        return self
 
 
 class AxisSpec(SpecModel):
@@ -89,16 +105,19 @@ class AxisSpec(SpecModel):
 class MatrixSpec(SpecModel):
     """A static matrix: literal ``value`` (rows) or ``path`` to a ``fit-matrix`` YAML."""
 
-    value: tuple[tuple[float, ...], ...] | None = None
+    value: tuple[tuple[Factor, ...], ...] | None = None
     path: str | None = None
     description: str = ""
 
     @model_validator(mode="after")
     def _one(self) -> "MatrixSpec":
         if (self.value is None) == (self.path is None):
-            raise ValueError("give exactly one of value or path")
-        if self.value is not None and len({len(r) for r in self.value}) != 1:
-            raise ValueError("matrix rows must have equal length")
+            raise spec_error("found " + ("both value and path" if self.value is not None else "neither value nor path")
+                             + ", expected exactly one of them")
+        if self.value is not None and (not self.value or len({len(r) for r in self.value}) != 1
+                                       or len(self.value) != len(self.value[0])):
+            raise spec_error(f"found rows of lengths {[len(r) for r in self.value]}, expected a square matrix",
+                             "value")
         return self
 
 
@@ -123,22 +142,20 @@ class Spec(SpecModel):
     @model_validator(mode="after")
     def _cross(self) -> "Spec":
         if not self.axes:
-            raise ValueError("axes: at least one axis is needed")
+            raise spec_error("found no axis, expected at least one", "axes")
         for ax, axis in self.axes.items():
             names = [n for n, _ in axis.loops()]
             for lname, loop in axis.loops():
                 for i, b in enumerate(loop.plant):
-                    if b.type == "matrix" and b.name not in self.matrices:
-                        raise ValueError(
-                            f"axes.{ax}.{lname}.plant.{i}.name: matrix {b.name!r} is not defined under "
-                            f"matrices (defined: {sorted(self.matrices)})"
-                        )
-                    if b.type == "closed_loop":
-                        if b.loop not in names or LOOP_ORDER.index(b.loop) >= LOOP_ORDER.index(lname):
-                            raise ValueError(
-                                f"axes.{ax}.{lname}.plant.{i}.loop: {b.loop!r} must be an inner loop of "
-                                f"axis {ax!r} (present: {names})"
-                            )
+                    for ps in b.block_type.fields:
+                        v = getattr(b, ps.name)
+                        where = f"axes.{ax}.{lname}.plant.{i}.{ps.name}"
+                        if ps.kind == "matrix" and v not in self.matrices:
+                            raise spec_error(f"found matrix {v!r}, which is not defined under matrices; "
+                                             f"expected one of {sorted(self.matrices)}", where)
+                        if ps.kind == "loop" and (v not in names or LOOP_ORDER.index(v) >= LOOP_ORDER.index(lname)):
+                            raise spec_error(f"found {v!r}, expected an inner loop of axis {ax!r} "
+                                             f"(it must be an inner loop; present: {names})", where)
         return self
 
     def base_dir(self) -> Path:

@@ -19,7 +19,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from nestdesign.errors import TuningError
-from nestdesign.spec.compensators import REGISTRY, _roots_from_hz
+from nestdesign.spec.compensators import REGISTRY
+from nestdesign.spec.params import roots_from_hz
 from nestdesign.units import TWO_PI
 
 __all__ = ["CX", "block_response", "compensator_response"]
@@ -159,9 +160,9 @@ def _resonant(s: Any, p: Mapping[str, Any]) -> Any:
 
 def _zpk(s: Any, p: Mapping[str, Any]) -> Any:
     out: Any = p.get("k", 1.0)
-    for z in _roots_from_hz(list(p.get("zeros_hz") or []), "zeros_hz"):
+    for z in roots_from_hz(list(p.get("zeros_hz") or []), "zeros_hz"):
         out = out * (s - z)
-    for r in _roots_from_hz(list(p.get("poles_hz") or []), "poles_hz"):
+    for r in roots_from_hz(list(p.get("poles_hz") or []), "poles_hz"):
         out = out / (s - r)
     return out
 

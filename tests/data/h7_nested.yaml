@@ -30,7 +30,7 @@ axes:
         - {type: closed_loop, loop: dws}
         - {type: decimator, kind: cic, order: 4, fs_hz: 2.384185791015625}
         - {type: delay, delay_s: 0.1}
-        - {type: lowpass, params: {f_hz: 0.2056}}
+        - {type: lowpass, f_hz: 0.2056}
       compensator:
         - {type: gain, k: {value: 0.4456, min: 0.01, max: 5.0}}
         - {type: integrator}

@@ -20,7 +20,7 @@ axes:
       plant:
         - {type: decimator, kind: cic, order: 4, fs_hz: 2.384186}
         - {type: delay, delay_s: 0.1}
-        - {type: lowpass, params: {f_hz: 0.2056}}
+        - {type: lowpass, f_hz: 0.2056}
         - {type: closed_loop, loop: dws, function: T}
       compensator:
         - {type: gain, k: {value: 0.4, min: 0.01, max: 10.0}}
@@ -43,7 +43,7 @@ axes:
       plant:
         - {type: decimator, kind: cic, order: 4, fs_hz: 2.384186}
         - {type: delay, delay_s: 0.1}
-        - {type: lowpass, params: {f_hz: 0.3693}}
+        - {type: lowpass, f_hz: 0.3693}
         - {type: closed_loop, loop: dws, function: T}
       compensator:
         - {type: gain, k: {value: 0.4, min: 0.01, max: 10.0}}

@@ -9,40 +9,37 @@ from pathlib import Path
 from nestdesign.analysis.loops import NestedSystem
 from nestdesign.report.html.format import hz, img, num, roots, seconds, table
 from nestdesign.report.plots.style import format_hz
-from nestdesign.spec.compensators import _roots_from_hz
+from nestdesign.spec.params import roots_from_hz
+from nestdesign.spec.plant_blocks import TextFormat
 
 __all__ = ["plant_block_text", "plants_section"]
 
 
+class _HtmlFormat(TextFormat):
+    """Pieces of a plant block's description (plant-block registry ``describe``) as HTML."""
+
+    def __init__(self, inputs) -> None:
+        self.inputs = inputs
+
+    def text(self, s: str) -> str:
+        return escape(s)
+
+    def path(self, p: str) -> str:
+        return f"<code>{escape(self.inputs.display_path(p))}</code>"
+
+    def hz(self, f: float) -> str:
+        return format_hz(f, 6)
+
+    def number(self, x: float) -> str:
+        return num(x, ".6g")
+
+    def roots(self, items) -> str:
+        return roots(roots_from_hz(items, "roots"))
+
+
 def plant_block_text(inputs, b) -> str:
-    t = b.type
-    if t == "model":
-        return f"fitted model <code>{escape(inputs.display_path(b.path))}</code>" + (
-            f", raw data <code>{escape(inputs.display_path(b.measurement))}</code>"
-            if b.measurement
-            else ""
-        )
-    if t == "measurement":
-        return f"raw measurement <code>{escape(inputs.display_path(b.path))}</code>"
-    if t == "zpk":
-        z = _roots_from_hz(b.zeros_hz or [], "zeros_hz")
-        p = _roots_from_hz(b.poles_hz or [], "poles_hz")
-        d = f", delay {b.delay_s * 1e6:.4g} µs" if b.delay_s else ""
-        return f"zpk: zeros {roots(z)}; poles {roots(p)}; k = {num(b.k if b.k is not None else 1.0, '.6g')}{d}"
-    if t == "gain":
-        return f"gain {b.k:.6g}"
-    if t == "delay":
-        return f"delay {b.delay_s * 1e3:.4g} ms"
-    if t == "zoh":
-        return f"zero-order hold at {format_hz(b.fs_hz, 6)}"
-    if t == "decimator":
-        return f"{b.kind or 'cic'} decimator, order {b.order or 1}, output {format_hz(b.fs_hz, 6)}"
-    if t == "closed_loop":
-        return f"inner loop closed: {b.function} of {escape(b.loop)}"
-    if t == "matrix":
-        return f"matrix {escape(b.name)}" + (" (inverse)" if b.inverse else "")
-    params = ", ".join(f"{k} = {v:g}" for k, v in (b.params or {}).items())
-    return f"{t} ({params})"
+    """One line per plant block, from the plant-block registry's ``describe``."""
+    return b.block_type.text(b, _HtmlFormat(inputs))
 
 
 def plants_section(inputs, pngs: Mapping[str, bytes]) -> str:
