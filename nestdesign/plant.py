@@ -505,6 +505,15 @@ def _read_yaml(path: str | Path) -> Any:
 def load_plant(path: str | Path) -> PlantModel:
     """Read a ``nestdesign-plant`` YAML file.
 
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    PlantModel
+
     Raises
     ------
     SpecError
@@ -642,5 +651,15 @@ class CouplingMatrix:
 
 
 def load_coupling_matrix(path: str | Path) -> CouplingMatrix:
-    """Read a ``nestdesign-matrix`` YAML file (raises :class:`SpecError` naming file and key)."""
+    """Read a ``nestdesign-matrix`` YAML file (raises :class:`SpecError` naming file and key).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    CouplingMatrix
+    """
     return CouplingMatrix.from_dict(_read_yaml(path), where=str(path))

@@ -184,12 +184,32 @@ class Margins:
 
 
 def sensitivity(L: ArrayLike) -> NDArray[np.complex128]:
-    """Sensitivity ``S = 1 / (1 + L)`` (negative feedback)."""
+    """Sensitivity ``S = 1 / (1 + L)`` (negative feedback).
+
+    Parameters
+    ----------
+    L : array_like of complex
+        Open-loop response ``L = C P``.
+
+    Returns
+    -------
+    ndarray of complex
+    """
     return 1.0 / (1.0 + np.asarray(L, dtype=complex))
 
 
 def complementary(L: ArrayLike) -> NDArray[np.complex128]:
-    """Complementary sensitivity ``T = L / (1 + L)`` (negative feedback)."""
+    """Complementary sensitivity ``T = L / (1 + L)`` (negative feedback).
+
+    Parameters
+    ----------
+    L : array_like of complex
+        Open-loop response ``L = C P``.
+
+    Returns
+    -------
+    ndarray of complex
+    """
     h = np.asarray(L, dtype=complex)
     return h / (1.0 + h)
 

@@ -189,6 +189,31 @@ def compare_loops(
 
     Raises a :class:`DiscretizationWarning` naming the value for each delta beyond
     ``max_ugf_rel`` (relative), ``max_pm_deg`` or ``max_gm_db`` (absolute).
+
+    Parameters
+    ----------
+    continuous : Zpk
+        The continuous design controller.
+    controller : DiscreteController
+        Its discrete realisation.
+    plant_h : array_like, callable or object with ``.response``
+        Plant response on ``f_hz``, or a function of frequency in Hz (refines between grid points).
+    f_hz : array_like
+        Frequency grid in Hz; must reach the controller's Nyquist frequency.
+    computation_delay_samples : float
+        Computation delay of the sampled loop in controller samples.
+    hold : str
+        Hold at the controller output (``"zoh"``, ...).
+    reference_delay_s : float, optional
+        Delay of the continuous reference (default: the computation delay ``n T``).
+    ugf_hint_hz : float, optional
+        Designated crossover, passed to the margin analysis.
+    max_ugf_rel, max_pm_deg, max_gm_db : float
+        Warning limits on the UGF change (relative), the PM and the GM change (absolute).
+
+    Returns
+    -------
+    LoopDiscretizationReport
     """
 
     fs = controller.fs_hz

@@ -62,7 +62,27 @@ def module_name(loop: str) -> str:
 
 def LoopCoefficients(name: str, fs_hz: float, method: str, prewarp_hz: float | None,  # noqa: N802
                      sos: ArrayLike, continuous: Zpk | None = None, *_: Any) -> DiscreteController:
-    """Deprecated: the export's loop type is :class:`DiscreteController` (``from_sos``)."""
+    """Deprecated: the export's loop type is :class:`DiscreteController` (``from_sos``).
+
+    Parameters
+    ----------
+    name : str
+        Loop name.
+    fs_hz : float
+        Controller rate in Hz.
+    method : str
+        Discretisation method.
+    prewarp_hz : float or None
+        Tustin prewarp frequency in Hz.
+    sos : array_like, shape (n, 6)
+        Second-order sections.
+    continuous : Zpk, optional
+        The continuous design.
+
+    Returns
+    -------
+    DiscreteController
+    """
     warnings.warn("LoopCoefficients is deprecated; use DiscreteController.from_sos(sos, fs_hz, "
                   "method=..., continuous=..., name=...)", DeprecationWarning, stacklevel=2)
     return DiscreteController.from_sos(sos, fs_hz, method=method, prewarp_hz=prewarp_hz,

@@ -130,6 +130,39 @@ def check_quantised(
     and (when ``plant_h`` is given: callable, ``.response`` object or samples on ``f_hz``) the
     sampled-loop margins with the quantised controller.
 
+    Parameters
+    ----------
+    sos : array_like, shape (n, 6)
+        The unquantised cascade.
+    fs_hz : float
+        Controller rate in Hz.
+    fmt : str or NumberFormat
+        Number format (``"Q2.30"``, ``"float32"``, ...).
+    form : str
+        Filter structure (``"df2t"``, ...).
+    f_hz : array_like, optional
+        Frequency grid of the response check in Hz.
+    plant_h : callable, object with ``.response`` or array_like, optional
+        Plant, to compare the sampled-loop margins with the quantised controller.
+    computation_delay_samples : float
+        Computation delay of the sampled loop in controller samples.
+    hold : str
+        Hold at the controller output.
+    ugf_hint_hz : float, optional
+        Designated crossover for the loop margins.
+    max_dev_db, max_dev_deg : float, optional
+        Limits on the response deviation.
+    min_pole_margin : float, optional
+        Smallest allowed ``1 - |p|`` of the non-integrator poles.
+    max_pm_change_deg : float, optional
+        Limit on the phase-margin change of the loop.
+    raise_on_violation : bool
+        Raise instead of only reporting.
+
+    Returns
+    -------
+    QuantisationReport
+
     Raises
     ------
     ExportError

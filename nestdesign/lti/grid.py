@@ -183,6 +183,17 @@ def feature_frequencies(model: Zpk, *, q_min: float = 1.0) -> list[tuple[float, 
 
     Returns ``(f_hz, q)`` for every pole and zero (upper half-plane member of a pair) whose
     ``Q >= q_min``; unstable or undamped roots get Q = 1e6.
+
+    Parameters
+    ----------
+    model : Zpk
+        The model (rad/s roots).
+    q_min : float
+        Smallest Q reported.
+
+    Returns
+    -------
+    list of (float, float)
     """
     out = []
     for r in np.concatenate([model.poles, model.zeros]):

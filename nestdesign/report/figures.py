@@ -27,6 +27,17 @@ def with_residuals(model, measurement):
     ``residual = log(H_model / H_data)`` on the model's fit band, ``sigma`` from the same weighting
     kind the fit recorded (:func:`nestdesign.fit.weights.data_weights`).  Returns the model unchanged
     when it already has them, has no statistics, or the weights were user-given arrays.
+
+    Parameters
+    ----------
+    model : PlantModel
+        The fitted model.
+    measurement : FrequencyResponse
+        The data it was fitted to.
+
+    Returns
+    -------
+    PlantModel
     """
     st = model.stats
     if st is None or st.residual is not None or st.weights == "user":
@@ -46,7 +57,18 @@ def _fit_figure(model, measurement):
 
 
 def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
-    """Every figure of the report as PNG bytes, keyed by file name (ordered as shown)."""
+    """Every figure of the report as PNG bytes, keyed by file name (ordered as shown).
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Loaded results; a fit figure that cannot be drawn is noted in ``inputs.notes``.
+
+    Returns
+    -------
+    dict
+        File name -> PNG bytes.
+    """
     figs: dict[str, Any] = {}
     for lname, la in inputs.analysis.loops.items():
         for kind, fig in loop_figures(la, goals=inputs.spec.loop(lname).goals).items():

@@ -145,6 +145,18 @@ def fsm_only_budgets(spec, params: Mapping[str, float] | None = None) -> dict[st
     Factors ``S.aocs`` / ``T.aocs`` of the sources' paths then evaluate to 1 / 0 (the loop is open),
     which is what "FSM only" means in the paper's comparison.  Returns ``{}`` when the spec has no
     pointing requirement or no AOCS loop.
+
+    Parameters
+    ----------
+    spec : nestdesign.spec.Spec
+        The nested design.
+    params : mapping, optional
+        Tuned parameter values (``axis.loop.block.param`` -> value); AOCS entries are dropped.
+
+    Returns
+    -------
+    dict
+        Axis -> :class:`~nestdesign.analysis.PointingBudget`.
     """
     if spec.requirements.pointing is None or not any(
         ax.aocs is not None for ax in spec.axes.values()
@@ -245,6 +257,33 @@ def assemble_inputs(
     Analyses the spec when ``analysis`` is None, computes the FSM-only budgets and loads the fitted
     plants (and their measurements) the spec names; ``plants`` (spec path -> PlantModel) replaces
     loaded models by in-memory ones (fits made in this run keep their residuals for the fit figure).
+
+    Parameters
+    ----------
+    spec : nestdesign.spec.Spec
+        The spec to report on.
+    analysis : AnalysisResult, optional
+        Its analysis (computed when omitted, warnings collected).
+    design : dict, optional
+        ``design.json`` content.
+    coefficients : dict, optional
+        ``coefficients.json`` content.
+    files : mapping, optional
+        Role -> path of the input files (hashed into the provenance).
+    notes : list of str, optional
+        Notes so far (what was skipped and why).
+    raw : bool
+        Analyse the raw-data view where measurements exist.
+    plants : mapping, optional
+        Spec path -> PlantModel replacing the loaded models.
+    path_base : str or Path, optional
+        Paths inside this folder are shown relative to it.
+    stages : mapping, optional
+        Stage name -> ``{"status", "detail"}`` (default: derived from what is present).
+
+    Returns
+    -------
+    ReportInputs
     """
     notes = list(notes or [])
     if stages is None and design is None:

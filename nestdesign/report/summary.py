@@ -42,7 +42,17 @@ def _seed(inputs: ReportInputs) -> int | None:
 
 
 def goal_rows(inputs: ReportInputs) -> list[dict[str, Any]]:
-    """One row per goal of every loop plus one per pointing budget (``kind: pointing``)."""
+    """One row per goal of every loop plus one per pointing budget (``kind: pointing``).
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Loaded results.
+
+    Returns
+    -------
+    list of dict
+    """
     rows = []
     for lname, la in inputs.analysis.loops.items():
         for g in la.goals:
@@ -69,7 +79,19 @@ def goal_rows(inputs: ReportInputs) -> list[dict[str, Any]]:
 
 
 def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dict[str, Any]:
-    """The ``summary.json`` document (strict-JSON-able after :func:`nestdesign.jsonio.dumps_json`)."""
+    """The ``summary.json`` document (strict-JSON-able after :func:`nestdesign.jsonio.dumps_json`).
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Loaded results.
+    figures : list of str, optional
+        Figure paths relative to the report folder.
+
+    Returns
+    -------
+    dict
+    """
     a = inputs.analysis
     rows = goal_rows(inputs)
     hard_fail = [r for r in rows if r["hard"] and not r["met"]]
@@ -134,7 +156,17 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
 
 
 def tuning_history(design: Mapping[str, Any] | None) -> list:
-    """The per-start history stored in a design.json (``tuning.history``; ``[]`` when absent)."""
+    """The per-start history stored in a design.json (``tuning.history``; ``[]`` when absent).
+
+    Parameters
+    ----------
+    design : mapping or None
+        ``design.json`` content.
+
+    Returns
+    -------
+    list
+    """
     if not design:
         return []
     for where in (design.get("tuning") or {}, design):

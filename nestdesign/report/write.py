@@ -44,6 +44,17 @@ def write_report_files(inputs: ReportInputs, folder: str | Path) -> list[Path]:
 
     Not atomic by itself: :func:`write_report` and :mod:`nestdesign.pipeline` call it inside
     :func:`~nestdesign.atomic.atomic_directory`.  Returns the figure paths.
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Loaded results.
+    folder : str or Path
+        Existing folder to write into.
+
+    Returns
+    -------
+    list of Path
     """
     folder = Path(folder)
     pngs = render_figures(inputs)
@@ -89,6 +100,16 @@ def check_replaceable(out_dir: str | Path) -> None:
 
     The report folder is replaced as a whole; this keeps ``-o .`` or ``-o plants`` from deleting
     unrelated files.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The report folder.
+
+    Raises
+    ------
+    SpecError
+        If the folder exists and is neither empty nor a nestdesign report.
     """
     out = Path(out_dir)
     if not out.exists():
@@ -110,7 +131,20 @@ def check_replaceable(out_dir: str | Path) -> None:
 
 
 def check_out_dir(source: str | Path, out_dir: str | Path) -> None:
-    """Refuse a report folder that would replace its own input (the folder is replaced as a whole)."""
+    """Refuse a report folder that would replace its own input (the folder is replaced as a whole).
+
+    Parameters
+    ----------
+    source : str or Path
+        The report's input (OUTDIR, design.json or spec).
+    out_dir : str or Path
+        The report folder.
+
+    Raises
+    ------
+    SpecError
+        If ``out_dir`` is the input's folder or one of its parents.
+    """
     src = Path(source).resolve()
     src_dir = src if src.is_dir() else src.parent
     out = Path(out_dir).resolve()
@@ -128,6 +162,22 @@ def report(
     overrides: tuple[str, ...] | list[str] = (),
     raw: bool = True,
 ) -> ReportResult:
-    """Collect the results at ``source`` (OUTDIR, design.json or spec) and write the report to ``out_dir``."""
+    """Collect the results at ``source`` (OUTDIR, design.json or spec) and write the report to ``out_dir``.
+
+    Parameters
+    ----------
+    source : str or Path
+        ``OUTDIR`` of ``nestdesign tune``, its ``design.json``, or a spec YAML.
+    out_dir : str or Path
+        The report folder (replaced as a whole).
+    overrides : sequence of str
+        ``key.path=value`` spec overrides (as ``--set``).
+    raw : bool
+        Analyse the raw-data view where measurements exist.
+
+    Returns
+    -------
+    ReportResult
+    """
     check_out_dir(source, out_dir)
     return write_report(collect_inputs(source, overrides=overrides, raw=raw), out_dir)

@@ -175,6 +175,23 @@ def paper_axis_config(
     The DWS-path delay of the sheet's open loop (125 us on top of the inner loop) is split into the
     one-sample computation delay, the half-sample hold and the remainder added to the inner loop's
     delay.
+
+    Parameters
+    ----------
+    axis : {"h", "v"}
+        Horizontal (yaw) or vertical (pitch) axis.
+    fs_dws_hz : float
+        DWS-FSM controller rate in Hz.
+    nonlinear : bool
+        Hexapod quantiser, backlash and rate limit on.
+    noise : bool
+        DWS and ASS sensor noise from the sheet on.
+    dws_offset_coupling : float
+        Coupling of the FSM offset into the DWS signal.
+
+    Returns
+    -------
+    AxisSimConfig
     """
     if axis not in _PAPER:
         raise SimulationError(f"axis={axis!r}: expected 'h' or 'v'")

@@ -156,7 +156,7 @@ class Objective(SpecModel):
 
 
 class Tuning(SpecModel):
-    """Tuner options."""
+    """Tuner options: the objective, the backend, the number of starts, the seed, sequential stages."""
 
     objective: Objective = Objective()
     backend: Literal["auto", "casadi", "cvxpy"] = "auto"

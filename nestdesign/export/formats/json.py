@@ -116,7 +116,17 @@ def parse_json(text: str, source: str = "<coefficients.json>") -> CoefficientSet
 
 
 def read_coefficients(path: str | Path) -> CoefficientSet:
-    """Read a ``coefficients.json`` file."""
+    """Read a ``coefficients.json`` file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    CoefficientSet
+    """
     p = Path(path)
     try:
         text = p.read_text()

@@ -21,6 +21,22 @@ def band_limited_rms(
     band edges are added to the grid by log-log interpolation of ASD^2 when they fall between grid
     points.
 
+    Parameters
+    ----------
+    f_hz : array_like, shape (n,)
+        Frequency grid in Hz (strictly increasing).
+    asd : array_like, shape (n,)
+        Amplitude spectral density on ``f_hz`` (unit/sqrt(Hz)).
+    f0_hz, f1_hz : float
+        Band edges in Hz, inside the grid.
+    method : {"trapezoid", "powerlaw"}
+        Integration rule (see above).
+
+    Returns
+    -------
+    float
+        The rms in the ASD's unit.
+
     Raises
     ------
     AnalysisError
@@ -62,6 +78,18 @@ def band_limited_rms(
 
 
 def nsf(f_hz: ArrayLike, f_c_hz: float = 3e-3) -> NDArray[np.float64]:
-    """GRACE-FO noise shaping function ``NSF(f) = sqrt(1 + (f_c / f)^4)``."""
+    """GRACE-FO noise shaping function ``NSF(f) = sqrt(1 + (f_c / f)^4)``.
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies in Hz (> 0).
+    f_c_hz : float
+        Corner frequency in Hz.
+
+    Returns
+    -------
+    ndarray
+    """
     f = np.asarray(f_hz, dtype=float)
     return np.sqrt(1.0 + (f_c_hz / f) ** 4)

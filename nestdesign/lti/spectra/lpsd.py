@@ -191,7 +191,9 @@ def lpsd(
     overlap : float
         Segment overlap fraction ``xi`` in [0, 1).
     window : {"hann", "kaiser", "boxcar"}
-        Window; ``kaiser_beta`` sets the Kaiser shape.
+        Window.
+    kaiser_beta : float
+        Shape parameter of the Kaiser window.
     min_bin : float
         Smallest fractional bin ``m_j = f_j / r_j`` allowed (the LTPDA ``b_min`` idea): where the
         rule (18) would give ``m_j < min_bin``, the resolution is reduced to ``f_j / min_bin`` (not

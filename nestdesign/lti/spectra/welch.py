@@ -36,8 +36,14 @@ def welch_asd(
         Overlap fraction in [0, 1).
     window : {"hann", "kaiser", "boxcar"}
         Window.
+    kaiser_beta : float
+        Shape parameter of the Kaiser window.
     drop_dc : bool
         Drop the DC bin (default).
+
+    Returns
+    -------
+    Spectrum
     """
     xa = check_series(x, fs_hz, overlap)
     nseg = xa.size // 8 if nperseg is None else int(nperseg)

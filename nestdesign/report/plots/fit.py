@@ -18,6 +18,21 @@ def plot_fit(resp: FrequencyResponse, model: PlantModel, *, fig=None, title: str
     Panels: |H| in dB (data points, model line); phase in degrees (unwrapped, model offset to
     the data by a multiple of 360); residual ``log(H_model/H_data)/sigma`` of log-magnitude and
     phase with the +-1 and +-3 sigma bands; the quality column sigma (relative, per quadrature).
+
+    Parameters
+    ----------
+    resp : FrequencyResponse
+        The measured data.
+    model : PlantModel
+        The fitted model (with residuals for the residual panels).
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw into (its axes are created).
+    title : str, optional
+        Title (default: the model name or the data file).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     import matplotlib.pyplot as plt  # deferred: matplotlib loads only when drawing
 

@@ -32,7 +32,19 @@ def _fig(ax: Any, nrows: int, figsize: tuple[float, float]):
 
 
 def plot_attitude(result: Any, ax: Any = None):
-    """SAA vs time per axis for every configuration (µrad, hours)."""
+    """SAA vs time per axis for every configuration (µrad, hours).
+
+    Parameters
+    ----------
+    result : nestdesign.sim.SimulationResult
+        The simulation.
+    ax : Axes or sequence of Axes, optional
+        One axes per simulated axis; a new figure is made when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     axes = sorted(next(iter(result.runs.values())))
     fig, axs = _fig(ax, len(axes), (8, 2.6 * len(axes)))
     for a, axis in zip(axs, axes):
@@ -48,7 +60,23 @@ def plot_attitude(result: Any, ax: Any = None):
 
 
 def plot_pointing_asd(result: Any, ax: Any = None, *, mask_level_rad_rthz: float = 100e-9, f_c_hz: float = 3e-3):
-    """Pointing-error ASD per axis with the jitter ASD and the NSF mask."""
+    """Pointing-error ASD per axis with the jitter ASD and the NSF mask.
+
+    Parameters
+    ----------
+    result : nestdesign.sim.SimulationResult
+        The simulation.
+    ax : Axes or sequence of Axes, optional
+        One axes per simulated axis; a new figure is made when omitted.
+    mask_level_rad_rthz : float
+        Level of the ``level * NSF(f)`` mask, rad/sqrt(Hz).
+    f_c_hz : float
+        NSF corner frequency in Hz.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     axes = sorted(result.metrics)
     fig, axs = _fig(ax, len(axes), (7, 3.2 * len(axes)))
     for a, axis in zip(axs, axes):
@@ -71,7 +99,19 @@ def plot_pointing_asd(result: Any, ax: Any = None, *, mask_level_rad_rthz: float
 
 
 def plot_lps(result: Any, ax: Any = None):
-    """LPS vs time (top) and its ASD (bottom) for every configuration."""
+    """LPS vs time (top) and its ASD (bottom) for every configuration.
+
+    Parameters
+    ----------
+    result : nestdesign.sim.SimulationResult
+        The simulation.
+    ax : sequence of two Axes, optional
+        Time and ASD axes; a new figure is made when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axs = _fig(ax, 2, (7, 6))
     if not result.lps_m:
         axs[0].text(0.5, 0.5, "LPS needs both TTL axes", ha="center", transform=axs[0].transAxes)
