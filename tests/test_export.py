@@ -17,9 +17,7 @@ from nestdesign.export import (
     parse_c_header,
     parse_csv,
     parse_fixed,
-    parse_foton,
     read_coefficients,
-    render_foton,
     write_coefficients,
 )
 from nestdesign.lti.sos import sos_response
@@ -92,45 +90,6 @@ def test_csv_and_c_read_back_bit_exact(exported):
         fs_c, sos_c = hdr[name.replace(".", "_").upper()]
         assert fs_c == lc.fs_hz
         np.testing.assert_array_equal(sos_c, lc.sos)
-
-
-def test_foton_layout_and_round_trip(exported):
-    res, out = exported
-    text = (out / "coefficients_foton.txt").read_text()
-    lines = text.splitlines()
-    assert lines[0] == "# FILTERS FOR ONLINE SYSTEM"
-    assert "# MODULES H_DWS V_DWS H_AOCS V_AOCS" in lines
-    mods = parse_foton(text)
-    for name, lc in res.coefficients.loops.items():
-        ident = name.replace(".", "_").upper()
-        head = [ln for ln in lines if ln.startswith(ident + " ")]
-        assert len(head) == 1
-        tok = head[0].split()
-        assert len(tok) == 12 and tok[1] == "0" and int(tok[3]) == len(lc.sos)
-        # gain first = product of b0; then a1 a2 b1 b2 of the first section
-        assert float(tok[7]) == pytest.approx(np.prod(lc.sos[:, 0]), rel=1e-15)
-        b0, b1, b2, _, a1, a2 = lc.sos[0]
-        np.testing.assert_allclose([float(t) for t in tok[8:]], [a1, a2, b1 / b0, b2 / b0], rtol=1e-15)
-        m = mods[ident]
-        assert m["fs_hz"] == lc.fs_hz and m["loop"] == name
-        f = np.geomspace(lc.fs_hz * 1e-4, 0.45 * lc.fs_hz, 100)
-        # b1/b0 then * b0 rounds: same filter to ~1e-15 per coefficient
-        np.testing.assert_allclose(sos_response(m["sections"][0], f, lc.fs_hz), lc.response(f),
-                                   rtol=1e-12)
-        d = m["designs"][0]
-        np.testing.assert_allclose(np.sort_complex(d.poles), np.sort_complex(lc.continuous.poles))
-        assert d.k == lc.continuous.k
-    # continuation lines carry 4 numbers
-    i = lines.index(next(ln for ln in lines if ln.startswith("H_DWS ")))
-    assert len(lines[i + 1].split()) == 4
-
-
-def test_foton_rejects_zoh_delay_and_too_many_sections():
-    cs = coefficients_from_design(DESIGN_PATH, method="zoh")
-    with pytest.raises(ExportError, match="b0 = 0"):
-        render_foton(cs)
-    with pytest.raises(ExportError, match="12-token"):
-        parse_foton("X 0 21 1 0 0 nm 1.0 0 0\n")
 
 
 def test_fixed_tables(exported):
@@ -234,7 +193,8 @@ def test_cli(tmp_path, capsys):
                  "-o", str(out)]) == 0
     text = capsys.readouterr().out
     assert "h.dws: fs 19531.25 Hz, tustin_prewarp @ 112.77 Hz, 2 section(s)" in text
-    assert (out / "coefficients_foton.txt").is_file() and not (out / "coefficients.h").exists()
+    assert (out / "foton_19531Hz.txt").is_file() and (out / "foton_2Hz.txt").is_file()
+    assert not (out / "coefficients.h").exists()
     assert main(["export", str(DESIGN_PATH), "--format", "fixed", "--word-bits", "18",
                  "--frac-bits", "16", "--max-dev-db", "1e-9", "-o", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err

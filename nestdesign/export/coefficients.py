@@ -10,7 +10,9 @@ Formats (``write_coefficients(design, out_dir, formats=...)``; writers and reade
     one row per section: ``loop,section,fs_hz,method,b0,b1,b2,a0,a1,a2``.
 ``c`` -> ``coefficients.h`` + ``nestdesign_df2t.c``
     ``static const double <LOOP>_SOS[n][6]`` arrays and a reference DF2T cascade routine.
-``foton`` -> foton / RCG filter files, see :mod:`nestdesign.export.formats.foton`.
+``foton`` -> ``foton_<rate>Hz.txt``, one per integer sample rate
+    foton / RCG filter files, see :mod:`nestdesign.export.formats.foton` (switching options in
+    ``foton_options``; a non-integer rate is written rounded, with a warning stating the error).
 ``fixed`` -> ``coefficients_fixed.json``
     integer tables of a quantised realisation (see :mod:`nestdesign.export.fixedpoint`) with the
     quantisation report of every loop.
@@ -21,8 +23,9 @@ difference at most :data:`ROUND_TRIP_RTOL`).
 
 from __future__ import annotations
 
+import re
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -37,7 +40,7 @@ from nestdesign.export.fixedpoint import form_response, parse_format
 from nestdesign.export.formats.c import parse_c_header, render_c_header, render_c_source
 from nestdesign.export.formats.csv import parse_csv, render_csv
 from nestdesign.export.formats.fixed import parse_fixed, render_fixed
-from nestdesign.export.formats.foton import parse_foton, render_foton
+from nestdesign.export.formats.foton import FotonOptions, parse_foton, render_foton_files
 from nestdesign.export.formats.json import parse_json, read_coefficients, render_json
 from nestdesign.export.quantisation import check_quantised
 from nestdesign.lti.discrete import DiscreteController
@@ -53,7 +56,7 @@ FILE_NAMES = {
     "json": ("coefficients.json",),
     "csv": ("coefficients.csv",),
     "c": ("coefficients.h", "nestdesign_df2t.c"),
-    "foton": ("coefficients_foton.txt",),
+    "foton": (),  # foton_<rate>Hz.txt, one per rate: see ExportResult.files
     "fixed": ("coefficients_fixed.json",),
 }
 #: relative response agreement required of every read-back file (text is exact to the last bit)
@@ -75,6 +78,9 @@ class ExportResult:
         SOS (for ``fixed``: between the integer table and its quantised response, which is 0).
     quantisation : dict
         Loop -> :class:`~nestdesign.export.quantisation.QuantisationReport` (``fixed`` only).
+    foton_rate_error : dict
+        Loop -> relative response error of its foton file from rounding the rate to an integer
+        (``foton`` only; 0.0 at integer rates).
     """
 
     out_dir: Path
@@ -82,6 +88,7 @@ class ExportResult:
     coefficients: CoefficientSet
     round_trip: dict[str, float]
     quantisation: dict[str, Any]
+    foton_rate_error: dict[str, float] = field(default_factory=dict)
 
     @property
     def quantization(self) -> dict[str, Any]:
@@ -142,6 +149,7 @@ def write_coefficients(
     max_dev_deg: float | None = None,
     min_pole_margin: float | None = None,
     lsq_options: Mapping[str, Any] | None = None,
+    foton_options: FotonOptions | Mapping[str, Any] | None = None,
 ) -> ExportResult:
     """Discretise a design and write its coefficient files, each checked by reading it back.
 
@@ -167,6 +175,9 @@ def write_coefficients(
         nothing is written.
     lsq_options : mapping, optional
         Options of ``method="lsq"`` (see :func:`nestdesign.lti.c2d.discretize`).
+    foton_options : FotonOptions or mapping, optional
+        Switching of the foton sections (``input_switch``, ``output_switch``, ``ramp_s``,
+        ``timeout_s``, ``tolerance``; default zero-history input, 1 s output ramp).
 
     Returns
     -------
@@ -208,20 +219,15 @@ def write_coefficients(
         texts["nestdesign_df2t.c"] = render_c_source()
         got = parse_c_header(texts["coefficients.h"])
         round_trip["c"] = max(_check("c", n, *got[ids[n]], cs.loops[n]) for n in cs.loops)
+    foton_names: list[str] = []
+    foton_err: dict[str, float] = {}
     if "foton" in fmts:
-        texts["coefficients_foton.txt"] = render_foton(cs)
-        mods = parse_foton(texts["coefficients_foton.txt"])
-        errs = []
-        for n, lc in cs.loops.items():
-            m = mods.get(ids[n])
-            if m is None or 0 not in m["sections"] or m["loop"] != n:
-                raise ExportError(f"round trip foton: module {ids[n]} (loop {n}) not read back")
-            errs.append(_check("foton", n, m["fs_hz"], m["sections"][0], lc))
-            if lc.continuous is not None:
-                f = _grid(lc.fs_hz)
-                if _rel_err(m["designs"][0].response(f), lc.continuous.response(f)) > ROUND_TRIP_RTOL:
-                    raise ExportError(f"round trip foton: loop {n}: # DESIGN zpk differs from the design")
-        round_trip["foton"] = max(errs)
+        opts = foton_options if isinstance(foton_options, FotonOptions) else \
+            FotonOptions(**dict(foton_options or {}))
+        ftexts, foton_err = render_foton_files(cs, opts)
+        texts.update(ftexts)
+        foton_names = list(ftexts)
+        round_trip["foton"] = max(_check_foton(fn, t, cs, ids) for fn, t in ftexts.items())
     if "fixed" in fmts:
         fmt = parse_format(fixed_format or (None if word_bits is not None else "Q2.30"),
                            word_bits=word_bits, frac_bits=frac_bits)
@@ -251,6 +257,45 @@ def write_coefficients(
     out = Path(out_dir)
     files: dict[str, list[Path]] = {}
     for fm in fmts:
-        files[fm] = [atomic_write_text(out / fn, texts[fn]) for fn in FILE_NAMES[fm]]
-    return ExportResult(out, files, cs, round_trip, reports)
+        names = foton_names if fm == "foton" else FILE_NAMES[fm]
+        files[fm] = [atomic_write_text(out / fn, texts[fn]) for fn in names]
+    return ExportResult(out, files, cs, round_trip, reports, foton_err)
+
+
+_SOS_DESIGN = re.compile(r"sos\(([^,]+),\[(.*)\]\)")
+
+
+def _check_foton(fname: str, text: str, cs: CoefficientSet, ids: Mapping[str, str]) -> float:
+    """Read one foton file back: rate, loop, coefficients and that ``# DESIGN`` maps onto them."""
+    got = parse_foton(text, fname)
+    errs = []
+    for n, lc in cs.loops.items():
+        m = got.get(ids[n])
+        if m is None:
+            continue
+        if 0 not in m.sections or m.loop != n:
+            raise ExportError(f"round trip foton: {fname}: module {ids[n]} (loop {n}) not read back")
+        if m.file_rate_hz != round(lc.fs_hz):
+            raise ExportError(f"round trip foton: {fname}: rate {m.file_rate_hz} != round({lc.fs_hz})")
+        sec = m.sections[0]
+        errs.append(_check("foton", n, m.fs_hz, sec.sos, lc))
+        d = _SOS_DESIGN.fullmatch(sec.design or "")
+        if d is None:
+            raise ExportError(f"round trip foton: {fname}: {ids[n]} has no sos(...) # DESIGN line")
+        vals = [float(v) for v in d.group(2).split(";")]
+        quads = np.array(vals).reshape(-1, 4)  # b1 b2 a1 a2 per section
+        gain = float(d.group(1))
+        back = np.column_stack([np.ones(len(quads)), quads[:, 0], quads[:, 1], np.ones(len(quads)),
+                                quads[:, 2], quads[:, 3]])
+        back[0, :3] *= gain
+        if not np.array_equal(back, sec.sos):
+            raise ExportError(f"round trip foton: {fname}: {ids[n]}: # DESIGN does not reproduce the "
+                              "coefficients (foton would warn of a mismatch)")
+        if lc.continuous is not None and 0 in m.continuous:
+            f = _grid(lc.fs_hz)
+            if _rel_err(m.continuous[0].response(f), lc.continuous.response(f)) > ROUND_TRIP_RTOL:
+                raise ExportError(f"round trip foton: loop {n}: continuous zpk differs from the design")
+    if not errs:
+        raise ExportError(f"round trip foton: {fname}: no module read back")
+    return max(errs)
 

@@ -1,22 +1,232 @@
-"""foton / RCG filter files."""
+"""foton / RCG filter files (LIGO CDS): the files foton, python-foton and the RCG front ends load.
+
+Writing (:func:`render_foton_files`)
+    One file per sample rate, ``foton_<rate>Hz.txt``, since a foton file has one global rate
+    (``# SAMPLING RATE <int>``; foton reads no per-module rate).  Each loop is a module
+    (``h.dws`` -> ``H_DWS``) with its whole cascade in filter section 0 (FM1)::
+
+        # MODULES H_DWS V_DWS
+        # SAMPLING RATE 19531
+        # DESIGN   H_DWS 0 sos(g, [b1; b2; a1; a2; ...])
+        H_DWS    0 22 2      19531      0 nd_h_dws g a1 a2 b1 b2
+                                                  a1 a2 b1 b2
+
+    The ``# DESIGN`` string is foton's ``sos(...)`` form of exactly the written coefficients, so
+    foton's own conversion reproduces them bit for bit and it prints no "mismatch between design
+    and coefficients" warning.  The continuous design (rad/s zpk) and the exact rate go into
+    ``# NESTDESIGN ...`` comment lines, which foton ignores.
+
+    Section line: ``NAME idx STYPE nSOS RAMP TIMEOUT secname gain a1 a2 b1 b2``, ``H(z) = gain *
+    prod (1 + b1/z + b2/z^2) / (1 + a1/z + a2/z^2)``.  ``STYPE = 10 * input + output``:
+
+    =======================  ===========================================================
+    ``input_switch``         ``"zero_history"`` (2, default: history cleared when the filter
+                             is switched on) or ``"always_on"`` (1)
+    ``output_switch``        ``"ramp"`` (2, default: the output is ramped over ``ramp_s``, so an
+                             integrator switched in does not step the actuator),
+                             ``"immediately"`` (1), ``"input_crossing"`` (3) or
+                             ``"zero_crossing"`` (4)
+    ``ramp_s``               ramp time (s, default 1.0) for ``"ramp"``; written in samples
+                             (``RAMP = round(ramp_s * rate)``, at least 1)
+    ``timeout_s``            for the crossing modes: switch anyway after this time (s); their
+                             RAMP field is the crossing tolerance (``tolerance``)
+    =======================  ===========================================================
+
+Integer rates
+    foton stores the rate as an integer.  A loop at a non-integer rate (19531.25 Hz) is written
+    at ``round(fs)`` with a :class:`~nestdesign.errors.DiscretizationWarning` that states the
+    resulting relative response error ``max |H(f; round(fs)) / H(f; fs) - 1|`` on
+    :func:`foton_grid` (the same coefficients read at the rounded rate); the error is also
+    returned by :func:`foton_rate_error`.
+
+Reading (:func:`parse_foton`)
+    Real foton files: the global ``# SAMPLING RATE``, ``# MODULES`` lines, ``# DESIGN`` lines of any
+    section, section lines with continuation lines, several sections per module; also the older
+    per-module ``# SAMPLING <MODULE> <rate>`` line nestdesign used to write.
+"""
 
 from __future__ import annotations
 
 import re
+import warnings
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from nestdesign.errors import ExportError
+from nestdesign.errors import DiscretizationWarning, ExportError
 from nestdesign.export.coefficient_set import CoefficientSet
+from nestdesign.lti.discrete import DiscreteController
+from nestdesign.lti.sos import sos_response
 from nestdesign.lti.zpk import Zpk
 
-__all__ = ["render_foton", "parse_foton"]
+__all__ = [
+    "FOTON_INPUT_SWITCH",
+    "FOTON_OUTPUT_SWITCH",
+    "FotonOptions",
+    "FotonSection",
+    "FotonModule",
+    "FotonFile",
+    "foton_file_name",
+    "foton_grid",
+    "foton_rate_error",
+    "render_foton",
+    "render_foton_files",
+    "parse_foton",
+]
 
-
-FOTON_STYPE = 21  # input: zero history when off; output: immediate
 FOTON_MAX_SOS = 10
+FOTON_INPUT_SWITCH = {"always_on": 1, "zero_history": 2}
+FOTON_OUTPUT_SWITCH = {"immediately": 1, "ramp": 2, "input_crossing": 3, "zero_crossing": 4}
+_IN_NAME = {v: k for k, v in FOTON_INPUT_SWITCH.items()}
+_OUT_NAME = {v: k for k, v in FOTON_OUTPUT_SWITCH.items()}
+
+
+@dataclass(frozen=True)
+class FotonOptions:
+    """Switching of the written sections (see the module docstring for the meaning)."""
+
+    input_switch: str = "zero_history"
+    output_switch: str = "ramp"
+    ramp_s: float = 1.0
+    timeout_s: float = 0.0
+    tolerance: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.input_switch not in FOTON_INPUT_SWITCH:
+            raise ExportError(f"foton input_switch={self.input_switch!r}: expected one of "
+                              f"{tuple(FOTON_INPUT_SWITCH)}")
+        if self.output_switch not in FOTON_OUTPUT_SWITCH:
+            raise ExportError(f"foton output_switch={self.output_switch!r}: expected one of "
+                              f"{tuple(FOTON_OUTPUT_SWITCH)}")
+        for key in ("ramp_s", "timeout_s", "tolerance"):
+            v = getattr(self, key)
+            if not np.isfinite(v) or v < 0:
+                raise ExportError(f"foton {key}={v!r}: expected a number >= 0")
+        if self.output_switch == "ramp" and self.ramp_s <= 0:
+            raise ExportError("foton output_switch='ramp' needs ramp_s > 0 (foton rejects a zero ramp)")
+
+    def fields(self, rate: int) -> tuple[int, str, str]:
+        """``STYPE``, ``RAMP`` and ``TIMEOUT`` fields at an integer file rate."""
+        stype = 10 * FOTON_INPUT_SWITCH[self.input_switch] + FOTON_OUTPUT_SWITCH[self.output_switch]
+        if self.output_switch == "ramp":
+            return stype, str(max(1, round(self.ramp_s * rate))), "0"
+        if self.output_switch == "immediately":
+            return stype, "0", "0"
+        return stype, repr(float(self.tolerance)), str(round(self.timeout_s * rate))
+
+
+@dataclass(frozen=True)
+class FotonSection:
+    """One filter section (FM ``index + 1``) of a module.
+
+    ``sos`` rows ``[b0, b1, b2, 1, a1, a2]`` with the section gain in the first row;
+    ``ramp_s`` (output ``"ramp"``), ``timeout_s`` and ``tolerance`` (crossing modes) converted from
+    the file's sample counts with its rate.
+    """
+
+    index: int
+    name: str
+    sos: NDArray[np.float64] = field(repr=False)
+    design: str | None = None
+    input_switch: str | None = None
+    output_switch: str | None = None
+    ramp_s: float = 0.0
+    timeout_s: float = 0.0
+    tolerance: float = 0.0
+
+
+@dataclass(frozen=True)
+class FotonModule:
+    """A filter module read from a foton file.
+
+    Attributes
+    ----------
+    name : str
+    fs_hz : float or None
+        The exact rate when nestdesign wrote it (``# NESTDESIGN-LOOP``), else the file's rate.
+    file_rate_hz : float or None
+        The rate foton uses (``# SAMPLING RATE``).
+    loop : str or None
+        nestdesign loop name.
+    sections : dict of int to FotonSection
+    continuous : dict of int to Zpk
+        The continuous designs nestdesign recorded (``# NESTDESIGN-CONTINUOUS``).
+    """
+
+    name: str
+    fs_hz: float | None
+    file_rate_hz: float | None
+    loop: str | None
+    sections: dict[int, FotonSection]
+    continuous: dict[int, Zpk]
+
+    def controller(self, indices: Any = None) -> DiscreteController:
+        """The cascade of sections ``indices`` (0-based, default all) as a DiscreteController."""
+        idx = sorted(self.sections) if indices is None else list(indices)
+        missing = [i for i in idx if i not in self.sections]
+        if missing or not idx:
+            raise ExportError(f"foton module {self.name}: no section(s) {missing or idx} (has "
+                              f"{sorted(self.sections)}, 0-based: FM1 is 0)")
+        if self.fs_hz is None:
+            raise ExportError(f"foton module {self.name}: no sampling rate in the file")
+        sos = np.vstack([self.sections[i].sos for i in idx])
+        return DiscreteController.from_sos(sos, self.fs_hz, method="foton", name=self.loop or self.name)
+
+
+@dataclass(frozen=True)
+class FotonFile:
+    """A parsed foton file: its rate, module order and modules."""
+
+    rate_hz: float | None
+    module_names: tuple[str, ...]
+    modules: dict[str, FotonModule]
+
+    def __getitem__(self, name: str) -> FotonModule:
+        try:
+            return self.modules[name]
+        except KeyError:
+            raise ExportError(f"foton file: no module {name!r} (modules: {sorted(self.modules)})") from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.modules
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """Module ``name`` or ``default``."""
+        return self.modules.get(name, default)
+
+
+# ----------------------------------------------------------------------------- rates
+
+
+def foton_grid(fs_hz: float, rate: float | None = None, n: int = 2000) -> NDArray[np.float64]:
+    """Frequencies (Hz) on which foton responses are compared: ``fs * 1e-5`` to 0.45 of the
+    lower of ``fs`` and the file rate."""
+    top = 0.45 * min(fs_hz, fs_hz if rate is None else rate)
+    return np.geomspace(fs_hz * 1e-5, top, n)
+
+
+def foton_rate_error(sos: NDArray, fs_hz: float, rate: float) -> float:
+    """Largest relative response error of ``sos`` read at ``rate`` instead of ``fs_hz``."""
+    f = foton_grid(fs_hz, rate)
+    h = sos_response(sos, f, fs_hz)
+    return float(np.max(np.abs(sos_response(sos, f, rate) / h - 1.0)))
+
+
+def _file_rate(fs: float) -> int:
+    r = int(round(fs))
+    if r < 1:
+        raise ExportError(f"foton: rate {fs} Hz rounds to {r}; foton needs an integer rate >= 1 Hz")
+    return r
+
+
+def foton_file_name(rate: int) -> str:
+    """``foton_<rate>Hz.txt``."""
+    return f"foton_{rate}Hz.txt"
+
+
+# ----------------------------------------------------------------------------- writing
 
 
 def _foton_roots(roots: NDArray) -> str:
@@ -27,51 +237,118 @@ def _foton_roots(roots: NDArray) -> str:
     return "[" + ";".join(parts) + "]"
 
 
-def _foton_design(z: Zpk) -> str:
+def _zpk_string(z: Zpk) -> str:
     return f'zpk({_foton_roots(z.zeros)},{_foton_roots(z.poles)},{z.k!r},"s")'
 
 
-def render_foton(cs: CoefficientSet) -> str:
-    """Text of a foton/RCG filter file, one module per loop, SOS in filter section 0 (FM1)."""
+def _check_cascade(name: str, lc: DiscreteController) -> None:
+    sos = lc.sos
+    if len(sos) > FOTON_MAX_SOS:
+        raise ExportError(f"foton: loop {name} has {len(sos)} sections; a filter section holds "
+                          f"at most {FOTON_MAX_SOS}")
+    if np.any(sos[:, 0] == 0):
+        raise ExportError(
+            f"foton: loop {name} ({lc.method}) has a section with b0 = 0 (a pure one-sample delay), "
+            "which the foton form (b0 normalised to 1) cannot hold; use method tustin_prewarp, "
+            "tustin, matched or lsq"
+        )
+
+
+def _quads(sos: NDArray) -> tuple[float, list[tuple[float, float, float, float]]]:
+    gain = float(np.prod(sos[:, 0]))
+    quads = [(float(a1), float(a2), float(b1 / b0), float(b2 / b0))
+             for b0, b1, b2, _a0, a1, a2 in sos]
+    return gain, quads
+
+
+def render_foton(cs: CoefficientSet, rate: int | None = None,
+                 options: FotonOptions | None = None) -> str:
+    """Text of the foton file of the loops that run at integer rate ``rate`` (see module doc).
+
+    ``rate`` may be omitted when every loop rounds to the same rate.  No warning here: see
+    :func:`render_foton_files`.
+    """
+    opt = options or FotonOptions()
     ids = cs.identifiers()
+    rates = {n: _file_rate(lc.fs_hz) for n, lc in cs.loops.items()}
+    if rate is None:
+        if len(set(rates.values())) != 1:
+            raise ExportError(f"foton: loops run at {sorted(set(rates.values()))} Hz; a foton file has one "
+                              "rate (use render_foton_files)")
+        rate = next(iter(rates.values()))
+    names = [n for n in cs.loops if rates[n] == rate]
+    if not names:
+        raise ExportError(f"foton: no loop at {rate} Hz")
+    exact = {cs.loops[n].fs_hz for n in names}
+    if len(exact) > 1:
+        raise ExportError(f"foton: loops {names} run at different rates {sorted(exact)} Hz that all "
+                          f"round to {rate} Hz; one foton file cannot hold them")
     p = cs.provenance
+    stype, ramp, timeout = opt.fields(rate)
     out = [
         "# FILTERS FOR ONLINE SYSTEM",
         "#",
         f"# Computer generated by nestdesign {p.get('nestdesign_version')} on {p.get('date')}",
         f"# design sha256 {p.get('design_sha256')}",
-        "# Sections: gain then a1 a2 b1 b2, H(z) = gain * prod (1 + b1/z + b2/z^2)/(1 + a1/z + a2/z^2);",
-        "# controller alone (no computation delay, no hold).",
+        "# controller alone (no computation delay, no hold); switching "
+        f"{opt.input_switch}/{opt.output_switch}",
         "#",
-        "# MODULES " + " ".join(ids.values()),
+        "# MODULES " + " ".join(ids[n] for n in names),
+        "#",
+        f"# SAMPLING RATE {rate}",
         "#",
     ]
-    for name, ident in ids.items():
-        lc = cs.loops[name]
-        sos = lc.sos
-        if len(sos) > FOTON_MAX_SOS:
-            raise ExportError(f"foton: loop {name} has {len(sos)} sections; a filter module holds "
-                              f"at most {FOTON_MAX_SOS}")
-        if np.any(sos[:, 0] == 0):
-            raise ExportError(
-                f"foton: loop {name} ({lc.method}) has a section with b0 = 0 (a pure one-sample delay), "
-                "which the foton form (b0 normalised to 1) cannot hold; use method tustin_prewarp, "
-                "tustin or matched"
-            )
-        gain = float(np.prod(sos[:, 0]))
-        out.append("#")
-        out.append(f"# NESTDESIGN-LOOP {ident} {name}")
-        out.append(f"# SAMPLING {ident} {lc.fs_hz!r}")
+    bar = "#" * 80
+    for name in names:
+        lc, ident = cs.loops[name], ids[name]
+        _check_cascade(name, lc)
+        gain, quads = _quads(lc.sos)
+        flat = "; ".join(repr(v) for a1, a2, b1, b2 in quads for v in (b1, b2, a1, a2))
+        out += [bar, f"### {ident:<72} ###", bar,
+                f"# NESTDESIGN-LOOP {ident} {name} {lc.fs_hz!r}"]
         if lc.continuous is not None:
-            out.append(f"# DESIGN {ident} 0 {_foton_design(lc.continuous)}")
-        out.append("#")
-        for i, (b0, b1, b2, _a0, a1, a2) in enumerate(sos):
-            coeffs = " ".join(f"{v!r}" for v in (float(a1), float(a2), float(b1 / b0), float(b2 / b0)))
+            out.append(f"# NESTDESIGN-CONTINUOUS {ident} 0 {_zpk_string(lc.continuous)}")
+        out.append(f"# DESIGN   {ident} 0 sos({gain!r}, [{flat}])")
+        out.append("###" + " " * 74 + "###")
+        secname = "nd_" + ident.lower()[:16]
+        for i, (a1, a2, b1, b2) in enumerate(quads):
+            coeffs = "  ".join(repr(v) for v in (a1, a2, b1, b2))
             if i == 0:
-                out.append(f"{ident} 0 {FOTON_STYPE} {len(sos)} 0 0 nestdesign {gain!r} {coeffs}")
+                out.append(f"{ident:<8} 0 {stype} {len(quads):<6} {ramp:<6} {timeout:<6} {secname} "
+                           f"{gain!r}  {coeffs}")
             else:
-                out.append(" " * (len(ident) + 1) + coeffs)
+                out.append(" " * 40 + coeffs)
     return "\n".join(out) + "\n"
+
+
+def render_foton_files(cs: CoefficientSet, options: FotonOptions | None = None, *,
+                       warn: bool = True) -> tuple[dict[str, str], dict[str, float]]:
+    """Texts of every foton file (one per rate) and each loop's rate-rounding error.
+
+    Returns
+    -------
+    (files, rounding_error)
+        File name -> text; loop -> relative response error of its coefficients at the written
+        integer rate (0.0 at integer rates).  With ``warn``, a DiscretizationWarning states
+        every non-zero error.
+    """
+    rates: dict[int, list[str]] = {}
+    errors: dict[str, float] = {}
+    for n, lc in cs.loops.items():
+        r = _file_rate(lc.fs_hz)
+        rates.setdefault(r, []).append(n)
+        errors[n] = 0.0 if r == lc.fs_hz else foton_rate_error(lc.sos, lc.fs_hz, r)
+        if errors[n] and warn:
+            warnings.warn(
+                f"foton: loop {n} runs at {lc.fs_hz!r} Hz; foton stores integer rates, so it is "
+                f"written at {r} Hz and foton's response of these coefficients differs from the "
+                f"design by up to {errors[n]:.3g} (relative, up to {0.45 * min(r, lc.fs_hz):.4g} Hz)",
+                DiscretizationWarning, stacklevel=2)
+    files = {foton_file_name(r): render_foton(cs, r, options) for r in sorted(rates, reverse=True)}
+    return files, errors
+
+
+# ----------------------------------------------------------------------------- reading
 
 
 def _parse_foton_roots(text: str, where: str) -> NDArray[np.complex128]:
@@ -93,20 +370,124 @@ def _parse_foton_roots(text: str, where: str) -> NDArray[np.complex128]:
     return np.array(out, complex)
 
 
-def parse_foton(text: str, source: str = "<foton file>") -> dict[str, dict[str, Any]]:
-    """Read a foton/RCG filter file.
+_ZPK_S = re.compile(r'zpk\((\[.*?\]),(\[.*?\]),([^,]+),"s"\)')
+
+
+class _Reader:
+    """State of one pass over a foton file."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.rate: float | None = None
+        self.order: list[str] = []
+        self.exact: dict[str, float] = {}
+        self.loops: dict[str, str] = {}
+        self.designs: dict[tuple[str, int], str] = {}
+        self.continuous: dict[str, dict[int, Zpk]] = {}
+        self.sections: dict[str, dict[int, FotonSection]] = {}
+
+    def comment(self, body: str, ln: int) -> None:
+        tok = body.split()
+        where = f"{self.source}:{ln}"
+        if not tok:
+            return
+        head = tok[0]
+        if head == "MODULES":
+            self.order += [t for t in tok[1:] if t not in self.order]
+        elif head == "SAMPLING" and len(tok) >= 3:
+            try:
+                value = float(tok[2])
+            except ValueError:
+                raise ExportError(f"{where}: SAMPLING: expected a number, got {tok[2]!r}") from None
+            if tok[1] == "RATE":
+                self.rate = value
+            else:  # older per-module line (nestdesign before 0.2): kept as that module's rate
+                self.exact.setdefault(tok[1], value)
+        elif head == "DESIGN" and len(tok) >= 4:
+            try:
+                idx = int(tok[2])
+            except ValueError:
+                raise ExportError(f"{where}: DESIGN: expected a section index, got {tok[2]!r}") from None
+            key = (tok[1], idx)
+            self.designs[key] = self.designs.get(key, "") + "".join(tok[3:])
+        elif head == "NESTDESIGN-LOOP" and len(tok) >= 3:
+            self.loops[tok[1]] = tok[2]
+            if len(tok) >= 4:
+                self.exact[tok[1]] = float(tok[3])
+        elif head == "NESTDESIGN-CONTINUOUS" and len(tok) >= 4:
+            m = _ZPK_S.fullmatch("".join(tok[3:]))
+            if m:
+                self.continuous.setdefault(tok[1], {})[int(tok[2])] = Zpk(
+                    _parse_foton_roots(m.group(1), where), _parse_foton_roots(m.group(2), where),
+                    float(m.group(3)))
+        elif head == "DESIGN" or head == "NESTDESIGN-LOOP":
+            raise ExportError(f"{where}: {head}: too few fields")
+
+    def section(self, tok: list[str], lines: list[str], i: int, ln: int) -> int:
+        if len(tok) != 12:
+            raise ExportError(
+                f"{self.source}:{ln}: expected a 12-token section line (NAME idx STYPE nSOS RAMP "
+                f"TIMEOUT secname gain a1 a2 b1 b2), got {len(tok)}"
+            )
+        try:
+            idx, stype, nsos = int(tok[1]), int(tok[2]), int(tok[3])
+            ramp, timeout = float(tok[4]), float(tok[5])
+            gain = float(tok[7])
+            quads = [[float(v) for v in tok[8:12]]]
+        except ValueError:
+            raise ExportError(f"{self.source}:{ln}: expected numbers in the section line") from None
+        if not 0 <= idx < FOTON_MAX_SOS or not 1 <= nsos <= FOTON_MAX_SOS:
+            raise ExportError(f"{self.source}:{ln}: section index {idx} / {nsos} SOS: expected "
+                              f"0-9 and 1-{FOTON_MAX_SOS}")
+        for _ in range(nsos - 1):
+            if i >= len(lines):
+                raise ExportError(f"{self.source}:{ln}: {tok[0]} section {idx}: expected {nsos} SOS lines")
+            cont = lines[i].split()
+            i += 1
+            if len(cont) != 4:
+                raise ExportError(f"{self.source}:{i}: expected 4 coefficients a1 a2 b1 b2, got {len(cont)}")
+            try:
+                quads.append([float(v) for v in cont])
+            except ValueError:
+                raise ExportError(f"{self.source}:{i}: expected numbers a1 a2 b1 b2") from None
+        sos = np.array([[1.0, b1, b2, 1.0, a1, a2] for a1, a2, b1, b2 in quads])
+        sos[0, :3] *= gain
+        self.sections.setdefault(tok[0], {})[idx] = FotonSection(
+            idx, tok[6], sos, None, _IN_NAME.get(stype // 10), _OUT_NAME.get(stype % 10), ramp, timeout)
+        return i
+
+    def _switching(self, s: FotonSection, rate: float | None) -> FotonSection:
+        """Sample counts of a raw section -> seconds (ramp, timeout) and the crossing tolerance."""
+        r = rate or 1.0
+        ramp, field5 = s.ramp_s, s.timeout_s  # raw RAMP and TIMEOUT fields here
+        if s.output_switch == "ramp":
+            return replace(s, ramp_s=ramp / r, timeout_s=field5 / r, tolerance=0.0)
+        if s.output_switch in ("input_crossing", "zero_crossing"):
+            return replace(s, ramp_s=0.0, timeout_s=field5 / r, tolerance=ramp)
+        return replace(s, ramp_s=0.0, timeout_s=field5 / r, tolerance=0.0)
+
+    def result(self) -> FotonFile:
+        names = list(self.order) + [n for n in self.sections if n not in self.order]
+        mods = {}
+        for n in names:
+            fs = self.exact.get(n, self.rate)
+            rate = self.rate if self.rate is not None else fs
+            secs = {i: replace(self._switching(s, rate), design=self.designs.get((n, i)))
+                    for i, s in sorted(self.sections.get(n, {}).items())}
+            mods[n] = FotonModule(n, fs, rate, self.loops.get(n), secs, self.continuous.get(n, {}))
+        return FotonFile(self.rate, tuple(names), mods)
+
+
+def parse_foton(text: str, source: str = "<foton file>") -> FotonFile:
+    """Read a foton / RCG filter file (see the module docstring for what is understood).
 
     Returns
     -------
-    dict
-        Module -> ``{"fs_hz": float | None, "loop": str | None, "sections": {idx: sos array},
-        "designs": {idx: Zpk}}``; each section's ``sos`` carries its gain in the first row.
+    FotonFile
+        ``file[name]`` is a :class:`FotonModule`; its sections' ``sos`` carry their gain in the
+        first row; ``module.controller()`` is the cascade as a DiscreteController.
     """
-    mods: dict[str, dict[str, Any]] = {}
-
-    def mod(n: str) -> dict[str, Any]:
-        return mods.setdefault(n, {"fs_hz": None, "loop": None, "sections": {}, "designs": {}})
-
+    rd = _Reader(source)
     lines = text.splitlines()
     i = 0
     while i < len(lines):
@@ -115,41 +496,7 @@ def parse_foton(text: str, source: str = "<foton file>") -> dict[str, dict[str, 
         if not line:
             continue
         if line.startswith("#"):
-            body = line.lstrip("#").strip()
-            tok = body.split()
-            if len(tok) >= 3 and tok[0] == "SAMPLING":
-                mod(tok[1])["fs_hz"] = float(tok[2])
-            elif len(tok) >= 3 and tok[0] == "NESTDESIGN-LOOP":
-                mod(tok[1])["loop"] = tok[2]
-            elif len(tok) >= 4 and tok[0] == "DESIGN":
-                m = re.fullmatch(r'zpk\((\[.*?\]),(\[.*?\]),([^,]+),"s"\)', "".join(tok[3:]))
-                if m:
-                    where = f"{source}:{ln}"
-                    mod(tok[1])["designs"][int(tok[2])] = Zpk(
-                        _parse_foton_roots(m.group(1), where), _parse_foton_roots(m.group(2), where),
-                        float(m.group(3)))
+            rd.comment(line.lstrip("#").strip(), ln)
             continue
-        tok = line.split()
-        if len(tok) != 12:
-            raise ExportError(
-                f"{source}:{ln}: expected a 12-token section line (NAME idx STYPE nSOS RAMP "
-                f"TIMEOUT secname gain a1 a2 b1 b2), got {len(tok)}"
-            )
-        try:
-            idx, nsos = int(tok[1]), int(tok[3])
-            gain = float(tok[7])
-            quads = [[float(v) for v in tok[8:12]]]
-        except ValueError:
-            raise ExportError(f"{source}:{ln}: expected numbers in the section line") from None
-        for _ in range(nsos - 1):
-            if i >= len(lines):
-                raise ExportError(f"{source}:{ln}: {tok[0]} section {idx}: expected {nsos} SOS lines")
-            cont = lines[i].split()
-            i += 1
-            if len(cont) != 4:
-                raise ExportError(f"{source}:{i}: expected 4 coefficients a1 a2 b1 b2, got {len(cont)}")
-            quads.append([float(v) for v in cont])
-        sos = np.array([[1.0, b1, b2, 1.0, a1, a2] for a1, a2, b1, b2 in quads])
-        sos[0, :3] *= gain
-        mod(tok[0])["sections"][idx] = sos
-    return mods
+        i = rd.section(line.split(), lines, i, ln)
+    return rd.result()
