@@ -169,10 +169,9 @@ def test_reads_a_file_in_fotons_own_layout():
 
 # ----------------------------------------------------------------------------- python-foton oracle
 
-foton = pytest.importorskip("foton", reason="python-foton (optional test dependency) not installed")
-
-
 def _load_with_foton(path, capfd):
+    # skipped only where python-foton (optional test dependency, manylinux wheel) is missing
+    foton = pytest.importorskip("foton", reason="python-foton (optional test dependency) not installed")
     capfd.readouterr()
     ff = foton.FilterFile(str(path))
     mods = {n: ff[n] for n in ff}

@@ -8,6 +8,7 @@ from nestdesign.commands._common import fmt
 from nestdesign.errors import ExportError
 from nestdesign.export.coefficients import FORMATS, write_coefficients
 from nestdesign.export.fixedpoint import FORMS
+from nestdesign.export.formats.foton import FOTON_INPUT_SWITCH, FOTON_OUTPUT_SWITCH
 from nestdesign.lti.c2d import METHODS
 
 NAME = "export"
@@ -29,6 +30,14 @@ def add_arguments(p) -> None:
                         "always written; fixed-point options add 'fixed')")
     p.add_argument("--method", choices=METHODS, default=None,
                    help="discretisation method for every loop (default tustin_prewarp at the loop UGF)")
+    p.add_argument("--foton-input", choices=tuple(FOTON_INPUT_SWITCH), default="zero_history",
+                   help="foton input switching of the written sections (default zero_history)")
+    p.add_argument("--foton-output", choices=tuple(FOTON_OUTPUT_SWITCH), default="ramp",
+                   help="foton output switching (default ramp)")
+    p.add_argument("--foton-ramp-s", type=float, default=1.0, metavar="T",
+                   help="foton output ramp time in seconds (default 1.0)")
+    p.add_argument("--foton-timeout-s", type=float, default=0.0, metavar="T",
+                   help="foton timeout of the crossing output modes, seconds")
     p.add_argument("--fixed-format", metavar="Qm.n|float32", default=None,
                    help="number format of the fixed tables, e.g. Q2.30 (default), Q2.16, float32")
     p.add_argument("--word-bits", type=int, default=None, metavar="N", help="fixed-point word length")
@@ -59,6 +68,8 @@ def run(args) -> int:
         fixed_format=args.fixed_format, word_bits=args.word_bits, frac_bits=args.frac_bits,
         form=args.form, max_dev_db=args.max_dev_db, max_dev_deg=args.max_dev_deg,
         min_pole_margin=args.min_pole_margin,
+        foton_options={"input_switch": args.foton_input, "output_switch": args.foton_output,
+                       "ramp_s": args.foton_ramp_s, "timeout_s": args.foton_timeout_s},
     )
     out = sys.stdout
     for name, lc in res.coefficients.loops.items():
@@ -66,6 +77,9 @@ def run(args) -> int:
                 + (f" @ {fmt(lc.prewarp_hz, '.5g')} Hz" if lc.prewarp_hz else "")
                 + f", {len(lc.sos)} section(s), deviation to fs/20 {fmt(lc.max_dev_db, '.3g')} dB / "
                   f"{fmt(lc.max_dev_deg, '.3g')} deg")
+        err = res.foton_rate_error.get(name)
+        if err:
+            line += f"; foton at {round(lc.fs_hz)} Hz: response error {err:.3g} (integer rate)"
         rep = res.quantisation.get(name)
         if rep is not None:
             line += (f"; {rep.fmt} {rep.form}: {fmt(rep.max_dev_db, '.3g')} dB / "
