@@ -186,15 +186,24 @@ def _comp_block_call():
     return CompBlock(type="gain", k=1.0, kk=2.0)
 
 
+def _plant_block_call():
+    from nestdesign.spec.blocks import PlantBlock
+
+    return PlantBlock(type="gain", k=1.0, kk=2.0)
+
+
 #: every public callable with ``**kwargs`` and a call with a misspelt keyword that must raise
 KWARGS_CHECKS = {
     "nestdesign.analysis.core.margins": _margins_call,
     "nestdesign.plant.PlantModel": _plant_model_call,
     "nestdesign.spec.blocks.CompBlock": _comp_block_call,
+    "nestdesign.spec.blocks.PlantBlock": _plant_block_call,
 }
 
 
 def _has_var_keyword(obj) -> bool:
+    if getattr(obj, "_is_protocol", False):
+        return False  # a typing.Protocol is an interface, never instantiated
     try:
         sig = inspect.signature(obj)
     except (TypeError, ValueError):

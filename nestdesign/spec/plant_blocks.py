@@ -328,12 +328,32 @@ COMPENSATOR_STYLE = frozenset(n for n in COMPENSATOR_REGISTRY if PLANT_BLOCKS[n]
 
 
 def plant_block_type(name: str) -> PlantBlockType:
-    """The registered :class:`PlantBlockType` called ``name`` (KeyError if none)."""
+    """The registered :class:`PlantBlockType` called ``name`` (KeyError if none).
+
+    Parameters
+    ----------
+    name : str
+        The block type name (``"gain"``, ``"zoh"``, ...).
+
+    Returns
+    -------
+    PlantBlockType
+    """
     return PLANT_BLOCKS[name]
 
 
 def register_plant_block(bt: PlantBlockType) -> PlantBlockType:
     """Add a plant block type; the spec schema, analysis, simulation set-up and report use it.
+
+    Parameters
+    ----------
+    bt : PlantBlockType
+        The new type.
+
+    Returns
+    -------
+    PlantBlockType
+        ``bt`` (so that it can be used as a decorator-like one-liner).
 
     Raises
     ------
@@ -347,7 +367,18 @@ def register_plant_block(bt: PlantBlockType) -> PlantBlockType:
 
 
 def unregister_plant_block(name: str) -> None:
-    """Remove a plant block type added by :func:`register_plant_block` (tests)."""
+    """Remove a plant block type added by :func:`register_plant_block` (tests).
+
+    Parameters
+    ----------
+    name : str
+        The type's name; unknown names are ignored.
+
+    Raises
+    ------
+    ValueError
+        For a built-in type.
+    """
     if name in {b.name for b in _BUILTIN} or name in COMPENSATOR_REGISTRY:
         raise ValueError(f"plant block type {name!r} is built in")
     PLANT_BLOCKS.pop(name, None)
