@@ -202,13 +202,41 @@ class FotonFile:
 
 def foton_grid(fs_hz: float, rate: float | None = None, n: int = 2000) -> NDArray[np.float64]:
     """Frequencies (Hz) on which foton responses are compared: ``fs * 1e-5`` to 0.45 of the
-    lower of ``fs`` and the file rate."""
+    lower of ``fs`` and the file rate.
+
+    Parameters
+    ----------
+    fs_hz : float
+        The loop's rate in Hz.
+    rate : float, optional
+        The rate written to the foton file (default ``fs_hz``).
+    n : int
+        Number of log-spaced points.
+
+    Returns
+    -------
+    ndarray
+    """
     top = 0.45 * min(fs_hz, fs_hz if rate is None else rate)
     return np.geomspace(fs_hz * 1e-5, top, n)
 
 
 def foton_rate_error(sos: NDArray, fs_hz: float, rate: float) -> float:
-    """Largest relative response error of ``sos`` read at ``rate`` instead of ``fs_hz``."""
+    """Largest relative response error of ``sos`` read at ``rate`` instead of ``fs_hz``.
+
+    Parameters
+    ----------
+    sos : ndarray, shape (n, 6)
+        Second-order sections designed at ``fs_hz``.
+    fs_hz : float
+        Design rate in Hz.
+    rate : float
+        Rate foton reads them at, in Hz.
+
+    Returns
+    -------
+    float
+    """
     f = foton_grid(fs_hz, rate)
     h = sos_response(sos, f, fs_hz)
     return float(np.max(np.abs(sos_response(sos, f, rate) / h - 1.0)))
@@ -222,7 +250,17 @@ def _file_rate(fs: float) -> int:
 
 
 def foton_file_name(rate: int) -> str:
-    """``foton_<rate>Hz.txt``."""
+    """``foton_<rate>Hz.txt``.
+
+    Parameters
+    ----------
+    rate : int
+        The file's integer rate in Hz.
+
+    Returns
+    -------
+    str
+    """
     return f"foton_{rate}Hz.txt"
 
 
@@ -324,6 +362,15 @@ def render_foton(cs: CoefficientSet, rate: int | None = None,
 def render_foton_files(cs: CoefficientSet, options: FotonOptions | None = None, *,
                        warn: bool = True) -> tuple[dict[str, str], dict[str, float]]:
     """Texts of every foton file (one per rate) and each loop's rate-rounding error.
+
+    Parameters
+    ----------
+    cs : CoefficientSet
+        The coefficients.
+    options : FotonOptions, optional
+        Input/output switching and ramp (default: zero history, 1 s ramp).
+    warn : bool
+        Warn on non-integer rates.
 
     Returns
     -------
