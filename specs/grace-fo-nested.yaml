@@ -13,6 +13,8 @@
 # Delay split: the phasemeter's 125 us (2.5 samples) = 73.8 us inside the measured plant + the
 # ZOH half sample + half a sample of computation (computation_delay_samples) added by the loop's
 # sampled-data view.
+# Uncertainty (nestdesign montecarlo, robust tuning): every fitted plant is drawn from its fit's
+# parameter covariance, every matrix from its fitted element sigma (`uncertainty: fit`).
 schema: nestdesign-spec
 schema_version: 1
 name: grace-fo-nested
@@ -21,8 +23,10 @@ description: GRACE-FO-like DWS-FSM loops nested in SAA-AOCS loops, both axes (pa
 matrices:
   m_dws:      # FSM frame -> QPR (DWS) frame, rad DWS per rad FSM, fitted from the 2x2 sweep (5-30 Hz)
     path: ../plants/matrix1_dws.yaml
+    uncertainty: fit   # Monte-Carlo: elements ~ N(fit, sigma); the decoupling (inverse) stays nominal
   matrix2:    # hexapod (bench attitude) -> FSM deflection, fitted from the 2x2 sweep (1-300 mHz)
     path: ../plants/matrix2_fsm_from_hex.yaml
+    uncertainty: fit
 
 axes:
   h:
@@ -30,7 +34,7 @@ axes:
       fs_hz: 19531.25
       computation_delay_samples: 0.5
       plant:
-        - {type: model, path: ../plants/dws_fsm_h.yaml, measurement: ../plants/dws_fsm_h.txt}
+        - {type: model, path: ../plants/dws_fsm_h.yaml, measurement: ../plants/dws_fsm_h.txt, uncertainty: fit}
         - {type: matrix, name: m_dws}                 # optics: FSM -> QPR
         - {type: matrix, name: m_dws, inverse: true}  # Matrix1: QPR -> FSM decoupling
       compensator:
@@ -46,7 +50,7 @@ axes:
       computation_delay_samples: 0
       plant:
         - {type: matrix, name: matrix2, inverse: true}   # AOCS: FSM angles -> attitude command
-        - {type: model, path: ../plants/hexapod_h.yaml, measurement: ../plants/hexapod_h.txt}
+        - {type: model, path: ../plants/hexapod_h.yaml, measurement: ../plants/hexapod_h.txt, uncertainty: fit}
         - {type: matrix, name: matrix2}                  # attitude -> FSM deflection ...
         - {type: closed_loop, loop: dws}                 # ... through the closed DWS loop
         - {type: decimator, kind: cic, order: 4, fs_hz: 2.384185791015625}   # FSM angle to AOCS rate
@@ -61,7 +65,7 @@ axes:
     dws:
       <<: *dws_h
       plant:
-        - {type: model, path: ../plants/dws_fsm_v.yaml, measurement: ../plants/dws_fsm_v.txt}
+        - {type: model, path: ../plants/dws_fsm_v.yaml, measurement: ../plants/dws_fsm_v.txt, uncertainty: fit}
         - {type: matrix, name: m_dws}
         - {type: matrix, name: m_dws, inverse: true}
       compensator:
@@ -76,7 +80,7 @@ axes:
       <<: *aocs_h
       plant:
         - {type: matrix, name: matrix2, inverse: true}
-        - {type: model, path: ../plants/hexapod_v.yaml, measurement: ../plants/hexapod_v.txt}
+        - {type: model, path: ../plants/hexapod_v.yaml, measurement: ../plants/hexapod_v.txt, uncertainty: fit}
         - {type: matrix, name: matrix2}
         - {type: closed_loop, loop: dws}
         - {type: decimator, kind: cic, order: 4, fs_hz: 2.384185791015625}

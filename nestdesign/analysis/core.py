@@ -342,7 +342,7 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
 
 def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True,
             continuous: bool = True, plants: Mapping[str, Any] | None = None,
-            matrices: Mapping[str, Any] | None = None) -> AnalysisResult:
+            matrices: Mapping[str, Any] | None = None, coupling_tol: float = 1e-12) -> AnalysisResult:
     """Analyse every loop of a spec and its pointing budgets.
 
     Parameters
@@ -358,12 +358,15 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
     plants, matrices : mapping, optional
         Plant models by spec path and physical matrix values by name used instead of the spec's
         files (a drawn plant set; see :class:`~nestdesign.analysis.loops.NestedSystem`).
+    coupling_tol : float
+        Matrices diagonal to this relative tolerance leave a stage per axis (NestedSystem).
 
     Returns
     -------
     AnalysisResult
     """
-    system = NestedSystem(spec, dict(params or {}), plants=dict(plants or {}), matrices=dict(matrices or {}))
+    system = NestedSystem(spec, dict(params or {}), plants=dict(plants or {}), matrices=dict(matrices or {}),
+                          coupling_tol=coupling_tol)
     all_warnings: list[str] = []
     loops: dict[str, LoopAnalysis] = {}
     for lname in spec.loop_names():

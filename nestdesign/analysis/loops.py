@@ -172,6 +172,7 @@ class NestedSystem:
     params: Mapping[str, float] = field(default_factory=dict)
     plants: Mapping[str, Any] = field(default_factory=dict)
     matrices: Mapping[str, Any] = field(default_factory=dict)
+    coupling_tol: float = 1e-12
     _plants: dict = field(default_factory=dict, init=False, repr=False)
     _meas: dict = field(default_factory=dict, init=False, repr=False)
     _mats: dict = field(default_factory=dict, init=False, repr=False)
@@ -186,8 +187,7 @@ class NestedSystem:
         unknown = set(self.params) - known
         if unknown:
             raise SpecError(f"unknown parameter(s) {sorted(unknown)}; tunable: {sorted(known)}")
-        for path, model in self.plants.items():
-            self._plants[str(self.spec.resolve_path(path))] = model
+        self._plants.update(self.plants)
         unknown = set(self.matrices) - set(self.spec.matrices)
         if unknown:
             raise SpecError(f"unknown matrix name(s) {sorted(unknown)}; the spec has {sorted(self.spec.matrices)}")
@@ -200,10 +200,9 @@ class NestedSystem:
     def plant_model(self, path: str):
         """Fitted plant (cached) from a spec path."""
 
-        p = str(self.spec.resolve_path(path))
-        if p not in self._plants:
-            self._plants[p] = load_plant(p)
-        return self._plants[p]
+        if path not in self._plants:
+            self._plants[path] = load_plant(str(self.spec.resolve_path(path)))
+        return self._plants[path]
 
     def measurement(self, path: str):
         """Raw measurement (cached) from a spec path."""
@@ -424,7 +423,7 @@ class NestedSystem:
                     continue
                 for M in self._merged_matrices(f"{a}.{loop_name}"):
                     off = M - np.diag(np.diag(M))
-                    if np.any(np.abs(off) > 1e-12 * max(np.abs(M).max(), 1e-300)):
+                    if np.any(np.abs(off) > self.coupling_tol * max(np.abs(M).max(), 1e-300)):
                         self._coupled[loop_name] = True
         return self._coupled[loop_name]
 

@@ -5,4 +5,4 @@ A command module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run
 """
 
 ORDER = ["run", "inspect", "fit", "fit-matrix", "show", "schema", "analyze", "tune", "export",
-         "simulate", "report"]
+         "simulate", "montecarlo", "report"]

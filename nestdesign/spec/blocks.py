@@ -21,6 +21,7 @@ from nestdesign.spec.base import SpecModel, spec_error
 from nestdesign.spec.compensators import REGISTRY
 from nestdesign.spec.params import ParamError, ParamSpec, check_number
 from nestdesign.spec.plant_blocks import COMPENSATOR_STYLE, PLANT_BLOCKS, PlantBlockType
+from nestdesign.spec.uncertainty import PlantUncertainty
 
 __all__ = ["Tunable", "CompBlock", "PlantBlock", "check_block_values"]
 
@@ -130,6 +131,10 @@ class CompBlock(SpecModel):
     model_config = ConfigDict(extra="allow", frozen=True)
     type: str
     name: str | None = None
+    # what the data do not pin down (Monte-Carlo, robust tuning): not part of the block's response,
+    # so declared here for every type and accepted on `model` blocks only (nestdesign.spec.uncertainty)
+    uncertainty: PlantUncertainty | None = None
+    measurements: tuple[str, ...] | None = None
 
     @model_validator(mode="after")
     def _check_params(self) -> "CompBlock":
@@ -166,6 +171,10 @@ class PlantBlock(SpecModel):
     model_config = ConfigDict(extra="allow", frozen=True)
     type: str
     name: str | None = None
+    # what the data do not pin down (Monte-Carlo, robust tuning): not part of the block's response,
+    # so declared here for every type and accepted on `model` blocks only (nestdesign.spec.uncertainty)
+    uncertainty: PlantUncertainty | None = None
+    measurements: tuple[str, ...] | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -195,6 +204,9 @@ class PlantBlock(SpecModel):
         if bt is None:
             raise spec_error(f"found {self.type!r}, expected a plant block type, one of {sorted(PLANT_BLOCKS)}",
                              "type")
+        for key in ("uncertainty", "measurements"):
+            if getattr(self, key) is not None and self.type != "model":
+                raise spec_error(f"found {key} on a {self.type!r} block, expected it on model blocks only", key)
         given = dict(self.model_extra or {})
         if "name" in bt.field_names and self.name is not None:
             given["name"] = self.name

@@ -7,6 +7,7 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from nestdesign.spec.base import Band, Db, Hz, Seed, SpecModel, spec_error
+from nestdesign.spec.uncertainty import RobustTuning
 
 __all__ = ["UgfRange", "SBound", "LBound", "Goals", "GainAt", "Objective", "Tuning"]
 
@@ -163,5 +164,6 @@ class Tuning(SpecModel):
     starts: int = Field(default=4, ge=1, le=200)
     seed: Seed = 0
     sequential: bool = False
+    robust: RobustTuning | None = None  # see nestdesign.spec.uncertainty
 
 

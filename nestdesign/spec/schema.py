@@ -37,6 +37,7 @@ from nestdesign.spec.requirements import (
     Simulation,
     Source,
 )
+from nestdesign.spec.uncertainty import MatrixUncertainty
 
 __all__ = [
     "Spec",
@@ -108,9 +109,12 @@ class MatrixSpec(SpecModel):
     value: tuple[tuple[Factor, ...], ...] | None = None
     path: str | None = None
     description: str = ""
+    uncertainty: MatrixUncertainty | None = None  # see nestdesign.spec.uncertainty
 
     @model_validator(mode="after")
     def _one(self) -> "MatrixSpec":
+        if self.uncertainty is not None and self.uncertainty.fit and self.path is None:
+            raise ValueError("uncertainty: fit needs a fitted matrix file (path), not a literal value")
         if (self.value is None) == (self.path is None):
             raise spec_error("found " + ("both value and path" if self.value is not None else "neither value nor path")
                              + ", expected exactly one of them")

@@ -1,0 +1,161 @@
+"""Running batches of draws: dask.distributed (default), a plain process pool, or in-process.
+
+``dask``: without a scheduler address a :class:`distributed.LocalCluster` of ``workers`` processes
+(one thread each, a memory limit per worker, every socket on 127.0.0.1, no dashboard) starts and
+stops with the run; with ``scheduler="tcp://host:8786"`` the run joins an existing cluster.  The
+job is scattered to every worker once; each batch is one task with retries, keyed by its first
+index, so a worker lost mid-run only costs the batches it held (the scheduler re-runs them
+elsewhere) and results are collected by draw index, whatever order they come back in.
+
+``processes``: :class:`concurrent.futures.ProcessPoolExecutor`, no dask needed.  ``serial``: in
+this process (tests, debugging).
+
+Batches: the batch size is chosen so that there are about eight batches per worker (at most 64
+draws per batch): a draw costs ~0.3-1 s and a dask task ~1-5 ms, so the per-task overhead stays
+far below 10 % while the progress bar still moves.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+from nestdesign.errors import NestDesignError
+from nestdesign.robust.evaluate import DrawOutcome, Job, evaluate_batch
+
+__all__ = ["EngineInfo", "run_draws", "batches", "ENGINES", "DaskMissingError"]
+
+ENGINES = ("dask", "processes", "serial")
+
+
+class DaskMissingError(NestDesignError, ImportError):
+    """dask.distributed is needed but not installed."""
+
+
+@dataclass(frozen=True)
+class EngineInfo:
+    """Where the draws ran (recorded in the output)."""
+
+    engine: str
+    workers: int
+    scheduler: str | None
+    batch_size: int
+    batches: int
+
+
+def batches(indices: Sequence[int], workers: int, batch_size: int | None = None) -> list[list[int]]:
+    """Split ``indices`` into consecutive batches (about eight per worker unless ``batch_size``)."""
+    idx = list(indices)
+    if not idx:
+        return []
+    size = batch_size or max(1, min(64, math.ceil(len(idx) / (8 * max(workers, 1)))))
+    return [idx[i:i + size] for i in range(0, len(idx), size)]
+
+
+def _progress(total: int, enabled: bool):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    return Progress(TextColumn("draws"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                    disable=not enabled, transient=False)
+
+
+def _collect(results: dict[int, DrawOutcome], batch_out: list[DrawOutcome]) -> int:
+    for o in batch_out:
+        results[int(o.index)] = o
+    return len(batch_out)
+
+
+def _run_dask(job: Job, parts: list[list[int]], workers: int, scheduler: str | None, memory_limit: str,
+              bar: Any, task: Any, results: dict[int, DrawOutcome]) -> int:
+    try:  # optional dependency: imported only for this engine
+        from distributed import Client, LocalCluster, as_completed as dask_completed
+    except ImportError:
+        raise DaskMissingError(
+            "the dask engine needs dask.distributed: pip install 'nestdesign[dask]' "
+            "(or run with --engine processes for a local process pool)"
+        ) from None
+    cluster = None
+    for name in ("distributed", "distributed.nanny", "distributed.scheduler", "distributed.worker"):
+        logging.getLogger(name).setLevel(logging.ERROR)  # worker start/stop chatter is not the user's news
+    try:
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None, memory_limit=memory_limit, silence_logs=40)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout="20s")
+        with client:
+            n_workers = len(client.scheduler_info().get("workers", {})) or workers
+            job_f = client.scatter(job, broadcast=True, hash=False)
+            futs = [client.submit(evaluate_batch, job_f, p, key=f"nestdesign-mc-{job.seed}-{p[0]}-{id(job)}",
+                                  retries=3, pure=False) for p in parts]
+            for fut in dask_completed(futs):
+                bar.advance(task, _collect(results, fut.result()))
+            return n_workers
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _run_processes(job: Job, parts: list[list[int]], workers: int, bar: Any, task: Any,
+                   results: dict[int, DrawOutcome]) -> None:
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = [pool.submit(evaluate_batch, job, p) for p in parts]
+        try:
+            for fut in as_completed(futs):
+                bar.advance(task, _collect(results, fut.result()))
+        except BaseException:
+            for f in futs:
+                f.cancel()
+            raise
+
+
+def run_draws(job: Job, indices: Sequence[int], *, engine: str = "dask", workers: int | None = None,
+              scheduler: str | None = None, batch_size: int | None = None, memory_limit: str = "auto",
+              progress: bool = True) -> tuple[dict[int, DrawOutcome], EngineInfo]:
+    """Evaluate draws ``indices`` of ``job``; returns outcomes by index and where they ran.
+
+    Parameters
+    ----------
+    job : Job
+    indices : sequence of int
+    engine : {"dask", "processes", "serial"}
+    workers : int, optional
+        Local worker processes (default: the number of cores); ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of a running dask scheduler (``tcp://host:8786``).
+    batch_size : int, optional
+        Draws per task (default: about eight tasks per worker).
+    memory_limit : str
+        Per-worker memory limit of the local dask cluster (``"auto"``: the machine's memory / workers).
+    progress : bool
+        Show a progress bar (rich) of draws done.
+    """
+    if engine not in ENGINES:
+        raise NestDesignError(f"engine {engine!r}: expected one of {', '.join(ENGINES)}")
+    if scheduler is not None and engine != "dask":
+        raise NestDesignError(f"--scheduler needs the dask engine, found engine {engine!r}")
+    workers = int(workers or os.cpu_count() or 1)
+    if workers < 1:
+        raise NestDesignError(f"workers: expected >= 1, found {workers}")
+    parts = batches(indices, 1 if engine == "serial" else workers, batch_size)
+    results: dict[int, DrawOutcome] = {}
+    with _progress(len(indices), progress) as bar:
+        task = bar.add_task("draws", total=len(indices))
+        if engine == "dask":
+            workers = _run_dask(job, parts, workers, scheduler, memory_limit, bar, task, results)
+        elif engine == "processes":
+            _run_processes(job, parts, workers, bar, task, results)
+        else:
+            workers = 1
+            for p in parts:
+                bar.advance(task, _collect(results, evaluate_batch(job, p)))
+    missing = sorted(set(indices) - set(results))
+    if missing:  # pragma: no cover - every engine either returns every batch or raises
+        raise NestDesignError(f"{len(missing)} draws were lost (first: {missing[:5]})")
+    size = len(parts[0]) if parts else 0
+    return results, EngineInfo(engine, workers, scheduler, size, len(parts))

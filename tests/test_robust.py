@@ -1,0 +1,315 @@
+"""Robustness: plant draws from the fit covariance, Monte-Carlo statistics, engines, spec keys.
+
+References: the fit's own linearised 1-sigma of gain and delay (``fit/core._root_sigmas``, stored
+in the plant file) for the drawn plants; the covariance matrix itself for the drawn parameter
+vectors; brute-force binomial tails for the yield interval; the serial engine for the dask and
+process-pool engines (same numbers for any worker count); a worker killed mid-run.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.stats import binom
+
+from nestdesign.cli import main
+from nestdesign.errors import NestDesignError, SpecError
+from nestdesign.plant import load_plant
+from nestdesign.robust.engine import batches, run_draws
+from nestdesign.robust.evaluate import Job
+from nestdesign.robust.montecarlo import envelope_grids, montecarlo
+from nestdesign.robust.stats import clopper_pearson, summarize, wilson
+from nestdesign.robust.uncertainty import FitSampler, build_uncertainty
+from nestdesign.spec import load_spec, load_spec_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANTS = ROOT / "plants"
+
+
+def small_spec_text(extra_block: str = "uncertainty: fit", k: float = 0.4) -> str:
+    return f"""
+schema: nestdesign-spec
+schema_version: 1
+name: small
+axes:
+  h:
+    aocs:
+      fs_hz: 2.384185791015625
+      plant:
+        - {{type: model, path: {PLANTS / 'hexapod_h.yaml'}, measurement: {PLANTS / 'hexapod_h.txt'}, {extra_block}}}
+      compensator:
+        - {{type: gain, k: {k}}}
+        - {{type: integrator}}
+      goals: {{ugf_hz: [0.05, 0.09], pm_min_deg: 40}}
+"""
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    p = tmp_path_factory.mktemp("robust") / "small.yaml"
+    p.write_text(small_spec_text())
+    return load_spec(p)
+
+
+# ------------------------------------------------------------------------ draws
+@pytest.mark.parametrize("name", ["hexapod_h", "dws_fsm_h"])
+def test_fit_draws_reproduce_fit_covariance(name):
+    m = load_plant(PLANTS / f"{name}.yaml")
+    s = FitSampler.of(m, name)
+    fc = m.fit_covariance
+    # the nominal parameter vector rebuilds the stored model exactly
+    f = np.geomspace(*m.band_hz, 60)
+    assert np.max(np.abs(s.from_vector(fc.x).response(f) / m.response(f) - 1)) < 1e-10
+    rng = np.random.default_rng(7)
+    X = np.array([fc.x + s.factor @ rng.standard_normal(fc.x.size) for _ in range(20000)])
+    C = np.cov(X.T)
+    sd, sd_fit = np.sqrt(np.diag(C)), np.sqrt(np.diag(fc.matrix))
+    assert np.max(np.abs(sd / sd_fit - 1)) < 0.03  # 20000 draws: sd of the sd estimate ~0.5 %
+    corr = C / np.outer(sd, sd)
+    corr_fit = fc.matrix / np.outer(sd_fit, sd_fit)
+    assert np.max(np.abs(corr - corr_fit)) < 0.03
+    # drawn plants: gain and delay spread = the fit's own linearised 1-sigma (stored in the file)
+    plants = [s.draw(rng) for _ in range(3000)]
+    assert np.std([p.gain for p in plants]) == pytest.approx(m.gain_sigma, rel=0.06)
+    assert np.std([p.delay_s for p in plants]) == pytest.approx(m.delay_sigma_s, rel=0.06)
+
+
+def test_draws_depend_on_seed_and_index_only(small):
+    unc = build_uncertainty(small)
+    a = [unc.draw(3, i) for i in (5, 1, 9)]
+    b = {i: unc.draw(3, i) for i in (9, 5, 1)}
+    for ps in a:
+        pa = ps.plants[next(iter(ps.plants))]
+        pb = b[ps.index].plants[next(iter(ps.plants))]
+        assert pa.gain == pb.gain and pa.delay_s == pb.delay_s and np.array_equal(pa.poles, pb.poles)
+    assert unc.draw(3, 1).parameters != unc.draw(4, 1).parameters
+    assert unc.draw(3, 1).parameters != unc.draw(3, 2).parameters
+
+
+def test_ranges_stay_in_their_bounds(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text(small_spec_text("uncertainty: {gain: {rel: 0.1}, delay_s: {abs: 0.05}, f_hz: {rel: 0.02}}"))
+    spec = load_spec(p)
+    unc = build_uncertainty(spec)
+    m = load_plant(PLANTS / "hexapod_h.yaml")
+    g = np.array([unc.draw(0, i).plants[unc.plants[0].path].gain for i in range(400)])
+    d = np.array([unc.draw(0, i).plants[unc.plants[0].path].delay_s for i in range(400)])
+    f = np.array([abs(unc.draw(0, i).plants[unc.plants[0].path].poles[0]) for i in range(400)])
+    assert np.all(np.abs(g / m.gain - 1) <= 0.1) and np.ptp(g) > 0.15 * m.gain  # uniform: fills the range
+    assert np.all(np.abs(d - m.delay_s) <= 0.05 + 1e-15)
+    assert np.all(np.abs(f / abs(m.poles[0]) - 1) <= 0.02 + 1e-12)
+
+
+def test_matrix_fit_draws_have_the_fitted_sigma(tmp_path):
+    spec = load_spec(ROOT / "specs" / "grace-fo-nested.yaml")
+    unc = build_uncertainty(spec)
+    um = {m.name: m for m in unc.matrices}["m_dws"]
+    rng = np.random.default_rng(1)
+    M = np.array([um.draw(rng) for i in range(2000)])
+    assert np.allclose(M.std(axis=0) / um.sigma, 1, atol=0.07)
+    assert np.allclose(M.mean(axis=0), um.nominal, atol=4 * um.sigma.max() / np.sqrt(2000) * 3)
+
+
+# ------------------------------------------------------------------------ statistics
+@pytest.mark.parametrize("k,n", [(0, 10), (3, 10), (95, 100), (100, 100), (970, 1000)])
+def test_clopper_pearson_is_the_exact_binomial_tail(k, n):
+    lo, hi = clopper_pearson(k, n)
+    if k > 0:  # P(X >= k | lo) = 2.5 %
+        assert binom.sf(k - 1, n, lo) == pytest.approx(0.025, rel=1e-6)
+        assert lo == pytest.approx(brentq(lambda p: binom.sf(k - 1, n, p) - 0.025, 1e-12, 1 - 1e-12), abs=1e-9)
+    else:
+        assert lo == 0.0
+    if k < n:  # P(X <= k | hi) = 2.5 %
+        assert binom.cdf(k, n, hi) == pytest.approx(0.025, rel=1e-6)
+    else:
+        assert hi == 1.0
+    wl, wh = wilson(k, n)
+    assert wl <= k / n <= wh and lo <= wl + 0.05 and wh <= hi + 0.05
+
+
+def test_summary_quantiles_and_worst():
+    v = np.arange(100, dtype=float)[::-1]  # index i has value 99 - i
+    s = summarize(v, list(range(100)), 50.0, "phase_margin_deg", {i: {"i": i} for i in range(100)})
+    # inverted-CDF quantiles of 0..99: the smallest value with at least q of the sample at or below
+    assert s["median"] == 49.0 and s["q01"] == 0.0 and s["q99"] == 98.0 and s["q05"] == 4.0
+    assert s["worst"] == {"value": 0.0, "index": 99, "parameters": {"i": 99}}
+    s = summarize(np.array([1.0, 2.5, 0.5, np.nan]), [0, 1, 2, 3], 1.0, "ugf_hz", {})
+    assert s["worst"]["index"] == 1 and s["n_undefined"] == 1  # UGF: farthest from nominal in log f
+
+
+
+# ------------------------------------------------------------------------ engines
+def test_batches_cover_every_index_once():
+    parts = batches(range(103), 2)
+    # ~8 batches per worker: ceil(103 / 16) = 7 draws each, 15 batches
+    assert sum(parts, []) == list(range(103)) and [len(p) for p in parts] == [7] * 14 + [5]
+    assert batches(range(5), 2, batch_size=2) == [[0, 1], [2, 3], [4]]
+
+
+def _job(spec, seed=11):
+    grid, _ = envelope_grids(spec)
+    return Job(spec, build_uncertainty(spec), seed, {}, grid)
+
+
+def _same(a, b):
+    assert sorted(a) == sorted(b)
+    for i in a:
+        assert a[i].metrics == b[i].metrics, i
+        assert a[i].hard_goals_met == b[i].hard_goals_met
+        for k in a[i].L:
+            assert np.array_equal(a[i].L[k], b[i].L[k])
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, silence_logs=50) as c:
+        yield c
+
+
+def test_same_numbers_on_any_engine_and_worker_count(small, cluster):
+    job = _job(small)
+    serial, info = run_draws(job, range(6), engine="serial", progress=False)
+    assert info.workers == 1
+    dask2, info2 = run_draws(job, range(6), engine="dask", scheduler=cluster.scheduler_address, progress=False,
+                             batch_size=1)
+    assert info2.workers == 2 and info2.batches == 6
+    _same(serial, dask2)
+    procs, _ = run_draws(job, range(6), engine="processes", workers=2, progress=False, batch_size=3)
+    _same(serial, procs)
+
+
+def test_a_killed_worker_loses_no_draw(small, cluster):
+    from distributed import Client
+
+    job = _job(small, seed=5)
+    n = 24
+    with Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+    done = threading.Event()
+
+    def killer():
+        time.sleep(1.5)  # the run is under way (24 tasks of ~0.1-0.5 s on 2 workers)
+        os.kill(pids[0], 9)
+        done.set()
+
+    t = threading.Thread(target=killer)
+    t.start()
+    res, info = run_draws(job, range(n), engine="dask", scheduler=cluster.scheduler_address, batch_size=1,
+                          progress=False)
+    t.join()
+    assert done.is_set() and sorted(res) == list(range(n))
+    ref, _ = run_draws(job, range(n), engine="serial", progress=False)
+    _same(ref, res)
+
+
+def test_missing_dask_is_a_clear_error(small, monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def fake(name, *a, **k):
+        if name == "distributed" or name.startswith("distributed."):
+            raise ImportError("no distributed")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    with pytest.raises(NestDesignError, match=r"pip install 'nestdesign\[dask\]'.*--engine processes"):
+        run_draws(_job(small), range(2), engine="dask", workers=1, progress=False)
+
+
+# ------------------------------------------------------------------------ montecarlo, CLI
+def test_montecarlo_document(small):
+    r = montecarlo(small, 30, seed=2, engine="serial")
+    d = r.to_dict()
+    assert d["schema"] == "nestdesign-montecarlo" and d["n"] == 30 and d["seed"] == 2
+    s = d["loops"]["h.aocs"]["phase_margin_deg"]
+    vals = np.array(d["values"]["h.aocs"]["phase_margin_deg"])
+    assert s["median"] == np.quantile(vals, 0.5, method="inverted_cdf")
+    assert s["worst"]["value"] == vals.min() and vals[s["worst"]["index"]] == vals.min()
+    assert s["worst"]["parameters"] == r.outcomes[s["worst"]["index"]].parameters
+    # the nominal entry is the analysis of the spec's own files
+    from nestdesign.analysis import analyze
+
+    nom = analyze(small, raw=False).loops["h.aocs"].margins
+    assert s["nominal"] == pytest.approx(nom.phase_margin_deg, abs=1e-9)
+    k = sum(d["hard_goals_met"])
+    assert d["yield"]["value"] == k / 30 and d["yield"]["k"] == k
+    assert d["yield"]["ci_low"] <= d["yield"]["value"] <= d["yield"]["ci_high"]
+    env = d["envelopes"]["h.aocs"]
+    assert np.all(np.array(env["mag_min"]) <= np.array(env["mag_q50"]))
+    assert np.all(np.array(env["mag_q50"]) <= np.array(env["mag_max"]))
+
+
+def test_cli_montecarlo_writes_json_and_figures(small, tmp_path, capsys):
+    out = tmp_path / "mc"
+    rc = main(["montecarlo", small.source_path, "-n", "3", "--engine", "serial", "--no-progress", "-o", str(out)])
+    assert rc == 0
+    assert (out / "montecarlo.json").is_file() and (out / "figures" / "bode_h.aocs.png").is_file()
+    assert "yield" in capsys.readouterr().out
+
+
+def test_cli_interrupt_leaves_no_montecarlo_json(small, tmp_path, monkeypatch):
+    import nestdesign.robust.montecarlo as mc
+
+    def boom(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mc, "run_draws", boom)
+    out = tmp_path / "mc"
+    rc = main(["montecarlo", small.source_path, "-n", "6", "--engine", "serial", "-o", str(out)])
+    assert rc == 130 and not (out / "montecarlo.json").exists()
+
+
+def test_cli_montecarlo_without_uncertainty_is_a_user_error(tmp_path, capsys):
+    p = tmp_path / "plain.yaml"
+    p.write_text(small_spec_text("name: x"))
+    rc = main(["montecarlo", str(p), "-n", "3", "--engine", "serial", "-o", str(tmp_path / "o")])
+    assert rc == 2 and "no plant block or matrix declares an uncertainty" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------ spec keys
+@pytest.mark.parametrize("block,msg", [
+    ("uncertainty: fitt", "axes.h.aocs.plant.0.uncertainty: expected 'fit' or a mapping of ranges"),
+    ("uncertainty: {gain: {rel: 0.1, abs: 2}}", "uncertainty.gain: give exactly one of rel"),
+    ("uncertainty: {f_hz: {rel: -0.1}}", "uncertainty.f_hz.rel: Input should be greater than 0 (found -0.1)"),
+    ("uncertainty: {wobble: {rel: 0.1}}", "uncertainty.wobble: unknown key"),
+    ("uncertainty: {}", "says nothing is uncertain"),
+])
+def test_spec_uncertainty_errors_name_file_and_key(tmp_path, block, msg):
+    p = tmp_path / "bad.yaml"
+    p.write_text(small_spec_text(block))
+    with pytest.raises(SpecError, match=str(p).replace(".", r"\.") + ".*" + msg.replace("(", r"\(").replace(")", r"\)")):
+        load_spec(p)
+
+
+def test_spec_uncertainty_only_on_model_blocks_and_robust_tuning_keys():
+    d = {"axes": {"h": {"dws": {"plant": [{"type": "gain", "k": 1.0, "uncertainty": "fit"}]}}}}
+    with pytest.raises(SpecError, match="plant.0: uncertainty and measurements apply to model blocks"):
+        load_spec_dict(d, where="s.yaml")
+    d = {"axes": {"h": {"dws": {"plant": [{"type": "gain", "k": 1.0}]}}},
+         "tuning": {"robust": {"samples": 0, "yield": 1.5}}}
+    with pytest.raises(SpecError, match="tuning.robust.samples.*tuning.robust.yield"):
+        load_spec_dict(d, where="s.yaml")
+    d["tuning"] = {"robust": {"samples": 8, "yield": 0.9}}
+    r = load_spec_dict(d, where="s.yaml").tuning.robust
+    assert (r.samples, r.yield_, r.source) == (8, 0.9, "draws")
+
+
+def test_uncertainty_fit_without_covariance_names_the_block(tmp_path):
+    import yaml
+
+    d = yaml.safe_load((PLANTS / "hexapod_h.yaml").read_text())
+    d.pop("fit_covariance")
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
+    spec_text = small_spec_text().replace(str(PLANTS / "hexapod_h.yaml"), str(tmp_path / "p.yaml"))
+    (tmp_path / "s.yaml").write_text(spec_text)
+    with pytest.raises(SpecError, match=r"axes\.h\.aocs\.plant\.0: uncertainty: fit needs the fit's covariance"):
+        build_uncertainty(load_spec(tmp_path / "s.yaml"))
