@@ -76,7 +76,7 @@ def test_fit_draws_reproduce_fit_covariance(name):
     assert np.max(np.abs(corr - corr_fit)) < 0.03
     # drawn plants: gain and delay spread = the fit's own linearised 1-sigma (stored in the file)
     plants = [s.draw(rng) for _ in range(3000)]
-    assert np.std([p.gain for p in plants]) == pytest.approx(m.gain_sigma, rel=0.06)
+    assert np.std([p.k for p in plants]) == pytest.approx(m.k_sigma, rel=0.06)
     assert np.std([p.delay_s for p in plants]) == pytest.approx(m.delay_sigma_s, rel=0.06)
 
 
@@ -87,7 +87,7 @@ def test_draws_depend_on_seed_and_index_only(small):
     for ps in a:
         pa = ps.plants[next(iter(ps.plants))]
         pb = b[ps.index].plants[next(iter(ps.plants))]
-        assert pa.gain == pb.gain and pa.delay_s == pb.delay_s and np.array_equal(pa.poles, pb.poles)
+        assert pa.k == pb.k and pa.delay_s == pb.delay_s and np.array_equal(pa.poles, pb.poles)
     assert unc.draw(3, 1).parameters != unc.draw(4, 1).parameters
     assert unc.draw(3, 1).parameters != unc.draw(3, 2).parameters
 
@@ -98,10 +98,10 @@ def test_ranges_stay_in_their_bounds(tmp_path):
     spec = load_spec(p)
     unc = build_uncertainty(spec)
     m = load_plant(PLANTS / "hexapod_h.yaml")
-    g = np.array([unc.draw(0, i).plants[unc.plants[0].path].gain for i in range(400)])
+    g = np.array([unc.draw(0, i).plants[unc.plants[0].path].k for i in range(400)])
     d = np.array([unc.draw(0, i).plants[unc.plants[0].path].delay_s for i in range(400)])
     f = np.array([abs(unc.draw(0, i).plants[unc.plants[0].path].poles[0]) for i in range(400)])
-    assert np.all(np.abs(g / m.gain - 1) <= 0.1) and np.ptp(g) > 0.15 * m.gain  # uniform: fills the range
+    assert np.all(np.abs(g / m.k - 1) <= 0.1) and np.ptp(g) > 0.15 * m.k  # uniform: fills the range
     assert np.all(np.abs(d - m.delay_s) <= 0.05 + 1e-15)
     assert np.all(np.abs(f / abs(m.poles[0]) - 1) <= 0.02 + 1e-12)
 
@@ -279,7 +279,7 @@ def test_cli_montecarlo_without_uncertainty_is_a_user_error(tmp_path, capsys):
 @pytest.mark.parametrize("block,msg", [
     ("uncertainty: fitt", "axes.h.aocs.plant.0.uncertainty: expected 'fit' or a mapping of ranges"),
     ("uncertainty: {gain: {rel: 0.1, abs: 2}}", "uncertainty.gain: give exactly one of rel"),
-    ("uncertainty: {f_hz: {rel: -0.1}}", "uncertainty.f_hz.rel: Input should be greater than 0 (found -0.1)"),
+    ("uncertainty: {f_hz: {rel: -0.1}}", "uncertainty.f_hz.rel: found -0.1, expected a value > 0"),
     ("uncertainty: {wobble: {rel: 0.1}}", "uncertainty.wobble: unknown key"),
     ("uncertainty: {}", "says nothing is uncertain"),
 ])
@@ -292,7 +292,7 @@ def test_spec_uncertainty_errors_name_file_and_key(tmp_path, block, msg):
 
 def test_spec_uncertainty_only_on_model_blocks_and_robust_tuning_keys():
     d = {"axes": {"h": {"dws": {"plant": [{"type": "gain", "k": 1.0, "uncertainty": "fit"}]}}}}
-    with pytest.raises(SpecError, match="plant.0: uncertainty and measurements apply to model blocks"):
+    with pytest.raises(SpecError, match="plant.0.uncertainty: found uncertainty on a 'gain' block, expected it on model blocks only"):
         load_spec_dict(d, where="s.yaml")
     d = {"axes": {"h": {"dws": {"plant": [{"type": "gain", "k": 1.0}]}}},
          "tuning": {"robust": {"samples": 0, "yield": 1.5}}}

@@ -65,7 +65,7 @@ def plant_parameters(m: PlantModel, sweep: int | None = None) -> dict[str, Any]:
         up = sorted((x for x in r if x.imag >= 0), key=abs)
         return [[round(float(f), 9), round(float(q), 6)] for f, q in map(root_to_hz_q, up)]
 
-    d: dict[str, Any] = {"gain": float(m.gain), "delay_s": float(m.delay_s), "poles_hz_q": roots(m.poles),
+    d: dict[str, Any] = {"gain": float(m.k), "delay_s": float(m.delay_s), "poles_hz_q": roots(m.poles),
                          "zeros_hz_q": roots(m.zeros)}
     if sweep is not None:
         d["sweep"] = sweep
@@ -100,7 +100,7 @@ class FitSampler:
         st = Structure(**dict(fc.structure))
         nz = st.n_real_zeros + 2 * st.n_pair_zeros + fc.fixed_zeros_rad_s.size
         np_ = st.n_real_poles + 2 * st.n_pair_poles + fc.fixed_poles_rad_s.size
-        return cls(model, st, factor, float(fc.w0_rad_s) ** (np_ - nz), 1.0 if model.gain >= 0 else -1.0)
+        return cls(model, st, factor, float(fc.w0_rad_s) ** (np_ - nz), 1.0 if model.k >= 0 else -1.0)
 
     def from_vector(self, x: NDArray) -> PlantModel:
         """The plant of a parameter vector (normalised units -> rad/s)."""
@@ -110,7 +110,7 @@ class FitSampler:
         delay = self.model.delay_s if tau is None else max(tau / w0, 0.0)
         return PlantModel(zeros=np.concatenate([z * w0, fc.fixed_zeros_rad_s]),
                           poles=np.concatenate([p * w0, fc.fixed_poles_rad_s]),
-                          gain=self.sign * float(np.exp(g)) * self.gain_scale, delay_s=delay,
+                          k=self.sign * float(np.exp(g)) * self.gain_scale, delay_s=delay,
                           band_hz=self.model.band_hz, name=self.model.name)
 
     def draw(self, rng: np.random.Generator) -> PlantModel:
@@ -166,13 +166,13 @@ class UncertainPlant:
         u = self.uncertainty
         m = self.samplers[k].draw(rng) if u is not None and u.fit else self.models[k]
         if u is not None and (u.gain or u.delay_s or u.f_hz or u.q):
-            gain = _perturb(m.gain, u.gain, rng) if u.gain else m.gain
+            gain = _perturb(m.k, u.gain, rng) if u.gain else m.k
             delay = max(_perturb(m.delay_s, u.delay_s, rng), 0.0) if u.delay_s else m.delay_s
             zeros, poles = m.zeros, m.poles
             if u.f_hz or u.q:
                 zeros = _scale_roots(m.zeros, u.f_hz, u.q, rng)
                 poles = _scale_roots(m.poles, u.f_hz, u.q, rng)
-            m = PlantModel(zeros=zeros, poles=poles, gain=gain, delay_s=delay, band_hz=m.band_hz, name=m.name)
+            m = PlantModel(zeros=zeros, poles=poles, k=gain, delay_s=delay, band_hz=m.band_hz, name=m.name)
         return m, plant_parameters(m, k if len(self.models) > 1 else None)
 
 
