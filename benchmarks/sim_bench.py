@@ -25,7 +25,7 @@ import numpy as np
 from scipy import signal
 
 from nestdesign.sim.jitter import JitterModel, synthesize_jitter
-from nestdesign.sim.core import _loop, paper_axis_config, simulate_axis
+from nestdesign.sim.core import SimCache, paper_axis_config, simulate_axis
 
 
 def _timeit(fn, repeat: int = 1) -> float:
@@ -79,7 +79,7 @@ def main() -> None:
     t = _timeit(lambda: simulate_axis(white, jit, d2, engine="fullrate", noise="fullrate", rng=np.random.default_rng(2)))
     rows.append(("ours: fullrate engine (sosfilt per AOCS interval)", d2 * fs, t))
 
-    loop = _loop(cfg)
+    loop = SimCache().loop(cfg)
     rng = np.random.default_rng(3)
     import control
 

@@ -12,12 +12,8 @@ from scipy import signal
 from nestdesign.errors import SimulationError
 from nestdesign.sim.hexapod import HexapodModel, HexapodNonlinearity
 from nestdesign.sim.jitter import JitterModel, JitterSeries, synthesize_jitter
-from nestdesign.sim.engines import (
-    build_closed_dws_loop,
-    cic_decimate,
-    cic_kernel,
-    white_noise_fullrate,
-)
+from nestdesign.sim.discrete import build_closed_dws_loop, cic_decimate, cic_kernel
+from nestdesign.sim.noise import white_noise_fullrate
 from nestdesign.sim.core import (
     AxisSimConfig,
     aocs_loop_response,
@@ -276,7 +272,7 @@ def test_seed_determinism_and_errors():
 
 
 def test_streamed_fullrate_noise_equals_one_shot_filtering():
-    from nestdesign.sim.engines import fullrate_noise_outputs
+    from nestdesign.sim.noise import fullrate_noise_outputs
 
     cfg = paper_axis_config("v", fs_dws_hz=FS_LOW)
     loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz, 1)
@@ -287,3 +283,49 @@ def test_streamed_fullrate_noise_equals_one_shot_filtering():
     ye, yp = fullrate_noise_outputs(loop, 3e-9, 5e-9, R, 4, K, np.random.default_rng(8), chunk_blocks=3)
     assert np.allclose(ye, cic_decimate(e, h, R, K), rtol=1e-12, atol=1e-24)
     assert np.allclose(yp, cic_decimate(na - e, h, R, K), rtol=1e-12, atol=1e-24)
+
+
+@pytest.mark.parametrize("engine,noise", [("events", "synth"), ("events", "fullrate"), ("fullrate", "fullrate")])
+def test_both_configurations_see_the_identical_noise_sample_path(monkeypatch, engine, noise):
+    """Issue 15.2: FSM-only and nested runs of one simulate() call get the same noise draw."""
+    import nestdesign.sim.core as core
+
+    seen: list[tuple] = []
+    real_events, real_full = core.run_events, core.run_fullrate
+
+    def rec_events(*a, **k):
+        seen.append((np.array(a[-2]), np.array(a[-1])))
+        return real_events(*a, **k)
+
+    def rec_full(*a, **k):
+        seen.append((np.array(a[-2]), np.array(a[-1])))
+        return real_full(*a, **k)
+
+    monkeypatch.setattr(core, "run_events", rec_events)
+    monkeypatch.setattr(core, "run_fullrate", rec_full)
+    cfg = paper_axis_config("h", fs_dws_hz=FS_LOW)
+    if noise == "fullrate":
+        cfg = cfg.with_noise(_white(3e-9), _white(4e-9))
+    simulate({"h": cfg}, duration_s=400, config="both", seed=11, engine=engine, noise=noise)
+    assert len(seen) == 2
+    (a1, a2), (b1, b2) = seen
+    for x, y in ((a1, b1), (a2, b2)):
+        assert np.std(x) > 0
+        assert np.array_equal(x, y)
+        assert np.corrcoef(x, y)[0, 1] == pytest.approx(1.0, abs=1e-15)
+
+
+def test_noise_synthesis_nyquist_bin_has_half_a_bin_of_variance():
+    """Issue 15.2: var = sum_k P df with the Nyquist bin counted half (one-sided PSD)."""
+    from nestdesign.lti.spectra import gaussian_noise_from_psd
+
+    n, fs, P = 8, 2.0, 3.0
+    rng = np.random.default_rng(1)
+    draws = np.array([gaussian_noise_from_psd(lambda f: np.full(f.shape, P), n, fs, rng) for _ in range(40000)])
+    expected = P * fs / n * (n / 2 - 1 + 0.5)  # 0.4375 P fs; the old code gave 0.5 P fs
+    assert np.allclose(draws.mean(axis=1), 0.0, atol=1e-12)  # no DC bin
+    assert np.mean(draws**2) == pytest.approx(expected, rel=0.02)
+    # the Nyquist bin alone
+    only_nyq = np.array([gaussian_noise_from_psd(lambda f: np.where(f == fs / 2, P, 0.0), n, fs, rng)
+                         for _ in range(40000)])
+    assert np.mean(only_nyq**2) == pytest.approx(P * fs / n / 2, rel=0.03)

@@ -8,7 +8,8 @@ from pathlib import Path
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
 from nestdesign.errors import SimulationError
 from nestdesign.report.plots.sim import save_figures
-from nestdesign.sim.core import parse_duration, simulate
+from nestdesign.sim.core import configs_for, parse_duration, simulate
+from nestdesign.sim.measure import SweptSine, measure_loop, write_measurement
 
 NAME = "simulate"
 HELP = "time-domain simulation of the nested loops (jitter, noise, hexapod nonlinearity, TTL)"
@@ -35,6 +36,15 @@ def add_arguments(p) -> None:
     p.add_argument("--coefficients", metavar="coefficients.json", default=None,
                    help="run the exported discrete controllers (nestdesign export) instead of the spec's")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--measure", action="append", default=None, metavar="LOOP",
+                   help="instead of the run: simulated SR785 swept-sine open-loop measurement of LOOP "
+                        "(e.g. h.dws, v.aocs; repeatable), written to OUT/measure_<LOOP>.txt")
+    p.add_argument("--measure-band", nargs=2, type=float, default=None, metavar=("F1", "F2"),
+                   help="sweep limits in Hz (default: fs/2000..fs/20 for a DWS loop, fs/250..fs/8 for AOCS)")
+    p.add_argument("--measure-points", type=int, default=60, help="number of sweep frequencies (default 60)")
+    p.add_argument("--measure-amplitude", type=float, default=1e-6, help="injection amplitude in rad (default 1e-6)")
+    p.add_argument("--settle-cycles", type=int, default=15, help="cycles discarded per frequency (default 15)")
+    p.add_argument("--integration-cycles", type=int, default=20, help="cycles demodulated per frequency (default 20)")
     p.add_argument("-o", "--out", required=True, metavar="OUT", help="output folder")
 
 
@@ -55,6 +65,8 @@ def run(args) -> int:
         seed = spec.simulation.seed if args.seed is None else args.seed
         pt = spec.requirements.pointing
         mask = (pt.mask.level_rad_rthz, pt.mask.f_c_hz) if pt is not None else (100e-9, 3e-3)
+    if args.measure:
+        return _measure(spec, args)
     t0 = time.perf_counter()
     res = simulate(spec, duration_s=parse_duration(duration), config=args.config, seed=seed,
                    engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear,
@@ -74,4 +86,29 @@ def run(args) -> int:
               f"{fmt(m['ttl_suppression_below_6mhz'], '.3g')}x, <0.45 mHz {fmt(m['ttl_suppression_below_0p45mhz'], '.3g')}x; "
               f"SAA peak {fmt(m['saa_peak_rad'] * 1e6, '.3g')} urad")
     print(f"wrote {out / 'simulation.json'} ({elapsed:.1f} s)")
+    return 0
+
+
+def _measure(spec, args) -> int:
+    cfgs = configs_for(spec, args.inner_rate)
+    out = Path(args.out)
+    jobs = []
+    for name in args.measure:
+        ax, _, kind = name.partition(".")
+        if ax not in cfgs or kind not in ("dws", "aocs"):
+            raise SimulationError(
+                f"--measure {name!r}: expected <axis>.dws or <axis>.aocs with axis one of {sorted(cfgs)}"
+            )
+        cfg = cfgs[ax]
+        fs = cfg.fs_dws_hz if kind == "dws" else cfg.fs_aocs_hz
+        band = args.measure_band or ((fs / 2000, fs / 20) if kind == "dws" else (fs / 250, fs / 8))
+        sweep = SweptSine(band[0], band[1], args.measure_points, args.measure_amplitude,
+                          args.settle_cycles, args.integration_cycles)
+        jobs.append((name, cfg, kind, sweep))
+    for name, cfg, kind, sweep in jobs:  # all validated before the first file is written
+        t0 = time.perf_counter()
+        m = measure_loop(cfg, kind, sweep)
+        path = write_measurement(m, out / f"measure_{name}.txt")
+        print(f"wrote {path} ({sweep.points} points {sweep.f_start_hz:.4g}-{sweep.f_stop_hz:.4g} Hz, "
+              f"{time.perf_counter() - t0:.1f} s)")
     return 0

@@ -25,6 +25,7 @@ __all__ = [
     "M_DWS", "M_FSM_FROM_HEX", "M_HEX_FROM_FSM", "dws_matrix", "fsm_from_hex_matrix",
     "jitter_asd", "JITTER", "F_ORB_HZ", "orbital_lines", "THRUSTER",
     "dws_noise_asd", "ass_noise_asd", "TTL", "ttl_length", "nsf",
+    "ASS_COMPACT", "AOCS_UGF_HZ", "HEXAPOD_NONLINEARITY", "ass_compact_zpk_parts",
 ]
 
 
@@ -203,6 +204,26 @@ def ass_noise_asd(f_hz: ArrayLike) -> NDArray[np.float64]:
     """ASS sensor noise (rad/sqrt(Hz)), §8: 3 nrad sqrt(1 + 1 Hz / f)."""
     f = np.asarray(f_hz, dtype=float)
     return 3e-9 * np.sqrt(1 + 1.0 / f)
+
+
+# ----------------------------------------------------------------------------- simulation defaults
+#: Compact inner closed loops, §1.4 [E] (least-squares fits of the full model up to 2 kHz):
+#: h: second order (f_b, zeta_b) with delay; v: first order (f_p) with delay.
+ASS_COMPACT = {"h": {"f_hz": 838.0, "zeta": 0.52, "delay_s": 274e-6}, "v": {"f_hz": 232.0, "zeta": None, "delay_s": 377e-6}}
+#: The paper's SAA-AOCS UGFs [P] (upper edge of the pointing-rms band, paper eq. 3).
+AOCS_UGF_HZ = {"h": 67e-3, "v": 62e-3}
+#: Hexapod nonlinearity defaults, §3.2 [E] (tuned towards the paper's +-40 urad [P]).
+HEXAPOD_NONLINEARITY = {"quantum_rad": 2.5e-6, "backlash_rad": 10e-6, "rate_limit_rad_s": 10e-3}
+
+
+def ass_compact_zpk_parts(axis: str) -> tuple[list[complex], float, float]:
+    """Poles (rad/s), gain and delay of the compact inner closed loop of ``axis`` (unit DC gain)."""
+    c = ASS_COMPACT[_axis(axis)]
+    w = TWO_PI * c["f_hz"]
+    if c["zeta"] is None:
+        return [complex(-w)], w, c["delay_s"]
+    r = w * (-c["zeta"] + 1j * np.sqrt(1 - c["zeta"] ** 2))
+    return [r, np.conj(r)], w**2, c["delay_s"]
 
 
 # ----------------------------------------------------------------------------- TTL (§6), NSF (§5)

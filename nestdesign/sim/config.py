@@ -1,4 +1,8 @@
-"""Configuration of one simulated axis (:class:`AxisSimConfig`) and the paper's lab set-up as one."""
+"""Configuration of one simulated axis (:class:`AxisSimConfig`) and the paper's lab set-up as one.
+
+The paper's numbers live in :mod:`nestdesign.models.lab` (their one home); this module only
+assembles them into an :class:`AxisSimConfig`.
+"""
 
 from __future__ import annotations
 
@@ -12,14 +16,13 @@ from numpy.typing import NDArray
 from nestdesign.errors import SimulationError
 from nestdesign.lti.c2d import discretize
 from nestdesign.lti.zpk import Zpk
-from nestdesign.sim.engines import (
-    NoiseFn,
-)
+from nestdesign.models import lab
+from nestdesign.sim.noise import NoiseFn
 from nestdesign.sim.hexapod import HexapodModel
 
 __all__ = ["AxisSimConfig", "paper_axis_config", "dws_noise_default", "ass_noise_default"]
 
-AOCS_RATE_HZ = 80e6 / 2**25  # 2.384186 Hz (physics sheet §0)
+AOCS_RATE_HZ = 1.0 / lab.AOCS_TS_S  # 2.384186 Hz (physics sheet §0)
 
 
 def _discrete_integrator(k: float, fs_hz: float) -> NDArray[np.float64]:
@@ -135,31 +138,15 @@ class AxisSimConfig:
         }
 
 
-# paper / physics-sheet defaults (§1.5, §3.2, §3.3, §8)
-_PAPER = {
-    "h": {"k_dws": 703.5, "k_aocs": 0.4456, "tau_m": 0.774, "m": -0.4997, "ugf": 67e-3},
-    "v": {"k_dws": 678.5, "k_aocs": 0.3972, "tau_m": 0.431, "m": -0.5571, "ugf": 62e-3},
-}
-
-
 def _paper_ass(axis: str) -> Zpk:
-    if axis == "h":
-        wb = 2 * np.pi * 838.0
-        zeta = 0.52
-        r = wb * (-zeta + 1j * np.sqrt(1 - zeta**2))
-        return Zpk([], [r, np.conj(r)], wb**2, 274e-6)
-    wv = 2 * np.pi * 232.0
-    return Zpk([], [-wv], wv, 377e-6)
+    poles, k, delay = lab.ass_compact_zpk_parts(axis)
+    return Zpk([], poles, k, delay)
 
 
-def dws_noise_default(f: NDArray) -> NDArray:
-    """Physics sheet §8 DWS noise: 3 nrad/sqrt(Hz) sqrt(1 + (20 mHz / f)^2) (beam angle)."""
-    return 3e-9 * np.sqrt(1.0 + (0.02 / np.asarray(f, float)) ** 2)
-
-
-def ass_noise_default(f: NDArray) -> NDArray:
-    """Physics sheet §8 ASS noise: 3 nrad/sqrt(Hz) sqrt(1 + 1 Hz / f) (FSM angle)."""
-    return 3e-9 * np.sqrt(1.0 + 1.0 / np.asarray(f, float))
+#: The sheet's DWS noise (beam angle), the one definition in :mod:`nestdesign.models.lab`.
+dws_noise_default = lab.dws_noise_asd
+#: The sheet's ASS noise (FSM angle).
+ass_noise_default = lab.ass_noise_asd
 
 
 def paper_axis_config(
@@ -193,26 +180,29 @@ def paper_axis_config(
     -------
     AxisSimConfig
     """
-    if axis not in _PAPER:
+    if axis not in ("h", "v"):
         raise SimulationError(f"axis={axis!r}: expected 'h' or 'v'")
-    p = _PAPER[axis]
+    i = 0 if axis == "h" else 1
     R = int(round(fs_dws_hz / AOCS_RATE_HZ))
     ass = _paper_ass(axis)
-    extra = max(0.0, 125e-6 - 1.5 / fs_dws_hz)
+    extra = max(0.0, lab.TAU_PM_DWS - 1.5 / fs_dws_hz)
     ass = Zpk(ass.zeros, ass.poles, ass.k, ass.delay_s + extra)
-    hexa = HexapodModel(p["tau_m"], 0.1, 2.5e-6, 10e-6, 10e-3) if nonlinear else HexapodModel(p["tau_m"], 0.1)
+    nl = lab.HEXAPOD_NONLINEARITY
+    tau_m = lab.TAU_M_HEX[axis]
+    hexa = (HexapodModel(tau_m, lab.TAU_HEX_S, nl["quantum_rad"], nl["backlash_rad"], nl["rate_limit_rad_s"])
+            if nonlinear else HexapodModel(tau_m, lab.TAU_HEX_S))
     return AxisSimConfig(
         name=axis,
         fs_dws_hz=fs_dws_hz,
         ass_closed_loop=ass,
-        dws_controller_sos=_discrete_integrator(p["k_dws"], fs_dws_hz),
+        dws_controller_sos=_discrete_integrator(lab.K_O_DWS[axis], fs_dws_hz),
         decimation=R,
-        aocs_controller_sos=_discrete_integrator(p["k_aocs"], fs_dws_hz / R),
-        m_fsm_from_hex=p["m"],
+        aocs_controller_sos=_discrete_integrator(lab.K_I_AOCS[axis], fs_dws_hz / R),
+        m_fsm_from_hex=float(lab.M_FSM_FROM_HEX[i, i]),
         hexapod=hexa,
-        jitter_hexapod=HexapodModel(0.774, 0.1),
+        jitter_hexapod=HexapodModel(lab.TAU_M_HEX["h"], lab.TAU_HEX_S),
         dws_noise_asd=dws_noise_default if noise else None,
         ass_noise_asd=ass_noise_default if noise else None,
-        aocs_ugf_hz=p["ugf"],
+        aocs_ugf_hz=lab.AOCS_UGF_HZ[axis],
         dws_offset_coupling=dws_offset_coupling,
     )

@@ -10,7 +10,7 @@ the spacecraft attitude angle (SAA) and the path length ``LPS = a1 alpha + a2 al
 b2 beta^2`` (paper eq. 4; alpha = horizontal/yaw SAA, beta = vertical/pitch SAA, both axes run on
 the same time grid).
 
-The engine and its exactness argument are described in :mod:`nestdesign.simkernel`: the default
+The engine and its exactness argument are described in :mod:`nestdesign.sim.engines`: the default
 ``engine="events"`` is exact superposition (only the slow AOCS/hexapod step runs per update), and
 ``engine="fullrate"`` pushes every inner sample through ``sosfilt`` with carried state; the tests
 check that they agree to 1e-12.  Sensor noise is either synthesised at the output rate from its
@@ -37,18 +37,10 @@ from nestdesign.errors import SimulationError
 from nestdesign.lti.sos import sos_response
 from nestdesign.lti.spectra import Spectrum, band_limited_rms, lpsd
 from nestdesign.sim.config import AxisSimConfig, paper_axis_config
-from nestdesign.sim.engines import (
-    AocsSetup,
-    AxisOutputs,
-    ClosedDwsLoop,
-    NoiseFn,
-    build_closed_dws_loop,
-    fullrate_noise_outputs,
-    run_events,
-    run_fullrate,
-    synth_noise_outputs,
-    white_noise_fullrate,
-)
+from nestdesign.lti.hold import decimator_response, hold_response
+from nestdesign.sim.discrete import ClosedDwsLoop, build_closed_dws_loop
+from nestdesign.sim.engines import AocsSetup, AxisOutputs, run_events, run_fullrate
+from nestdesign.sim.noise import NoiseFn, fullrate_noise_outputs, synth_noise_outputs, white_noise_fullrate
 from nestdesign.sim.from_spec import (
     configs_from_spec,
     jitter_from_spec,
@@ -72,6 +64,8 @@ __all__ = [
     "aocs_loop_response",
     "parse_duration",
     "paper_axis_config",
+    "SimCache",
+    "configs_for",
     "SCHEMA",
     "SCHEMA_VERSION",
 ]
@@ -167,16 +161,15 @@ def parse_duration(text: str | float) -> float:
 def aocs_loop_response(cfg: AxisSimConfig, f_hz: NDArray, loop: ClosedDwsLoop | None = None) -> NDArray[np.complex128]:
     """Predicted AOCS open loop at ``f_hz`` (below the AOCS Nyquist, aliasing neglected).
 
-    ``L = C_aocs(e^{j w Ts}) g_meas H_cic(f) (1 - S_dws(f)) ZOH_Ts(f) e^{-j w d_h / fs} / (1 + j w tau_m)``.
+    ``L = C_aocs(e^{j w Ts}) g_meas H_cic(f) (1 - S_dws(f)) ZOH_Ts(f) e^{-j w d_h / fs} / (1 + j w tau_m)``
+    (CIC and ZOH from :mod:`nestdesign.lti.hold`, their one home).
     """
     f = np.asarray(f_hz, float)
-    loop = loop or _loop(cfg)
-    fs, R, N = cfg.fs_dws_hz, cfg.decimation, cfg.cic_order
-    x = np.pi * f / fs
-    hcic = (np.sin(R * x) / (R * np.sin(x))) ** N * np.exp(-1j * 2 * x * (N * (R - 1)) / 2)
+    loop = loop or SimCache().loop(cfg)
+    fs = cfg.fs_dws_hz
     w = 2 * np.pi * f
-    ts = R / fs
-    zoh = (1 - np.exp(-1j * w * ts)) / (1j * w * ts)
+    hcic = decimator_response(f, cfg.fs_aocs_hz, cfg.cic_order, fs)
+    zoh = hold_response(f, cfg.fs_aocs_hz, "zoh")
     dh = int(round(cfg.hexapod.delay_s * fs))
     hexa = zoh * np.exp(-1j * w * dh / fs) / (1 + 1j * w * cfg.hexapod.tau_m_s)
     c = sos_response(cfg.aocs_controller_sos, f, cfg.fs_aocs_hz)
@@ -195,19 +188,41 @@ def _ugf(cfg: AxisSimConfig, loop: ClosedDwsLoop) -> float:
     return float(np.exp(lf))
 
 
-_LOOP_CACHE: dict[int, tuple[AxisSimConfig, ClosedDwsLoop]] = {}
-_NOISE_CACHE: dict[tuple, tuple] = {}
+class SimCache:
+    """Closed DWS loops and synthesised noise shared between the runs of one :func:`simulate` call.
 
+    Owned by the caller (``simulate`` makes one per call; pass one to :func:`simulate_axis` to
+    share work between calls).  Loops are keyed by axis name and checked to belong to the same
+    configuration object; noise by (axis, length, generator state), so the same draw is reused
+    only when the same generator state would have produced it.
+    """
 
-def _loop(cfg: AxisSimConfig) -> ClosedDwsLoop:
-    hit = _LOOP_CACHE.get(id(cfg))
-    if hit is not None and hit[0] is cfg:
-        return hit[1]
-    loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz,
-                                 cfg.computation_delay_samples, cfg.dws_offset_coupling)
-    _LOOP_CACHE.clear()
-    _LOOP_CACHE[id(cfg)] = (cfg, loop)
-    return loop
+    def __init__(self) -> None:
+        self._loops: dict[str, tuple[AxisSimConfig, ClosedDwsLoop]] = {}
+        self._noise: dict[tuple, tuple] = {}
+
+    def loop(self, cfg: AxisSimConfig) -> ClosedDwsLoop:
+        """The closed DWS loop of ``cfg`` (built once)."""
+        hit = self._loops.get(cfg.name)
+        if hit is not None and hit[0] is cfg:
+            return hit[1]
+        loop = build_closed_dws_loop(cfg.ass_closed_loop, cfg.dws_controller_sos, cfg.fs_dws_hz,
+                                     cfg.computation_delay_samples, cfg.dws_offset_coupling)
+        self._loops[cfg.name] = (cfg, loop)
+        return loop
+
+    def synth_noise(self, cfg: AxisSimConfig, loop: ClosedDwsLoop, ass_beam: NoiseFn | None, K: int,
+                    rng: np.random.Generator) -> tuple[NDArray, NDArray]:
+        """:func:`synth_noise_outputs` for ``cfg``, reused for an equal generator state."""
+        key = (cfg.name, K, repr(rng.bit_generator.state))
+        hit = self._noise.get(key)
+        if hit is not None and hit[0] is cfg:
+            _, ne, nphi, after = hit
+            rng.bit_generator.state = after
+            return ne, nphi
+        ne, nphi = synth_noise_outputs(loop, cfg.dws_noise_asd, ass_beam, int(cfg.decimation), cfg.cic_order, K, rng)
+        self._noise[key] = (cfg, ne, nphi, rng.bit_generator.state)
+        return ne, nphi
 
 
 def _white_level(fn: NoiseFn | None, what: str) -> float:
@@ -232,8 +247,14 @@ def simulate_axis(
     engine: str = "events",
     noise: str = "synth",
     rng: np.random.Generator | None = None,
+    cache: SimCache | None = None,
 ) -> AxisOutputs:
-    """Run one axis.  ``rng`` draws the noise (same seed -> same noise for both configurations)."""
+    """Run one axis.
+
+    ``rng`` draws the noise: two generators in the same state give the same noise sample path in
+    every noise mode (so both configurations of a run see identical noise).  ``cache`` shares
+    closed loops and synthesised noise between calls (default: a fresh one).
+    """
     if engine not in ("events", "fullrate"):
         raise SimulationError(f"engine={engine!r}: expected 'events' or 'fullrate'")
     if noise not in ("synth", "fullrate", "off"):
@@ -241,7 +262,8 @@ def simulate_axis(
     if abs(jitter.update_s - cfg.jitter_update_s) > 1e-12:
         raise SimulationError(f"jitter series update {jitter.update_s} s != axis jitter_update_s {cfg.jitter_update_s} s")
     rng = rng or np.random.default_rng(0)
-    loop = _loop(cfg)
+    cache = cache or SimCache()
+    loop = cache.loop(cfg)
     R = int(cfg.decimation)
     K = int(round(duration_s * cfg.fs_aocs_hz))
     if K < 8:
@@ -270,16 +292,13 @@ def simulate_axis(
         return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs)
     ne = nphi = None
     if noise == "synth" and (cfg.dws_noise_asd is not None or ass_beam is not None):
-        key = (id(cfg), K, repr(rng.bit_generator.state))
-        hit = _NOISE_CACHE.get(key)
-        if hit is not None and hit[0] is cfg:  # same axis, length and random state: same draw
-            _, ne, nphi, after = hit
-            rng.bit_generator.state = after
-        else:
-            ne, nphi = synth_noise_outputs(loop, cfg.dws_noise_asd, ass_beam, R, cfg.cic_order, K, rng)
-            _NOISE_CACHE.clear()
-            _NOISE_CACHE[key] = (cfg, ne, nphi, rng.bit_generator.state)
+        ne, nphi = cache.synth_noise(cfg, loop, ass_beam, K, rng)
     return run_events(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, ne, nphi)
+
+
+def configs_for(spec_or_config: Any, inner_rate_hz: float | None = None) -> dict[str, AxisSimConfig]:
+    """Axis configurations of a spec, a path, an AxisSimConfig, a mapping of them, or ``"paper"``."""
+    return _as_configs(spec_or_config, inner_rate_hz)
 
 
 def _as_configs(spec_or_config: Any, inner_rate_hz: float | None) -> dict[str, AxisSimConfig]:
@@ -368,6 +387,7 @@ def simulate(
         cfgs = with_coefficients(cfgs, coefficients)
     ttl = ttl or TtlCoefficients()
     configs = ("fsm-only", "nested") if config == "both" else (config,)
+    cache = SimCache()
     ss = np.random.SeedSequence(seed)
     axis_seeds = dict(zip(sorted(cfgs), ss.spawn(len(cfgs))))
     runs: dict[str, dict[str, AxisRun]] = {c: {} for c in configs}
@@ -384,14 +404,16 @@ def simulate(
             jm = jitter or JitterModel(update_s=cfg.jitter_update_s)
             jser = synthesize_jitter(jm, dur + 2 * jm.update_s, np.random.default_rng(js))
         for c in configs:
+            # a fresh generator from the same seed per configuration: identical noise sample paths
+            rng_c = np.random.default_rng(np.random.SeedSequence(ns.entropy, spawn_key=ns.spawn_key))
             out = simulate_axis(cfg, jser, dur, nested=(c == "nested"), engine=engine, noise=noise,
-                                rng=np.random.default_rng(ns))
+                                rng=rng_c, cache=cache)
             t = np.arange(out.pointing.size) / out.fs_hz
             runs[c][ax] = AxisRun(t, out.fs_hz, out.pointing, out.phi_m * cfg.m_fsm_from_hex, out.saa,
                                   out.hexapod, out.jitter, ttl.part(ax, out.saa))
             spectra[c][f"pointing.{ax}"] = _spectrum(out.pointing, out.fs_hz)
             spectra[c][f"lps.{ax}"] = _spectrum(runs[c][ax].lps_part_m, out.fs_hz)
-        loop = _loop(cfg)
+        loop = cache.loop(cfg)
         ugf = cfg.aocs_ugf_hz if cfg.aocs_ugf_hz is not None else _ugf(cfg, loop)
         s0 = spectra[configs[0]][f"pointing.{ax}"]
         band = (max(3e-3, float(s0.f_hz[0])), min(float(ugf), float(s0.f_hz[-1])))

@@ -42,207 +42,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy import signal
 
 from nestdesign.errors import SimulationError
-from nestdesign.lti.plant_c2d import discretize_plant
-from nestdesign.lti.sos import sos_response
-from nestdesign.lti.stability import DiscreteZpk, closed_loop_poles
-from nestdesign.lti.spectra import gaussian_noise_from_psd
-from nestdesign.lti.zpk import Zpk
+from nestdesign.sim.discrete import ClosedDwsLoop, cic_kernel, sos_at_real
 from nestdesign.sim.hexapod import HexapodModel, HexapodNonlinearity
 
-__all__ = [
-    "NoiseFn",
-    "ClosedDwsLoop",
-    "build_closed_dws_loop",
-    "cic_kernel",
-    "cic_decimate",
-    "white_noise_fullrate",
-    "fullrate_noise_outputs",
-    "synth_noise_outputs",
-    "AxisOutputs",
-    "run_events",
-    "run_fullrate",
-]
-
-
-# --------------------------------------------------------------------------- discrete models
-
-
-def _conj_clean(r: NDArray) -> NDArray:
-    """Make nearly real roots real and nearly conjugate pairs exact."""
-    r = np.asarray(r, complex)
-    out = []
-    used = np.zeros(r.size, bool)
-    for i, x in enumerate(r):
-        if used[i]:
-            continue
-        used[i] = True
-        if abs(x.imag) <= 1e-9 * max(1.0, abs(x)):
-            out.append(complex(x.real, 0.0))
-            continue
-        cand = [j for j in range(r.size) if not used[j]]
-        j = min(cand, key=lambda j: abs(r[j] - np.conj(x))) if cand else None
-        if j is None or abs(r[j] - np.conj(x)) > 1e-6 * max(1.0, abs(x)):
-            raise SimulationError(f"discretised plant: complex root {x} without conjugate partner")
-        used[j] = True
-        m = 0.5 * (x + np.conj(r[j]))
-        out.extend([m, np.conj(m)])
-    return np.array(out, complex)
-
-
-def _sos_zpk(sos: NDArray) -> tuple[NDArray, NDArray, float]:
-    z, p, k = signal.sos2zpk(sos)
-    return np.asarray(z, complex), np.asarray(p, complex), float(k)
-
-
-@dataclass(frozen=True)
-class ClosedDwsLoop:
-    """The closed DWS-FSM loop at the DWS rate as three SOS channels into the pointing error.
-
-    ``eps = Sa alpha + Tn n_dws + SP n_ass_beam`` with ``Tn = -T`` and ``Sa = S - kappa T`` (``kappa``:
-    DWS offset per rad of SAA, the paper's SAA-dependent DWS offset; ``Sa = S`` for ``kappa = 0``);
-    ``phi_m = alpha - eps + n_ass_beam``.
-    """
-
-    fs_hz: float
-    Sa: NDArray[np.float64]
-    Tn: NDArray[np.float64]
-    SP: NDArray[np.float64]
-    poles_z: NDArray[np.complex128]
-    loop_zeros: NDArray[np.complex128]
-    loop_poles: NDArray[np.complex128]
-    loop_k: float
-    offset_coupling: float = 0.0
-
-    def open_loop(self, f_hz: NDArray) -> NDArray[np.complex128]:
-        """Open-loop response L at ``f_hz`` (root factors)."""
-        z = np.exp(2j * np.pi * np.asarray(f_hz, float) / self.fs_hz)
-        h = np.full(z.shape, complex(self.loop_k))
-        for r in self.loop_zeros:
-            h = h * (z - r)
-        for r in self.loop_poles:
-            h = h / (z - r)
-        return h
-
-    def settle_samples(self, tol: float = 1e-18) -> int:
-        """Samples after which every closed-loop mode has decayed below ``tol``."""
-        rmax = float(np.max(np.abs(self.poles_z))) if self.poles_z.size else 0.0
-        if rmax >= 1.0:
-            raise SimulationError(f"closed DWS loop is unstable (pole radius {rmax:.12g} >= 1)")
-        if rmax < 1e-300:
-            return 8
-        # a multiplicity margin: modes n^k r^n; add 50 % and a constant
-        return int(math.ceil(1.5 * math.log(tol) / math.log(rmax))) + 64
-
-
-def build_closed_dws_loop(
-    ass_closed_loop: Zpk,
-    controller_sos: NDArray,
-    fs_hz: float,
-    computation_delay_samples: int,
-    offset_coupling: float = 0.0,
-) -> ClosedDwsLoop:
-    """Discretise the inner loop (ZOH, exact fractional delay) and close the DWS loop.
-
-    The plant is discretised by :func:`nestdesign.lti.plant_c2d.discretize_plant` (exact ZOH
-    equivalent, well-conditioned modal realisation).  Closed-loop poles are the eigenvalues of the
-    closed-loop state matrix (:func:`nestdesign.lti.stability.closed_loop_poles`, no polynomial is
-    expanded); zeros are known exactly (S: open-loop poles; T: open-loop zeros; SP: plant zeros
-    and controller poles).
-    """
-    plant = discretize_plant(ass_closed_loop, fs_hz)
-    zp, pp, kp = plant.zeros_z, plant.poles_z, plant.k
-    zc, pc, kc = _sos_zpk(np.atleast_2d(np.asarray(controller_sos, float)))
-    pc = np.concatenate([pc, np.zeros(int(computation_delay_samples))])
-    zl = np.concatenate([zp, zc])
-    pl = np.concatenate([pp, pc])
-    kl = kp * kc
-    roots = _conj_clean(closed_loop_poles(DiscreteZpk(zl, pl, kl, fs_hz))[0])
-    if offset_coupling:
-        za = _conj_clean(closed_loop_poles(DiscreteZpk(zl, pl, -offset_coupling * kl, fs_hz))[0])
-        sos_s = _to_sos(za, roots, 1.0)
-    else:
-        sos_s = _to_sos(pl, roots, 1.0)
-    sos_t = _to_sos(zl, roots, -kl)
-    sos_sp = _to_sos(np.concatenate([zp, pc]), roots, kp)
-    loop = ClosedDwsLoop(fs_hz, sos_s, sos_t, sos_sp, roots, zl, pl, kl, float(offset_coupling))
-    # self-check against the open loop evaluated from its factors
-    f = np.geomspace(1e-3, 0.45 * fs_hz, 57)
-    lr = loop.open_loop(f)
-    s_ref = (1.0 - offset_coupling * lr) / (1.0 + lr)
-    err = 0.0
-    for sos, ref in ((sos_s, s_ref), (sos_t, -lr / (1.0 + lr))):
-        got = sos_response(sos, f, fs_hz)
-        err = max(err, float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-300))))
-    if not err < 1e-7:
-        raise SimulationError(f"closing the DWS loop lost accuracy (relative S/T error {err:.3g})")
-    loop.settle_samples()
-    return loop
-
-
-def _to_sos(z: NDArray, p: NDArray, k: float) -> NDArray[np.float64]:
-    """SOS of ``k prod(z - z_i) / prod(z - p_j)`` (causal, relative degree ``r >= 0``).
-
-    ``scipy.signal.zpk2sos`` pads missing zeros at the origin, i.e. returns ``H z^r``; the ``r``
-    samples of delay are put back as pure-delay sections.
-    """
-    r = len(p) - len(z)
-    if r < 0:
-        raise SimulationError(f"non-causal channel: {len(z)} zeros > {len(p)} poles")
-    sos = signal.zpk2sos(z, p, k, pairing="nearest")
-    delays = [[0.0, 0.0, 1.0, 1.0, 0.0, 0.0]] * (r // 2) + [[0.0, 1.0, 0.0, 1.0, 0.0, 0.0]] * (r % 2)
-    return np.vstack([sos] + ([np.array(delays)] if delays else []))
-
-
-def cic_kernel(R: int, order: int) -> NDArray[np.float64]:
-    """Impulse response of an order-``order`` CIC decimator of ratio ``R`` with DC gain 1."""
-    if R < 1 or order < 1:
-        raise SimulationError(f"CIC: expected R >= 1 and order >= 1, got R={R}, order={order}")
-    h = np.ones(R)
-    box = np.ones(R)
-    for _ in range(order - 1):
-        h = np.convolve(h, box)
-    return h / float(R) ** order
-
-
-def cic_response_sq(f_hz: NDArray, fs_hz: float, R: int, order: int) -> NDArray[np.float64]:
-    """``|H_cic|^2`` at ``f_hz`` (input rate ``fs_hz``)."""
-    x = np.pi * np.asarray(f_hz, float) / fs_hz
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r = np.sin(R * x) / (R * np.sin(x))
-    r = np.where(np.abs(np.sin(x)) < 1e-300, 1.0, r)
-    return r ** (2 * order)
-
-
-def cic_decimate(x: NDArray, h: NDArray, R: int, K: int) -> NDArray[np.float64]:
-    """``y_k = sum_j h[j] x[kR - j]`` for ``k = 0..K-1`` (``x[n < 0] = 0``), polyphase by blocks."""
-    nb = -(-h.size // R)
-    hp = np.zeros(nb * R)
-    hp[: h.size] = h
-    hrev = hp.reshape(nb, R)[:, ::-1].T  # (R, nb): column b = h[bR + R-1-s]
-    need = (K - 1) * R + 1
-    xp = np.zeros(K * R)
-    xp[R - 1 : R - 1 + min(need, x.size)] = x[:need]
-    q = xp.reshape(K, R) @ hrev
-    y = np.zeros(K)
-    for b in range(nb):
-        y[b:] += q[: K - b, b]
-    return y
-
-
-def _sos_at_real(sos: NDArray, z: float) -> float:
-    """Real SOS response at a real point z (for the lag mode gains)."""
-    h = 1.0
-    zi = 1.0 / z
-    for b0, b1, b2, a0, a1, a2 in sos:
-        h *= (b0 + b1 * zi + b2 * zi * zi) / (a0 + a1 * zi + a2 * zi * zi)
-    return h
+__all__ = ["AocsSetup", "AxisOutputs", "run_events", "run_fullrate"]
 
 
 # --------------------------------------------------------------------------- kernels
@@ -275,7 +84,7 @@ def _step_kernels(loop: ClosedDwsLoop, h: NDArray, tau_s: float, fs: float, n_tr
     eps = signal.sosfilt(loop.Sa, theta)
     hw = float(np.sum(h * np.exp(-np.arange(h.size) * rho_log)))  # sum h[j] rho^-j
     rho = math.exp(rho_log)
-    s1, srho = _sos_at_real(loop.Sa, 1.0), _sos_at_real(loop.Sa, rho)
+    s1, srho = sos_at_real(loop.Sa, 1.0), sos_at_real(loop.Sa, rho)
     out = {}
     for name, x, c0, c1 in (
         ("theta", theta, 1.0, -hw),
@@ -364,139 +173,7 @@ class AxisOutputs:
     hexapod: NDArray[np.float64]
     jitter: NDArray[np.float64]
     hexapod_target: NDArray[np.float64]
-
-
-# --------------------------------------------------------------------------- noise
-
-
-NoiseFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
-
-
-def synth_noise_outputs(
-    loop: ClosedDwsLoop,
-    dws_asd: NoiseFn | None,
-    ass_beam_asd: NoiseFn | None,
-    R: int,
-    order: int,
-    K: int,
-    rng: np.random.Generator,
-    l_max: int = 32,
-    n_alias_grid: int = 2048,
-) -> tuple[NDArray, NDArray]:
-    """Noise parts of (eps, phi_m) at the output rate, exact in distribution (folded PSD matrix).
-
-    One-sided output PSD matrix ``sum_l G(f_l) diag(P(|f_l|)) G(f_l)^H |H_cic(f_l)|^2`` over the
-    aliases ``f_l = f + l fo``.  ``|H_cic(f_l)|^2 = sin(pi f / fo)^(2N) / (R sin(pi f_l / fs))^(2N)``:
-    the numerator is common to all aliases and factored out.  The ``l = 0`` term is evaluated at
-    every output bin; the aliased terms (``1 <= |l| <= l_max``, together at most ~1e-4 of the
-    total for N = 4, and smooth in f once the common factor is removed) on an ``n_alias_grid``
-    grid over ``[0, fo/2]`` and interpolated linearly.
-    """
-
-    fs = loop.fs_hz
-    fo = fs / R
-    l_max = int(min(l_max, math.floor((fs / 2 - fo / 2) / fo)))
-
-    def smooth_terms(fb: NDArray, ls: NDArray) -> NDArray:
-        fl = fb[:, None] + ls[None, :] * fo
-        fa = np.abs(fl)
-        ok = fa > 0
-        fa_safe = np.where(ok, fa, fs / 4)
-        den = (R * np.sin(np.pi * fa_safe / fs)) ** (2 * order)
-        t = sos_response(loop.Tn, fa_safe, fs)
-        sp = sos_response(loop.SP, fa_safe, fs)
-        neg = fl < 0
-        t, sp = np.where(neg, np.conj(t), t), np.where(neg, np.conj(sp), sp)
-        pd = dws_asd(fa_safe) ** 2 if dws_asd is not None else np.zeros(fa.shape)
-        pa = ass_beam_asd(fa_safe) ** 2 if ass_beam_asd is not None else np.zeros(fa.shape)
-        # rows: eps = [Tn, SP] n ; phi_m = [-Tn, 1 - SP] n
-        g = np.stack([np.stack([t, sp], -1), np.stack([-t, 1.0 - sp], -1)], -2)
-        pdiag = np.stack([pd, pa], -1) * (ok / den)[..., None]
-        return np.einsum("flis,fls,fljs->fij", g, pdiag, np.conj(g))
-
-    def psd(f: NDArray) -> NDArray:
-        common = np.sin(np.pi * f / fo) ** (2 * order)
-        out = smooth_terms(f, np.array([0]))
-        if l_max >= 1:
-            ls = np.concatenate([np.arange(-l_max, 0), np.arange(1, l_max + 1)])
-            fg = np.linspace(0.0, fo / 2, n_alias_grid)
-            ag = smooth_terms(fg, ls)
-            for i in range(2):
-                for j in range(2):
-                    out[:, i, j] += np.interp(f, fg, ag[:, i, j].real) + 1j * np.interp(f, fg, ag[:, i, j].imag)
-        return out * common[:, None, None]
-
-    y = gaussian_noise_from_psd(psd, K, fo, rng)
-    return y[0], y[1]
-
-
-def white_noise_fullrate(
-    dws_white: float, ass_beam_white: float, fs: float, n: int, rng: np.random.Generator
-) -> tuple[NDArray, NDArray]:
-    """Full-rate white noise with one-sided ASDs ``dws_white``, ``ass_beam_white`` (rad/sqrt(Hz)).
-
-    The two series come from two child streams of ``rng`` (``rng.spawn(2)``), so drawing them in
-    chunks (:func:`fullrate_noise_outputs`) gives the same samples.
-    """
-    sd = math.sqrt(fs / 2.0)
-    g1, g2 = rng.spawn(2)
-    return g1.standard_normal(n) * (dws_white * sd), g2.standard_normal(n) * (ass_beam_white * sd)
-
-
-def fullrate_noise_outputs(
-    loop: ClosedDwsLoop,
-    dws_white: float,
-    ass_beam_white: float,
-    R: int,
-    order: int,
-    K: int,
-    rng: np.random.Generator,
-    chunk_blocks: int = 512,
-) -> tuple[NDArray, NDArray]:
-    """CIC-decimated noise parts of (eps, phi_m) from full-rate white noise, streamed in chunks.
-
-    The same samples as :func:`white_noise_fullrate` (hence as :func:`run_fullrate` given those
-    arrays), filtered with carried ``sosfilt`` state and decimated with the polyphase block form of
-    :func:`cic_decimate`; memory is ``O(chunk_blocks * R)`` whatever the duration.
-    """
-    fs = loop.fs_hz
-    sd = math.sqrt(fs / 2.0)
-    g1, g2 = rng.spawn(2)
-    h = cic_kernel(R, order)
-    nb = -(-h.size // R)
-    hp = np.zeros(nb * R)
-    hp[: h.size] = h
-    hrev = hp.reshape(nb, R)[:, ::-1].T
-    n = (K - 1) * R + 1
-    zt = np.zeros((loop.Tn.shape[0], 2))
-    zp = np.zeros((loop.SP.shape[0], 2))
-    ye, yp = np.zeros(K), np.zeros(K)
-    prev_e = np.zeros((nb - 1, nb))
-    prev_p = np.zeros((nb - 1, nb))
-    done = 0  # noise samples drawn so far
-    for q0 in range(0, K, chunk_blocks):
-        q1 = min(K, q0 + chunk_blocks)
-        lo = max(0, q0 * R - R + 1)
-        hi = (q1 - 1) * R + 1  # exclusive
-        cnt = hi - lo
-        nd = g1.standard_normal(cnt) * (dws_white * sd)
-        na = g2.standard_normal(cnt) * (ass_beam_white * sd)
-        e1, zt = signal.sosfilt(loop.Tn, nd, zi=zt)
-        e2, zp = signal.sosfilt(loop.SP, na, zi=zp)
-        e = e1 + e2
-        ph = na - e
-        pad = (q1 - q0) * R - cnt  # R - 1 leading zeros in the first chunk only
-        qe = np.concatenate([np.zeros(pad), e]).reshape(q1 - q0, R) @ hrev
-        qp = np.concatenate([np.zeros(pad), ph]).reshape(q1 - q0, R) @ hrev
-        ae = np.vstack([prev_e, qe])
-        ap = np.vstack([prev_p, qp])
-        for b in range(nb):
-            ye[q0:q1] += ae[nb - 1 - b : nb - 1 - b + (q1 - q0), b]
-            yp[q0:q1] += ap[nb - 1 - b : nb - 1 - b + (q1 - q0), b]
-        prev_e, prev_p = ae[-(nb - 1):] if nb > 1 else ae[:0], ap[-(nb - 1):] if nb > 1 else ap[:0]
-        done += cnt
-    assert done == n
-    return ye, yp
+    aocs_reading: NDArray[np.float64] | None = None
 
 
 # --------------------------------------------------------------------------- engines
@@ -519,8 +196,14 @@ def run_events(
     aocs: AocsSetup | None,
     noise_eps: NDArray | None,
     noise_phi: NDArray | None,
+    aocs_injection: NDArray | None = None,
 ) -> AxisOutputs:
-    """Exact superposition engine (see module docstring).  ``aocs=None``: FSM-only (hexapod fixed)."""
+    """Exact superposition engine (see module docstring).  ``aocs=None``: FSM-only (hexapod fixed).
+
+    ``aocs_injection`` (length ``K``) is added to the AOCS reading before the controller (the
+    SR785's summing point of the SAA-AOCS loop); the readings are then returned in
+    ``aocs_reading``.
+    """
     fs = loop.fs_hz
     h = cic_kernel(R, cic_order)
     n_tr = loop.settle_samples()
@@ -556,6 +239,8 @@ def run_events(
         prev = 0.0
         phi_ext = phi.tolist()
         tg = [0.0] * K
+        inj = [0.0] * K if aocs_injection is None else np.asarray(aocs_injection, float).tolist()
+        reading = [0.0] * K
         for k in range(K):
             # events from steps <= k - jmax - 1 are in the tail
             gsum *= qR
@@ -566,7 +251,8 @@ def run_events(
             for j in range(1, jmax + 1):
                 acc += coef[j] * deltas[-j]
             yk = g * (phi_ext[k] + acc + c0 * dsum + c1 * gsum)
-            u = ctrl.step(yk)
+            reading[k] = yk
+            u = ctrl.step(yk + inj[k])
             tgt = u if linear else nl.step(u)
             d = tgt - prev
             prev = tgt
@@ -579,7 +265,8 @@ def run_events(
         th_h = _accumulate(nh, dhx, kh["theta"], R, K)
         eps = eps - _accumulate(nh, dhx, kh["eps"], R, K)
         phi = phi - _accumulate(nh, dhx, kh["phi"], R, K)
-    return AxisOutputs(fs / R, eps, phi, th_j - th_h, th_h, th_j, targets)
+    rd = np.asarray(reading) if aocs is not None and aocs_injection is not None else None
+    return AxisOutputs(fs / R, eps, phi, th_j - th_h, th_h, th_j, targets, rd)
 
 
 def run_fullrate(

@@ -35,7 +35,9 @@ def gaussian_noise_from_psd(
     -------
     ndarray
         ``(n,)`` or ``(p, n)``.  The process is periodic with period ``n / fs``; its periodogram
-        expectation equals the PSD on the DFT grid.
+        expectation equals the PSD on the DFT grid, and its variance is
+        ``sum_k P(f_k) df`` with the Nyquist bin (even ``n``) counted with half a bin, as a
+        one-sided PSD must be.
     """
     nf = n // 2 + 1
     f = np.arange(1, nf) * fs_hz / n
@@ -45,8 +47,8 @@ def gaussian_noise_from_psd(
         z = (rng.standard_normal(nf - 1) + 1j * rng.standard_normal(nf - 1)) / np.sqrt(2.0)
         spec = np.zeros(nf, complex)
         spec[1:] = z * np.sqrt(np.clip(p, 0.0, None)) * scale
-        if n % 2 == 0:
-            spec[-1] = spec[-1].real * 2.0
+        if n % 2 == 0:  # the Nyquist bin is real with variance P scale^2 (half a bin of band)
+            spec[-1] = spec[-1].real * np.sqrt(2.0)
         return np.fft.irfft(spec, n)
     dim = p.shape[1]
     lam, vec = np.linalg.eigh(p)  # robust matrix square root (PSD matrices may be singular)
@@ -55,5 +57,5 @@ def gaussian_noise_from_psd(
     spec = np.zeros((dim, nf), complex)
     spec[:, 1:] = np.einsum("fij,fj->if", lchol, z) * scale
     if n % 2 == 0:
-        spec[:, -1] = spec[:, -1].real * 2.0
+        spec[:, -1] = spec[:, -1].real * np.sqrt(2.0)
     return np.fft.irfft(spec, n, axis=1)
