@@ -8,7 +8,7 @@ from pathlib import Path
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
 from nestdesign.errors import SimulationError
 from nestdesign.report.plots.sim import save_figures
-from nestdesign.sim.core import configs_for, parse_duration, simulate
+from nestdesign.sim.core import CONFIGS, configs_for, parse_duration, simulate
 from nestdesign.sim.measure import SweptSine, measure_loop, write_measurement
 
 NAME = "simulate"
@@ -23,8 +23,11 @@ DESCRIPTION = (
 def add_arguments(p) -> None:
     add_spec_arguments(p)
     p.add_argument("--duration", default=None, help="length, e.g. 24h, 90min, 600s (default: the spec's)")
-    p.add_argument("--config", choices=["nested", "fsm-only", "both"], default="both",
-                   help="loops to run; 'both' runs FSM-only and nested on the same jitter and noise")
+    p.add_argument("--config", choices=list(CONFIGS), default="both",
+                   help="loops to run; 'both' runs FSM-only and nested on the same jitter and noise, "
+                        "'all' adds zero-jitter (nested, jitter simulator static)")
+    p.add_argument("--decoupled", action="store_true",
+                   help="simulate each axis alone (Matrix2 by its diagonal) instead of both through the 2x2 matrices")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the spec's)")
     p.add_argument("--inner-rate", type=float, default=None, metavar="HZ",
                    help="override the DWS loop rate (controllers re-discretised)")
@@ -70,7 +73,7 @@ def run(args) -> int:
     t0 = time.perf_counter()
     res = simulate(spec, duration_s=parse_duration(duration), config=args.config, seed=seed,
                    engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear,
-                   coefficients=args.coefficients)
+                   coefficients=args.coefficients, decoupled=args.decoupled)
     elapsed = time.perf_counter() - t0
     out = Path(args.out)
     doc = res.to_json_dict()

@@ -39,10 +39,13 @@ from nestdesign.lti.spectra import Spectrum, band_limited_rms, lpsd
 from nestdesign.sim.config import AxisSimConfig, paper_axis_config
 from nestdesign.lti.hold import decimator_response, hold_response
 from nestdesign.sim.discrete import ClosedDwsLoop, build_closed_dws_loop
+from nestdesign.sim.coupled import AxisCoupling, CoupledAxis, run_events_coupled
 from nestdesign.sim.engines import AocsSetup, AxisOutputs, run_events, run_fullrate
 from nestdesign.sim.noise import NoiseFn, fullrate_noise_outputs, synth_noise_outputs, white_noise_fullrate
+from nestdesign.models import lab
 from nestdesign.sim.from_spec import (
     configs_from_spec,
+    coupling_from_spec,
     jitter_from_spec,
     load_any_spec,
     ttl_from_spec,
@@ -61,6 +64,7 @@ __all__ = [
     "SimulationResult",
     "simulate",
     "simulate_axis",
+    "simulate_coupled",
     "aocs_loop_response",
     "parse_duration",
     "paper_axis_config",
@@ -71,6 +75,8 @@ __all__ = [
 ]
 
 SCHEMA = "nestdesign.simulation"
+#: ``config=`` choices: single runs, ``both`` (FSM-only + nested), ``all`` (+ zero-jitter: HXP2 static).
+CONFIGS = ("nested", "fsm-only", "zero-jitter", "both", "all")
 SCHEMA_VERSION = 1
 
 
@@ -238,31 +244,10 @@ def _white_level(fn: NoiseFn | None, what: str) -> float:
     return float(v[0])
 
 
-def simulate_axis(
-    cfg: AxisSimConfig,
-    jitter: JitterSeries,
-    duration_s: float,
-    *,
-    nested: bool = True,
-    engine: str = "events",
-    noise: str = "synth",
-    rng: np.random.Generator | None = None,
-    cache: SimCache | None = None,
-) -> AxisOutputs:
-    """Run one axis.
-
-    ``rng`` draws the noise: two generators in the same state give the same noise sample path in
-    every noise mode (so both configurations of a run see identical noise).  ``cache`` shares
-    closed loops and synthesised noise between calls (default: a fresh one).
-    """
-    if engine not in ("events", "fullrate"):
-        raise SimulationError(f"engine={engine!r}: expected 'events' or 'fullrate'")
-    if noise not in ("synth", "fullrate", "off"):
-        raise SimulationError(f"noise={noise!r}: expected 'synth', 'fullrate' or 'off'")
+def _setup(cfg: AxisSimConfig, jitter: JitterSeries, duration_s: float, nested: bool, cache: SimCache):
+    """Validated pieces of one axis run: loop, R, K, AOCS set-up, ASS noise in beam units, jitter lag."""
     if abs(jitter.update_s - cfg.jitter_update_s) > 1e-12:
         raise SimulationError(f"jitter series update {jitter.update_s} s != axis jitter_update_s {cfg.jitter_update_s} s")
-    rng = rng or np.random.default_rng(0)
-    cache = cache or SimCache()
     loop = cache.loop(cfg)
     R = int(cfg.decimation)
     K = int(round(duration_s * cfg.fs_aocs_hz))
@@ -277,23 +262,94 @@ def simulate_axis(
         aocs = AocsSetup(np.atleast_2d(cfg.aocs_controller_sos), cfg.hexapod, cfg.g_meas, max(1, dh))
     m = cfg.m_fsm_from_hex
     ass_beam = None if cfg.ass_noise_asd is None else (lambda f, fn=cfg.ass_noise_asd: fn(f) / abs(m))
-    jit = jitter.angle_rad
-    jhex = cfg.jitter_hexapod.linear()
-    if noise == "fullrate" or (engine == "fullrate" and noise != "off"):
-        if noise == "synth":
-            raise SimulationError("engine='fullrate' needs noise='fullrate' or 'off'")
+    return loop, R, K, aocs, ass_beam, cfg.jitter_hexapod.linear()
+
+
+def _event_noise(cfg: AxisSimConfig, loop: ClosedDwsLoop, ass_beam: NoiseFn | None, K: int, noise: str,
+                 rng: np.random.Generator, cache: SimCache) -> tuple[NDArray | None, NDArray | None]:
+    """Noise parts of (eps, phi_m) at the output rate for the event engine."""
+    if noise == "fullrate":
         dw, aw = _white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS")
-        if engine == "fullrate":
-            nd, na = white_noise_fullrate(dw, aw, cfg.fs_dws_hz, (K - 1) * R + 1, rng)
-            return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, nd, na)
-        ne, nphi = fullrate_noise_outputs(loop, dw, aw, R, cfg.cic_order, K, rng)
-        return run_events(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, ne, nphi)
-    if engine == "fullrate":
-        return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs)
-    ne = nphi = None
+        return fullrate_noise_outputs(loop, dw, aw, int(cfg.decimation), cfg.cic_order, K, rng)
     if noise == "synth" and (cfg.dws_noise_asd is not None or ass_beam is not None):
-        ne, nphi = cache.synth_noise(cfg, loop, ass_beam, K, rng)
+        return cache.synth_noise(cfg, loop, ass_beam, K, rng)
+    return None, None
+
+
+def _check_modes(engine: str, noise: str) -> None:
+    if engine not in ("events", "fullrate"):
+        raise SimulationError(f"engine={engine!r}: expected 'events' or 'fullrate'")
+    if noise not in ("synth", "fullrate", "off"):
+        raise SimulationError(f"noise={noise!r}: expected 'synth', 'fullrate' or 'off'")
+    if engine == "fullrate" and noise == "synth":
+        raise SimulationError("engine='fullrate' needs noise='fullrate' or 'off'")
+
+
+def simulate_axis(
+    cfg: AxisSimConfig,
+    jitter: JitterSeries,
+    duration_s: float,
+    *,
+    nested: bool = True,
+    engine: str = "events",
+    noise: str = "synth",
+    rng: np.random.Generator | None = None,
+    cache: SimCache | None = None,
+) -> AxisOutputs:
+    """Run one axis (decoupled from the other).
+
+    ``rng`` draws the noise: two generators in the same state give the same noise sample path in
+    every noise mode (so both configurations of a run see identical noise).  ``cache`` shares
+    closed loops and synthesised noise between calls (default: a fresh one).
+    """
+    _check_modes(engine, noise)
+    rng = rng or np.random.default_rng(0)
+    cache = cache or SimCache()
+    loop, R, K, aocs, ass_beam, jhex = _setup(cfg, jitter, duration_s, nested, cache)
+    jit = jitter.angle_rad
+    if engine == "fullrate":
+        if noise == "off":
+            return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs)
+        dw, aw = _white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS")
+        nd, na = white_noise_fullrate(dw, aw, cfg.fs_dws_hz, (K - 1) * R + 1, rng)
+        return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, nd, na)
+    ne, nphi = _event_noise(cfg, loop, ass_beam, K, noise, rng, cache)
     return run_events(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, ne, nphi)
+
+
+def simulate_coupled(
+    cfgs: Mapping[str, AxisSimConfig],
+    coupling: AxisCoupling,
+    jitter: Mapping[str, JitterSeries],
+    duration_s: float,
+    *,
+    nested: bool = True,
+    noise: str = "synth",
+    rngs: Mapping[str, np.random.Generator] | None = None,
+    cache: SimCache | None = None,
+) -> dict[str, AxisOutputs]:
+    """Run both axes of ``coupling`` together (event engine; see :mod:`nestdesign.sim.coupled`).
+
+    ``rngs[axis]`` draws that axis' noise exactly as :func:`simulate_axis` would.
+    """
+    _check_modes("events", noise)
+    cache = cache or SimCache()
+    names = coupling.axes
+    parts = []
+    for ax in names:
+        cfg = cfgs[ax]
+        rng = (rngs or {}).get(ax) or np.random.default_rng(0)
+        loop, R, K, aocs, ass_beam, jhex = _setup(cfg, jitter[ax], duration_s, nested, cache)
+        ne, nphi = _event_noise(cfg, loop, ass_beam, K, noise, rng, cache)
+        parts.append((cfg, CoupledAxis(loop, jitter[ax].angle_rad, aocs, ne, nphi), R, K, jhex))
+    (c0, a0, R, K, jhex), (c1, a1, R1, K1, _) = parts
+    if (R, K, c0.cic_order) != (R1, K1, c1.cic_order) or c0.jitter_update_s != c1.jitter_update_s:
+        raise SimulationError(
+            f"coupled axes {names}: need the same decimation, length, CIC order and jitter update "
+            f"(got R {R}/{R1}, K {K}/{K1}, CIC {c0.cic_order}/{c1.cic_order}); use decoupled=True"
+        )
+    o0, o1 = run_events_coupled((a0, a1), coupling, R, c0.cic_order, K, c0.jitter_update_s, jhex)
+    return {names[0]: o0, names[1]: o1}
 
 
 def configs_for(spec_or_config: Any, inner_rate_hz: float | None = None) -> dict[str, AxisSimConfig]:
@@ -338,6 +394,8 @@ def simulate(
     inner_rate_hz: float | None = None,
     nonlinear: bool = True,
     coefficients: Any = None,
+    decoupled: bool = False,
+    coupling: AxisCoupling | None = None,
 ) -> SimulationResult:
     """Simulate the nested loops of every axis and compare configurations.
 
@@ -347,8 +405,9 @@ def simulate(
         What to simulate (``"paper"``: the paper's loops with the physics-sheet plants).
     duration_s : float or str
         Length (``"24h"`` etc. accepted).
-    config : {"nested", "fsm-only", "both"}
-        ``"both"`` runs FSM-only and nested on the same jitter and noise realisation.
+    config : {"nested", "fsm-only", "zero-jitter", "both", "all"}
+        ``"both"`` runs FSM-only and nested on the same jitter and noise realisation; ``"all"``
+        adds ``"zero-jitter"`` (nested with the jitter simulator static, the paper's HXP2 at rest).
     seed : int
         Seed of every random draw (jitter and noise per axis, from ``SeedSequence(seed)``).
     engine, noise : str
@@ -364,13 +423,19 @@ def simulate(
     coefficients : path or CoefficientSet, optional
         Exported controllers (``coefficients.json``) to run instead of the configuration's SOS:
         the same coefficients the real-time system runs.
+    decoupled : bool
+        Simulate each axis alone (Matrix2 by its diagonal), as before the coupled engine.
+    coupling : AxisCoupling, optional
+        The 2x2 couplings (default: from the spec's matrices, or the lab's for ``"paper"``; none
+        for bare configurations).  The coupled engine needs ``engine="events"``; with
+        ``engine="fullrate"`` the axes run decoupled (recorded in the provenance).
 
     Returns
     -------
     SimulationResult
     """
-    if config not in ("nested", "fsm-only", "both"):
-        raise SimulationError(f"config={config!r}: expected 'nested', 'fsm-only' or 'both'")
+    if config not in CONFIGS:
+        raise SimulationError(f"config={config!r}: expected one of {CONFIGS}")
     dur = parse_duration(duration_s)
     cfgs = _as_configs(spec_or_config, inner_rate_hz)
     spec_info: dict[str, Any] = {}
@@ -380,39 +445,63 @@ def simulate(
         jitter = jitter if jitter is not None else jitter_from_spec(spec_obj)
         ttl = ttl or ttl_from_spec(spec_obj)
         spec_info = {"spec": spec_obj.source_path, "spec_sha256": spec_obj.resolved_sha256}
+        if coupling is None:
+            coupling = coupling_from_spec(spec_obj)
+    elif spec_or_config == "paper" and coupling is None:
+        coupling = AxisCoupling.from_matrices(("h", "v"), lab.M_FSM_FROM_HEX, lab.M_HEX_FROM_FSM)
     if not nonlinear:
         cfgs = {a: c.linear() for a, c in cfgs.items()}
     if coefficients is not None:
 
         cfgs = with_coefficients(cfgs, coefficients)
     ttl = ttl or TtlCoefficients()
-    configs = ("fsm-only", "nested") if config == "both" else (config,)
+    configs = {"both": ("fsm-only", "nested"), "all": ("fsm-only", "nested", "zero-jitter")}.get(config, (config,))
     cache = SimCache()
     ss = np.random.SeedSequence(seed)
     axis_seeds = dict(zip(sorted(cfgs), ss.spawn(len(cfgs))))
     runs: dict[str, dict[str, AxisRun]] = {c: {} for c in configs}
     spectra: dict[str, dict[str, Spectrum]] = {c: {} for c in configs}
     metrics: dict[str, AxisMetrics] = {}
+    jsers: dict[str, JitterSeries] = {}
+    nseeds: dict[str, np.random.SeedSequence] = {}
     for ax in sorted(cfgs):
-        cfg = cfgs[ax]
-        js, ns = axis_seeds[ax].spawn(2)
+        js, nseeds[ax] = axis_seeds[ax].spawn(2)
         if isinstance(jitter, Mapping):
             if ax not in jitter:
                 raise SimulationError(f"jitter: no series for axis {ax!r}")
-            jser = jitter[ax]
+            jsers[ax] = jitter[ax]
         else:
-            jm = jitter or JitterModel(update_s=cfg.jitter_update_s)
-            jser = synthesize_jitter(jm, dur + 2 * jm.update_s, np.random.default_rng(js))
-        for c in configs:
-            # a fresh generator from the same seed per configuration: identical noise sample paths
-            rng_c = np.random.default_rng(np.random.SeedSequence(ns.entropy, spawn_key=ns.spawn_key))
-            out = simulate_axis(cfg, jser, dur, nested=(c == "nested"), engine=engine, noise=noise,
-                                rng=rng_c, cache=cache)
+            jm = jitter or JitterModel(update_s=cfgs[ax].jitter_update_s)
+            jsers[ax] = synthesize_jitter(jm, dur + 2 * jm.update_s, np.random.default_rng(js))
+    zero = {ax: JitterSeries(j.t_s, np.zeros_like(j.angle_rad), j.update_s, "zero (jitter simulator static)")
+            for ax, j in jsers.items()}
+    use_coupled = (coupling is not None and not decoupled and engine == "events"
+                   and set(coupling.axes) <= set(cfgs))
+
+    def fresh(ax: str) -> np.random.Generator:
+        # a fresh generator from the same seed per configuration: identical noise sample paths
+        ns = nseeds[ax]
+        return np.random.default_rng(np.random.SeedSequence(ns.entropy, spawn_key=ns.spawn_key))
+
+    for c in configs:
+        nested = c != "fsm-only"
+        jin = zero if c == "zero-jitter" else jsers
+        outs: dict[str, AxisOutputs] = {}
+        if use_coupled:
+            outs.update(simulate_coupled(cfgs, coupling, jin, dur, nested=nested, noise=noise,
+                                         rngs={ax: fresh(ax) for ax in coupling.axes}, cache=cache))
+        for ax in sorted(cfgs):
+            if ax not in outs:
+                outs[ax] = simulate_axis(cfgs[ax], jin[ax], dur, nested=nested, engine=engine, noise=noise,
+                                         rng=fresh(ax), cache=cache)
+        for ax, out in outs.items():
             t = np.arange(out.pointing.size) / out.fs_hz
-            runs[c][ax] = AxisRun(t, out.fs_hz, out.pointing, out.phi_m * cfg.m_fsm_from_hex, out.saa,
+            runs[c][ax] = AxisRun(t, out.fs_hz, out.pointing, out.phi_m * cfgs[ax].m_fsm_from_hex, out.saa,
                                   out.hexapod, out.jitter, ttl.part(ax, out.saa))
             spectra[c][f"pointing.{ax}"] = _spectrum(out.pointing, out.fs_hz)
             spectra[c][f"lps.{ax}"] = _spectrum(runs[c][ax].lps_part_m, out.fs_hz)
+    for ax in sorted(cfgs):
+        cfg = cfgs[ax]
         loop = cache.loop(cfg)
         ugf = cfg.aocs_ugf_hz if cfg.aocs_ugf_hz is not None else _ugf(cfg, loop)
         s0 = spectra[configs[0]][f"pointing.{ax}"]
@@ -422,8 +511,8 @@ def simulate(
             s = spectra[c][f"pointing.{ax}"]
             ok = band[0] < band[1]
             std[c] = band_limited_rms(s.f_hz, s.asd, band[0], band[1], method="powerlaw") if ok else None
-        both = config == "both"
-        main = "nested" if "nested" in configs else "fsm-only"
+        both = "fsm-only" in configs and "nested" in configs
+        main = "nested" if "nested" in configs else configs[0]
         metrics[ax] = AxisMetrics(
             band,
             std.get("fsm-only"),
@@ -454,6 +543,10 @@ def simulate(
         "engine": engine,
         "noise": noise,
         "nonlinear": bool(nonlinear),
+        "coupled": bool(use_coupled),
+        "coupling": None if coupling is None else {"axes": list(coupling.axes), "C": coupling.C.tolist(),
+                                                   "G": coupling.G.tolist(),
+                                                   "dws_offdiag_max": coupling.dws_offdiag_max},
         "ttl": vars(ttl).copy(),
         "axes": desc,
         **spec_info,

@@ -74,7 +74,7 @@ class _Kernel:
         return self.c0 + self.c1 * np.exp(np.asarray(m, float) * self.rho_log)
 
 
-def _step_kernels(loop: ClosedDwsLoop, h: NDArray, tau_s: float, fs: float, n_tr: int) -> dict[str, _Kernel]:
+def step_kernels(loop: ClosedDwsLoop, h: NDArray, tau_s: float, fs: float, n_tr: int) -> dict[str, _Kernel]:
     """Kernels of theta (lag output), eps and phi_m (= alpha - eps) for alpha = +theta."""
     rho_log = -1.0 / (fs * tau_s)
     m0 = h.size + n_tr
@@ -104,7 +104,7 @@ def _step_kernels(loop: ClosedDwsLoop, h: NDArray, tau_s: float, fs: float, n_tr
     return out
 
 
-def _accumulate(n_e: NDArray, delta: NDArray, ker: _Kernel, R: int, K: int) -> NDArray[np.float64]:
+def accumulate(n_e: NDArray, delta: NDArray, ker: _Kernel, R: int, K: int) -> NDArray[np.float64]:
     """``y_k = sum_e delta_e K[kR - n_e]`` for ``k = 0..K-1`` (vectorised)."""
     y = np.zeros(K)
     keep = (delta != 0) & (n_e <= (K - 1) * R)
@@ -133,7 +133,7 @@ def _accumulate(n_e: NDArray, delta: NDArray, ker: _Kernel, R: int, K: int) -> N
 # --------------------------------------------------------------------------- AOCS step
 
 
-class _SosStepper:
+class SosStepper:
     """Direct-form-II-transposed SOS filter, one scalar sample at a time (as scipy.sosfilt)."""
 
     def __init__(self, sos: NDArray) -> None:
@@ -179,7 +179,7 @@ class AxisOutputs:
 # --------------------------------------------------------------------------- engines
 
 
-def _jitter_events(jitter: NDArray, update_s: float, delay_s: float, fs: float) -> tuple[NDArray, NDArray]:
+def jitter_events(jitter: NDArray, update_s: float, delay_s: float, fs: float) -> tuple[NDArray, NDArray]:
     i = np.arange(1, jitter.size)
     n_e = np.round((i * update_s + delay_s) * fs).astype(np.int64)
     return n_e, np.diff(jitter)
@@ -207,18 +207,18 @@ def run_events(
     fs = loop.fs_hz
     h = cic_kernel(R, cic_order)
     n_tr = loop.settle_samples()
-    kj = _step_kernels(loop, h, jitter_hex.tau_m_s, fs, n_tr)
-    nj, dj = _jitter_events(jitter, jitter_update_s, jitter_hex.delay_s, fs)
-    th_j = _accumulate(nj, dj, kj["theta"], R, K)
-    eps = _accumulate(nj, dj, kj["eps"], R, K)
-    phi = _accumulate(nj, dj, kj["phi"], R, K)
+    kj = step_kernels(loop, h, jitter_hex.tau_m_s, fs, n_tr)
+    nj, dj = jitter_events(jitter, jitter_update_s, jitter_hex.delay_s, fs)
+    th_j = accumulate(nj, dj, kj["theta"], R, K)
+    eps = accumulate(nj, dj, kj["eps"], R, K)
+    phi = accumulate(nj, dj, kj["phi"], R, K)
     if noise_eps is not None:
         eps = eps + noise_eps
         phi = phi + noise_phi
     targets = np.zeros(K)
     th_h = np.zeros(K)
     if aocs is not None:
-        kh = _step_kernels(loop, h, aocs.hexapod.tau_m_s, fs, n_tr)
+        kh = step_kernels(loop, h, aocs.hexapod.tau_m_s, fs, n_tr)
         dh = aocs.delay_samples
         if dh < 1:
             raise SimulationError(f"hexapod delay of {dh} samples: expected >= 1 (causality)")
@@ -229,7 +229,7 @@ def run_events(
         w_old = math.exp(((jmax + 1) * R - dh) * kp.rho_log)
         qR = math.exp(R * kp.rho_log)
         c0, c1 = -kp.c0, -kp.c1
-        ctrl = _SosStepper(aocs.controller_sos)
+        ctrl = SosStepper(aocs.controller_sos)
         nl = HexapodNonlinearity(aocs.hexapod, R / fs)
         linear = aocs.hexapod.is_linear
         g = aocs.g_meas
@@ -262,9 +262,9 @@ def run_events(
         targets = np.asarray(tg)
         nh = np.arange(K, dtype=np.int64) * R + dh
         dhx = np.diff(np.concatenate([[0.0], targets]))
-        th_h = _accumulate(nh, dhx, kh["theta"], R, K)
-        eps = eps - _accumulate(nh, dhx, kh["eps"], R, K)
-        phi = phi - _accumulate(nh, dhx, kh["phi"], R, K)
+        th_h = accumulate(nh, dhx, kh["theta"], R, K)
+        eps = eps - accumulate(nh, dhx, kh["eps"], R, K)
+        phi = phi - accumulate(nh, dhx, kh["phi"], R, K)
     rd = np.asarray(reading) if aocs is not None and aocs_injection is not None else None
     return AxisOutputs(fs / R, eps, phi, th_j - th_h, th_h, th_j, targets, rd)
 
@@ -287,7 +287,7 @@ def run_fullrate(
     L = h.size
     hr = h[::-1]
     # jitter targets at full rate (piecewise constant)
-    nj, dj = _jitter_events(jitter, jitter_update_s, jitter_hex.delay_s, fs)
+    nj, dj = jitter_events(jitter, jitter_update_s, jitter_hex.delay_s, fs)
     rj = math.exp(-1.0 / (fs * jitter_hex.tau_m_s))
     hist = {k: np.zeros(L) for k in ("eps", "phi", "saa", "hex", "jit")}
     out = {k: np.zeros(K) for k in hist}
@@ -302,7 +302,7 @@ def run_fullrate(
     pending: list[tuple[int, float]] = []
     targets = np.zeros(K)
     rh = math.exp(-1.0 / (fs * aocs.hexapod.tau_m_s)) if aocs else 0.0
-    ctrl = _SosStepper(aocs.controller_sos) if aocs else None
+    ctrl = SosStepper(aocs.controller_sos) if aocs else None
     nl = HexapodNonlinearity(aocs.hexapod, R / fs) if aocs else None
     for k in range(K):
         lo = 0 if k == 0 else (k - 1) * R + 1

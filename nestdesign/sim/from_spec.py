@@ -35,6 +35,7 @@ from nestdesign.export.coefficients import CoefficientSet, read_coefficients
 from nestdesign.lti.c2d import discretize
 from nestdesign.lti.zpk import Zpk
 from nestdesign.sim.config import AxisSimConfig
+from nestdesign.sim.coupled import AxisCoupling
 from nestdesign.sim.hexapod import HexapodModel
 from nestdesign.sim.jitter import JitterModel, JitterSeries, grace_fo_jitter_asd, read_jitter_file
 from nestdesign.spec.load import load_spec
@@ -45,6 +46,7 @@ __all__ = [
     "load_any_spec",
     "axis_config_from_spec",
     "configs_from_spec",
+    "coupling_from_spec",
     "jitter_from_spec",
     "ttl_from_spec",
     "with_coefficients",
@@ -77,6 +79,15 @@ def _block_zpk(ns: Any, b: Any) -> Zpk:
 
 def _matrix(ns: Any, b: Any) -> np.ndarray:
     return ns.block_matrix(b.name, b.inverse)
+
+
+def _dws_matrix(spec: Any, ns: Any, axis: str) -> np.ndarray:
+    """Product of the matrix blocks of ``axis``'s DWS plant chain (Matrix1 times the optics)."""
+    mat = np.eye(len(ns.axis_names))
+    for b in spec.loop(f"{axis}.dws").plant:
+        if b.type == "matrix":
+            mat = _matrix(ns, b) @ mat
+    return mat
 
 
 def _dws_plant(spec: Any, ns: Any, axis: str, idx: int) -> Zpk:
@@ -135,6 +146,8 @@ def _aocs_chain(spec: Any, ns: Any, axis: str, idx: int) -> dict[str, Any]:
         )
     p = float(real[0].real)
     return {
+        "before": before,
+        "after": after,
         "tau_m_s": -1.0 / p,
         "delay_s": hexa.delay_s + extra_delay,
         "dc_gain": hexa.k / -p,
@@ -234,6 +247,33 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
         # optional (not in every spec schema): SAA-dependent DWS offset, rad per rad
         dws_offset_coupling=float(getattr(sim, "dws_offset_coupling", 0.0) or 0.0),
     )
+
+
+def coupling_from_spec(spec: Any, *, system: NestedSystem | None = None) -> AxisCoupling | None:
+    """The 2x2 axis couplings of a two-axis spec (Matrix2 and its AOCS-side matrix), or None.
+
+    ``M`` (FSM per bench rotation) is the product of the matrix blocks after the hexapod model in
+    the AOCS chain, ``B`` the product before it (the AOCS-side inverse); both must be the same
+    for the two axes' chains.  The hexapods' DC gains scale the commands.
+    """
+    spec = load_any_spec(spec)
+    axes = [a for a, ax in spec.axes.items() if ax.dws is not None and ax.aocs is not None]
+    ns = system if system is not None else NestedSystem(spec)
+    if len(axes) != 2 or len(ns.axis_names) != 2:
+        return None
+    names = tuple(ns.axis_names)
+    chains = {a: _aocs_chain(spec, ns, a, ns.axis_names.index(a)) for a in names}
+    c0, c1 = chains[names[0]], chains[names[1]]
+    for key in ("before", "after"):
+        if not np.allclose(c0[key], c1[key], rtol=1e-12, atol=0):
+            raise SimulationError(
+                f"{spec.source_path or 'spec'}: the AOCS chains of {names[0]} and {names[1]} use different "
+                f"matrices {'before' if key == 'before' else 'after'} the hexapod; the coupled simulation needs one "
+                "Matrix2 (use decoupled=True / --decoupled)"
+            )
+    dws = _dws_matrix(spec, ns, names[0])
+    dc = np.array([chains[a]["dc_gain"] for a in names])
+    return AxisCoupling.from_matrices(names, c0["after"], c0["before"], dc, dws)
 
 
 def configs_from_spec(spec: Any, *, inner_rate_hz: float | None = None,

@@ -21,7 +21,7 @@ from nestdesign.report.plots.style import figure_axes
 
 __all__ = ["plot_attitude", "plot_pointing_asd", "plot_lps", "save_figures"]
 
-_COLORS = {"fsm-only": "tab:red", "nested": "tab:green", "jitter": "tab:blue"}
+_COLORS = {"fsm-only": "tab:red", "nested": "tab:green", "zero-jitter": "tab:gray", "jitter": "tab:blue"}
 
 
 def _fig(ax: Any, nrows: int, figsize: tuple[float, float]):
