@@ -86,11 +86,11 @@ PARAMETERS_TODO = frozenset(
     nestdesign.lti.zpk.pair_conjugates nestdesign.lti.zpk.root_to_hz_q
     nestdesign.lti.zpk.zpk_response nestdesign.lti.zpk.zpk_response_z
     nestdesign.sim.core.aocs_loop_response nestdesign.sim.core.parse_duration
-    nestdesign.sim.core.simulate_axis nestdesign.sim.engines.build_closed_dws_loop
-    nestdesign.sim.engines.cic_decimate nestdesign.sim.engines.cic_kernel
-    nestdesign.sim.engines.fullrate_noise_outputs nestdesign.sim.engines.run_events
-    nestdesign.sim.engines.run_fullrate nestdesign.sim.engines.synth_noise_outputs
-    nestdesign.sim.engines.white_noise_fullrate nestdesign.sim.from_spec.axis_config_from_spec
+    nestdesign.sim.core.simulate_axis nestdesign.sim.discrete.build_closed_dws_loop
+    nestdesign.sim.discrete.cic_decimate nestdesign.sim.discrete.cic_kernel
+    nestdesign.sim.noise.fullrate_noise_outputs nestdesign.sim.engines.run_events
+    nestdesign.sim.engines.run_fullrate nestdesign.sim.noise.synth_noise_outputs
+    nestdesign.sim.noise.white_noise_fullrate nestdesign.sim.from_spec.axis_config_from_spec
     nestdesign.sim.from_spec.configs_from_spec nestdesign.sim.from_spec.jitter_from_spec
     nestdesign.sim.from_spec.load_any_spec nestdesign.sim.from_spec.ttl_from_spec
     nestdesign.sim.from_spec.with_coefficients nestdesign.sim.jitter.grace_fo_jitter_asd

@@ -330,7 +330,29 @@ def simulate_coupled(
 ) -> dict[str, AxisOutputs]:
     """Run both axes of ``coupling`` together (event engine; see :mod:`nestdesign.sim.coupled`).
 
-    ``rngs[axis]`` draws that axis' noise exactly as :func:`simulate_axis` would.
+    Parameters
+    ----------
+    cfgs : mapping
+        Axis name -> :class:`AxisSimConfig` (at least the two axes of ``coupling``).
+    coupling : AxisCoupling
+        The 2x2 couplings.
+    jitter : mapping
+        Axis name -> :class:`JitterSeries`.
+    duration_s : float
+        Length in seconds.
+    nested : bool
+        AOCS loops closed (False: FSM-only).
+    noise : {"synth", "fullrate", "off"}
+        Noise mode, as :func:`simulate_axis`.
+    rngs : mapping, optional
+        Axis name -> generator drawing that axis' noise exactly as :func:`simulate_axis` would.
+    cache : SimCache, optional
+        Shared loops and noise.
+
+    Returns
+    -------
+    dict
+        Axis name -> :class:`AxisOutputs`.
     """
     _check_modes("events", noise)
     cache = cache or SimCache()
@@ -353,7 +375,20 @@ def simulate_coupled(
 
 
 def configs_for(spec_or_config: Any, inner_rate_hz: float | None = None) -> dict[str, AxisSimConfig]:
-    """Axis configurations of a spec, a path, an AxisSimConfig, a mapping of them, or ``"paper"``."""
+    """Axis configurations of a spec, a path, an AxisSimConfig, a mapping of them, or ``"paper"``.
+
+    Parameters
+    ----------
+    spec_or_config : Spec, path, AxisSimConfig, mapping or "paper"
+        What to simulate.
+    inner_rate_hz : float, optional
+        Override of the DWS loop rate (controllers re-discretised).
+
+    Returns
+    -------
+    dict
+        Axis name -> :class:`AxisSimConfig`.
+    """
     return _as_configs(spec_or_config, inner_rate_hz)
 
 

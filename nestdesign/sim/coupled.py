@@ -105,9 +105,28 @@ def run_events_coupled(
 ) -> tuple[AxisOutputs, AxisOutputs]:
     """Exact superposition engine for two coupled axes (see the module docstring).
 
-    Both axes share the DWS rate, ``R``, the CIC order and the jitter simulator; ``aocs`` is None
-    on both (FSM-only) or set on both (nested).  The ``g_meas`` of each ``AocsSetup`` is ignored:
-    ``coupling.G`` replaces it.
+    Parameters
+    ----------
+    axes : tuple of two CoupledAxis
+        Closed DWS loop, jitter samples, AOCS set-up (None on both: FSM-only) and noise per axis,
+        in ``coupling.axes`` order.  The ``g_meas`` of each ``AocsSetup`` is ignored: ``coupling.G``
+        replaces it.
+    coupling : AxisCoupling
+        The 2x2 couplings.
+    R : int
+        CIC decimation ratio (common).
+    cic_order : int
+        CIC order (common).
+    K : int
+        Number of AOCS-rate output samples.
+    jitter_update_s : float
+        Jitter simulator update interval.
+    jitter_hex : HexapodModel
+        The jitter simulator (its linear part).
+
+    Returns
+    -------
+    tuple of two AxisOutputs
     """
     fs = axes[0].loop.fs_hz
     if abs(axes[1].loop.fs_hz - fs) > 1e-9 * fs:

@@ -178,7 +178,15 @@ def cic_decimate(x: NDArray, h: NDArray, R: int, K: int) -> NDArray[np.float64]:
 
 
 def sos_at_real(sos: NDArray, z: float) -> float:
-    """Real SOS response at a real point z (for the lag mode gains)."""
+    """Real SOS response at a real point (for the lag mode gains).
+
+    Parameters
+    ----------
+    sos : ndarray, shape (n, 6)
+        Sections ``[b0, b1, b2, a0, a1, a2]``.
+    z : float
+        Real evaluation point (non-zero).
+    """
     h = 1.0
     zi = 1.0 / z
     for b0, b1, b2, a0, a1, a2 in sos:

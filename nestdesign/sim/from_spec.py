@@ -255,6 +255,13 @@ def coupling_from_spec(spec: Any, *, system: NestedSystem | None = None) -> Axis
     ``M`` (FSM per bench rotation) is the product of the matrix blocks after the hexapod model in
     the AOCS chain, ``B`` the product before it (the AOCS-side inverse); both must be the same
     for the two axes' chains.  The hexapods' DC gains scale the commands.
+
+    Parameters
+    ----------
+    spec : Spec or path
+        The spec.
+    system : NestedSystem, optional
+        A system of this spec (e.g. with drawn plants and matrices) instead of a fresh one.
     """
     spec = load_any_spec(spec)
     axes = [a for a, ax in spec.axes.items() if ax.dws is not None and ax.aocs is not None]

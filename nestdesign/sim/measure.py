@@ -168,7 +168,21 @@ def measure_loop(cfg: AxisSimConfig, kind: str, sweep: SweptSine, *, loop: Close
 
 
 def write_measurement(m: LoopMeasurement, path: str | Path, *, timestamp: str = "Jan 01 2026 - 00:00:00") -> Path:
-    """Write ``m`` as an SR785 SRmeasure file (readable by ``nestdesign inspect`` / ``fit``)."""
+    """Write ``m`` as an SR785 SRmeasure file (readable by ``nestdesign inspect`` / ``fit``).
+
+    Parameters
+    ----------
+    m : LoopMeasurement
+        The measurement.
+    path : str or Path
+        Output file (written atomically).
+    timestamp : str
+        The header's timestamp (fixed default: same input, same bytes).
+
+    Returns
+    -------
+    Path
+    """
     comments = [
         f"SIMULATED measurement -- not instrument data; nestdesign simulate --measure {m.loop}",
         f"Injection amplitude {m.sweep.amplitude:g} rad at the {m.loop} summing point; loop rate {m.fs_hz:.9g} Hz; "

@@ -90,6 +90,11 @@ def two_streams(rng: np.random.Generator) -> tuple[np.random.Generator, np.rando
     Unlike ``rng.spawn`` (which advances a seed sequence that generators built from the same
     ``SeedSequence`` object share), this depends only on ``rng``'s state: equal states give equal
     children, whichever generator was created first.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The parent generator (advanced by two draws).
     """
     s = rng.integers(0, 2**63 - 1, size=2, dtype=np.int64)
     return np.random.default_rng(int(s[0])), np.random.default_rng(int(s[1]))
