@@ -29,7 +29,10 @@ def add_arguments(p) -> None:
                    help="format(s) to write, comma-separated or repeated (default json; json is "
                         "always written; fixed-point options add 'fixed')")
     p.add_argument("--method", choices=METHODS, default=None,
-                   help="discretisation method for every loop (default tustin_prewarp at the loop UGF)")
+                   help="discretisation method for every loop (default tustin_prewarp at the loop UGF; "
+                        "lsq: least-squares fit of the continuous design up to fs/20)")
+    p.add_argument("--lsq-f-max-fraction", type=float, default=None, metavar="X",
+                   help="lsq: fit band edge as a fraction of Nyquist (default 0.1, i.e. fs/20)")
     p.add_argument("--foton-input", choices=tuple(FOTON_INPUT_SWITCH), default="zero_history",
                    help="foton input switching of the written sections (default zero_history)")
     p.add_argument("--foton-output", choices=tuple(FOTON_OUTPUT_SWITCH), default="ramp",
@@ -58,6 +61,8 @@ def run(args) -> int:
         raise ExportError("--word-bits and --frac-bits go together")
     if args.fixed_format and args.word_bits is not None:
         raise ExportError("give either --fixed-format or --word-bits/--frac-bits, not both")
+    if args.lsq_f_max_fraction is not None and args.method != "lsq":
+        raise ExportError("--lsq-f-max-fraction needs --method lsq")
     formats = list(args.formats or ["json"])
     fixed_opts = (args.fixed_format, args.word_bits, args.max_dev_db, args.max_dev_deg,
                   args.min_pole_margin)
@@ -68,6 +73,8 @@ def run(args) -> int:
         fixed_format=args.fixed_format, word_bits=args.word_bits, frac_bits=args.frac_bits,
         form=args.form, max_dev_db=args.max_dev_db, max_dev_deg=args.max_dev_deg,
         min_pole_margin=args.min_pole_margin,
+        lsq_options=None if args.lsq_f_max_fraction is None else {
+            "f_max_fraction": args.lsq_f_max_fraction},
         foton_options={"input_switch": args.foton_input, "output_switch": args.foton_output,
                        "ramp_s": args.foton_ramp_s, "timeout_s": args.foton_timeout_s},
     )

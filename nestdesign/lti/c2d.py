@@ -12,6 +12,11 @@ Methods (``discretize(zpk, fs_hz, method)``):
     low-frequency asymptote ``k s^n`` (n = zeros minus poles at ``s = 0``), so the DC gain is
     right and integrators / differentiators are handled (python-control's ``matched`` gets both
     wrong, issues #950 and #1241).
+``"lsq"``
+    least-squares frequency-response fit of the same order (:mod:`nestdesign.lti.c2d_lsq`):
+    starts from ``"tustin_prewarp"`` at ``prewarp_hz`` and refines gain and roots so that the
+    response matches the continuous design up to ``f_max_fraction`` of Nyquist (default 0.1, i.e.
+    fs/20), weighted toward the crossover ``ugf_hz``; integrators stay at ``z = 1``.
 ``"zoh"``
     step-invariant (zero-order-hold) equivalent, by :func:`nestdesign.lti.plant_c2d.discretize_plant`
     (real modal cascade, matrix exponential, zeros from the Rosenbrock pencil, gain from the
@@ -29,6 +34,7 @@ from numpy.typing import NDArray
 
 from nestdesign.errors import ExportError
 from nestdesign.lti.plant_c2d import discretize_plant
+from nestdesign.lti.c2d_lsq import lsq_refine
 from nestdesign.lti.discrete import DiscreteController
 from nestdesign.lti.sos import zpk_to_sos
 from nestdesign.lti.zpk import Zpk
@@ -36,7 +42,7 @@ from nestdesign.units import TWO_PI
 
 __all__ = ["METHODS", "discretize"]
 
-METHODS = ("tustin_prewarp", "tustin", "matched", "zoh")
+METHODS = ("tustin_prewarp", "tustin", "matched", "zoh", "lsq")
 
 
 def _check_fs(fs_hz: float) -> float:
@@ -92,6 +98,10 @@ def discretize(
     prewarp_hz: float | None = None,
     pairing: str = "nearest",
     order: str = "up",
+    ugf_hz: float | None = None,
+    f_max_fraction: float | None = None,
+    crossover_weight: float | None = None,
+    crossover_width: float | None = None,
 ) -> DiscreteController:
     """Discretise a continuous compensator at ``fs_hz``.
 
@@ -102,12 +112,16 @@ def discretize(
         belongs to the loop (see :func:`sampled_loop_response`), not to the coefficients.
     fs_hz : float
         Sample rate in Hz.
-    method : {"tustin_prewarp", "tustin", "matched", "zoh"}
+    method : {"tustin_prewarp", "tustin", "matched", "zoh", "lsq"}
         See the module docstring.
     prewarp_hz : float, optional
-        Required for ``"tustin_prewarp"`` (use the loop's UGF); must lie below Nyquist.
+        Required for ``"tustin_prewarp"`` and ``"lsq"`` (use the loop's UGF); below Nyquist.
     pairing, order : str
         Passed to :func:`nestdesign.sos.zpk_to_sos`.
+    ugf_hz, f_max_fraction, crossover_weight, crossover_width : float, optional
+        ``"lsq"`` only: centre of the weighted band (default ``prewarp_hz``), band edge as a
+        fraction of Nyquist and the crossover weighting (defaults in
+        :data:`nestdesign.lti.c2d_lsq.LSQ_DEFAULTS`).
 
     Returns
     -------
@@ -128,16 +142,26 @@ def discretize(
         )
     if method not in METHODS:
         raise ExportError(f"method={method!r}: expected one of {METHODS}")
-    if method == "tustin_prewarp":
+    lsq_opts = {k: v for k, v in (("f_max_fraction", f_max_fraction),
+                                  ("crossover_weight", crossover_weight),
+                                  ("crossover_width", crossover_width)) if v is not None}
+    if method != "lsq" and (lsq_opts or ugf_hz is not None):
+        given = sorted([*lsq_opts, *(["ugf_hz"] if ugf_hz is not None else [])])
+        raise ExportError(f"{', '.join(given)}: only used by method='lsq', not {method!r}")
+    if method in ("tustin_prewarp", "lsq"):
         if prewarp_hz is None:
-            raise ExportError("method='tustin_prewarp' needs prewarp_hz (the loop UGF in Hz)")
+            raise ExportError(f"method={method!r} needs prewarp_hz (the loop UGF in Hz)")
         pw = float(prewarp_hz)
         if not (0 < pw < 0.5 * fs):
             raise ExportError(f"prewarp_hz={prewarp_hz!r}: expected 0 < prewarp_hz < fs/2 = {0.5 * fs}")
         w0 = TWO_PI * pw
         zz, pz, k = _bilinear(zpk, w0 / np.tan(0.5 * w0 * T))
+        if method == "lsq":
+            fit = lsq_refine(zpk, fs, zz, pz, k, crossover_hz=pw if ugf_hz is None else float(ugf_hz),
+                             **lsq_opts)
+            zz, pz, k = fit.zeros_z, fit.poles_z, fit.k
     elif prewarp_hz is not None:
-        raise ExportError(f"prewarp_hz is only used by method='tustin_prewarp', not {method!r}")
+        raise ExportError(f"prewarp_hz is only used by methods 'tustin_prewarp' and 'lsq', not {method!r}")
     elif method == "tustin":
         zz, pz, k = _bilinear(zpk, 2.0 * fs)
     elif method == "matched":
