@@ -200,10 +200,16 @@ def test_sampled_loops_get_closed_loop_poles_as_a_second_opinion():
 
     m = analyze(load_spec(ROOT / "specs" / "single-loop.yaml")).loops["h.dws"].margins
     assert m.stability_method == "both" and m.stable is True
+    # exact z-plane poles of controller x ZOH x delay x plant, checked against python-control
+    from stability_oracle import independent_closed_loop_poles
+
+    spec = load_spec(ROOT / "specs" / "single-loop.yaml")
     poles = np.asarray(m.closed_loop_poles)
-    assert poles.size > 0 and np.all(poles.real < 0)
+    ref, discrete = independent_closed_loop_poles(spec, "h.dws")
+    assert discrete and poles.size == ref.size and np.all(np.abs(poles) < 1)
+    assert all(np.min(np.abs(poles - r)) < 1e-6 for r in ref)
     # raising the gain past the delay limit: both verdicts say unstable
     bad = analyze(load_spec(ROOT / "specs" / "single-loop.yaml", overrides=["axes.h.dws.compensator.0.k=5000"]))
     mb = bad.loops["h.dws"].margins
-    assert mb.stable is False
-    assert np.any(np.asarray(mb.closed_loop_poles).real > 0)
+    assert mb.stable is False and mb.stability_method == "both"
+    assert np.any(np.abs(np.asarray(mb.closed_loop_poles)) > 1)

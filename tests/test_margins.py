@@ -83,7 +83,8 @@ def test_integrator_plus_delay_analytic(k, tau):
     # extra delay that closes the loop: k (tau + dtau) = pi/2
     assert m.delay_margin_s == pytest.approx(math.pi / (2 * k) - tau, rel=1e-9)
     assert m.stable is True and m.encirclements == 0
-    assert m.stability_method == "nyquist-grid"
+    # no model and no P: the count assumes P = 0 and the verdict says so
+    assert m.stability_method == "nyquist-grid (P assumed 0)" and m.open_loop_poles_known is False
     # modulus margin: brute force
     mm, fmm = dense_min_abs(lambda x: 1 + L(x), 1e-2, 10 * w_pc / TWO_PI)
     assert m.modulus_margin == pytest.approx(mm, rel=1e-6)
@@ -249,9 +250,14 @@ def test_open_loop_unstable_plant_needs_P():
     assert m_ok.stable is True and m_ok.encirclements == 1
     m_bad = compute_margins(f, L, L_func=model.response, open_loop_rhp_poles=0)
     assert m_bad.stable is False
-    with pytest.warns(MarginWarning, match="disagree"):
+    # a P below the model's own count is corrected from the model (with a note)
+    with pytest.warns(MarginWarning, match="the model has 1 unstable poles"):
         m_both = compute_margins(f, L, rational=model, open_loop_rhp_poles=0)
     assert m_both.stable is True and m_both.stability_method == "both"
+    assert m_both.open_loop_rhp_poles == 1 and m_both.open_loop_poles_known
+    # P defaults to the model's count
+    m_auto = compute_margins(f, L, rational=model)
+    assert m_auto.stable is True and m_auto.open_loop_rhp_poles == 1
     assert m_both.closed_loop_poles == pytest.approx((-1.0 + 0j,))
 
 
@@ -512,7 +518,8 @@ def test_to_dict_keys_and_json():
         "gain_margins_db", "phase_crossovers_hz", "delay_margin_s", "modulus_margin",
         "modulus_margin_hz", "s_peak_db", "s_peak_hz", "t_peak_db", "t_peak_hz", "disk_margin",
         "disk_gain_margin_db", "disk_phase_margin_deg", "stable", "stability_method",
-        "encirclements", "f_min_hz", "f_max_hz",
+        "encirclements", "open_loop_rhp_poles", "open_loop_poles_known", "stability_detail",
+        "f_min_hz", "f_max_hz",
     }
     back = json.loads(json.dumps(d, allow_nan=False))
     assert back["ugf_hz"] == pytest.approx(10 / TWO_PI)
@@ -591,7 +598,7 @@ def test_discrete_loop_with_continuous_model_keeps_grid_verdict():
     cont = Zpk([], [0.0], k, 1.5 * T)  # hold + one sample ~ 1.5 T of delay
     f = loop_grid(1e-2, None, nyquist_hz=fs / 2)
     m = compute_margins(f, Ld(f), L_func=Ld, rational=cont, integrators=1, discrete_fs_hz=fs)
-    assert m.stable is True and m.stability_method == "both"
+    assert m.stable is True and m.stability_method == "nyquist-grid"
     assert max(np.real(m.closed_loop_poles)) < 0
     # a gain at which the sampled loop is unstable while the 1.5 T model still claims stability
     # (z^2 - z + kT = 0 leaves the unit circle at kT = 1; the continuous model at k 1.5 T = pi/2)

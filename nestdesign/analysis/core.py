@@ -28,8 +28,15 @@ from numpy.typing import NDArray
 from nestdesign._version import __version__
 from nestdesign.analysis.loops import NestedSystem
 from nestdesign.analysis.margins import Margins, compute_margins
+from nestdesign.analysis.open_loop_poles import (
+    integrators,
+    open_loop_unstable_poles,
+    rational_open_loop,
+    sampled_loop_model,
+)
 from nestdesign.analysis.requirements import GoalCheck, asd_function, check_goals, mask_asd
 from nestdesign.analysis.sampled import margin_deltas
+from nestdesign.analysis.stability_verdict import count_start_hz
 from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
 from nestdesign.lti.grid import loop_grid
 from nestdesign.lti.spectra import band_limited_rms as _blrms
@@ -194,20 +201,31 @@ class AnalysisResult:
         }
 
 
-def _origin_excess(z) -> int:
-    return int(np.sum(np.abs(z.poles) == 0) - np.sum(np.abs(z.zeros) == 0))
+_integrators = integrators  # kept for benchmarks/tune_bench.py
 
 
-def _integrators(system: NestedSystem, lname: str) -> int:
-    """Net number of open-loop poles at s = 0 (compensator and rational plant blocks)."""
+def unstable_closed_loop_count(m: Margins) -> int | None:
+    """Closed-loop unstable poles implied by a verdict (None when ``P`` was unknown)."""
+    if not m.open_loop_poles_known:
+        return None
+    if m.stable:
+        return 0
+    return max(int(m.open_loop_rhp_poles - (m.encirclements or 0)), 1)
 
-    n = _origin_excess(system.compensator(lname))
-    loop = system.spec.loop(lname)
-    for b in loop.plant:
-        z = b.block_type.rational(b, system) if b.role == "lti" else None
-        if z is not None:
-            n += _origin_excess(z)
-    return max(n, 0)
+
+def _inner_counter(system: NestedSystem):
+    """``inner(name, view, source)``: closed-loop unstable poles of an inner loop (analysed on
+    demand and remembered in ``system.closed_loop_unstable``)."""
+    def inner(name: str, view: str, source: str) -> int | None:
+        if system.spec.loop(name).fs_hz is None:
+            view = "continuous"
+        key = (name, view, source if system.has_model_view(name) is False else "model")
+        if key not in system.closed_loop_unstable:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                analyze_loop(system, name, raw=source == "raw")
+        return system.closed_loop_unstable.get(key)
+    return inner
 
 
 def _nudge_exact_zeros(f: NDArray, L_func) -> tuple[NDArray, NDArray]:
@@ -240,6 +258,16 @@ def loop_grid_for(system: NestedSystem, lname: str, points_per_decade: int = 200
     return loop_grid(f_min, f_max, points_per_decade=points_per_decade, features_hz=feats)
 
 
+def _remember(system: NestedSystem, lname: str, view: str, source: str, m: Margins, count,
+              warn_list: list[str] | None) -> None:
+    """Store the loop's closed-loop unstable count for outer loops; warn on an unknown P."""
+    system.closed_loop_unstable[(lname, view, source)] = unstable_closed_loop_count(m)
+    if warn_list is not None and count.count is None:
+        warn_list.append(f"{lname}: {count.describe()}: the stability verdict assumes P = 0")
+    if warn_list is not None and m.stability_method == "disagree":
+        warn_list.append(f"{lname}: {m.stability_detail}")
+
+
 def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuous: bool = True) -> LoopAnalysis:
     """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem` (``continuous=False`` skips
     the continuous-design margins of a sampled loop)."""
@@ -247,8 +275,9 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuo
     warn_list: list[str] = []
     f = loop_grid_for(system, lname)
     ugf_hint = system.prewarp_hz(lname)
-    n_int = _integrators(system, lname)
+    n_int = integrators(system, lname)
     view = "sampled" if loop.fs_hz is not None else "continuous"
+    inner = _inner_counter(system)
     m_cont = None
     L_cont = None
     if system.has_model_view(lname):
@@ -257,15 +286,24 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuo
             return system.loop_response(lname, np.atleast_1d(ff), view=_view).L
 
         f, L = _nudge_exact_zeros(f, L_func)
-        rational = system.rational_open_loop(lname)
+        count = open_loop_unstable_poles(system, lname, view=view, inner=inner)
+        rational = sampled_loop_model(system, lname) if view == "sampled" else None
+        if rational is None:
+            rational = rational_open_loop(system, lname)
+        f_start = count_start_hz(rational)
         m = compute_margins(f, L, L_func=L_func, ugf_hint_hz=ugf_hint, integrators=n_int,
-                            discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational)
+                            discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational,
+                            open_loop_rhp_poles=count.count)
+        _remember(system, lname, view, "model", m, count, warn_list)
         if view == "sampled" and continuous:
             def Lc_func(ff: NDArray) -> NDArray:
                 return system.loop_response(lname, np.atleast_1d(ff), view="continuous").L
 
             f_c, L_cont = _nudge_exact_zeros(f, Lc_func)  # f_c differs from f by 1 ppm at most
-            m_cont = compute_margins(f_c, L_cont, L_func=Lc_func, ugf_hint_hz=ugf_hint, integrators=n_int)
+            count_c = open_loop_unstable_poles(system, lname, view="continuous", inner=inner)
+            m_cont = compute_margins(f_c, L_cont, L_func=Lc_func, ugf_hint_hz=ugf_hint, integrators=n_int,
+                                     open_loop_rhp_poles=count_c.count, count_from_hz=f_start)
+            _remember(system, lname, "continuous", "model", m_cont, count_c, None)
         designated_f, designated_L = f, L
     else:
         m = None
@@ -276,10 +314,13 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuo
         if loop.fs_hz is not None:
             raw_f = raw_f[raw_f <= loop.fs_hz / 2.0]
         raw_L = system.loop_response(lname, raw_f, view=view, source="raw").L
+        count_r = open_loop_unstable_poles(system, lname, view=view, source="raw", inner=inner)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            m_raw = compute_margins(raw_f, raw_L, ugf_hint_hz=ugf_hint, integrators=n_int)
+            m_raw = compute_margins(raw_f, raw_L, ugf_hint_hz=ugf_hint, integrators=n_int,
+                                    open_loop_rhp_poles=count_r.count)
         warn_list.extend(f"{lname} (raw data): {w.message}" for w in caught)
+        _remember(system, lname, view, "raw", m_raw, count_r, warn_list if m is None else None)
     if m is None:
         if m_raw is None:
             raise AnalysisError(f"loop {lname}: no model view and no raw data to analyse")

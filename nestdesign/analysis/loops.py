@@ -35,6 +35,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from nestdesign.analysis.open_loop_poles import rational_open_loop
 from nestdesign.errors import AnalysisError, SpecError
 from nestdesign.io import read_response
 from nestdesign.lti.c2d import discretize
@@ -181,6 +182,8 @@ class NestedSystem:
     _dcomp: dict = field(default_factory=dict, init=False, repr=False)
     _coupled: dict = field(default_factory=dict, init=False, repr=False)
     _matinv: dict = field(default_factory=dict, init=False, repr=False)
+    #: closed-loop unstable pole counts of analysed loops, by (loop, view): see analysis.core
+    closed_loop_unstable: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         known = {p.key for p in tunable_parameters(self.spec)}
@@ -574,33 +577,8 @@ class NestedSystem:
         return r.S if fn == "S" else r.T
 
     def rational_open_loop(self, lname: str) -> Zpk | None:
-        """The continuous open loop as one zpk + delay when every plant block is rational (else None).
-
-        Used for closed-loop pole checks (delays as Padé).  For a sampled loop this is the
-        continuous design model with the hold replaced by its mean delay ``T/2`` (exact in phase,
-        ``sinc`` in magnitude, so a close approximation well below Nyquist): its poles are a
-        second opinion next to the exact Nyquist count of the sampled loop on its grid.
-        Decimators, raw data and coupled stages are not rational: None.
-        """
-        loop = self.spec.loop(lname)
-        z = self.compensator(lname)
-        if loop.fs_hz is not None:
-            hold_s = 0.5 / loop.fs_hz if loop.hold == "zoh" else 0.0
-            z = z * Zpk([], [], 1.0, loop.computation_delay_samples / loop.fs_hz + hold_s)
-        a = lname.partition(".")[0]
-        i = self.axis_names.index(a)
-        for b in loop.plant:
-            if b.role == "matrix":
-                continue  # merged below
-            zb = b.block_type.rational(b, self) if b.role == "lti" else None
-            if zb is None:
-                return None
-            z = z * zb
-        if self._stage_is_coupled(lname.partition(".")[2]):
-            return None
-        for M in self._merged_matrices(lname):
-            z = z * Zpk([], [], M[i, i])
-        return z
+        """See :func:`nestdesign.analysis.open_loop_poles.rational_open_loop`."""
+        return rational_open_loop(self, lname)
 
     def loop_band(self, lname: str) -> tuple[float, float]:
         """Default analysis band of a loop: ``[f_min_hz, f_max_hz]`` or up to Nyquist."""

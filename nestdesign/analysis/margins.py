@@ -29,20 +29,22 @@ disk margin
     disk gain margin ``[(2 - a)/(2 + a), (2 + a)/(2 - a)]`` (``-inf, +inf`` dB once ``a >= 2``) and
     disk phase margin ``2 atan(a / 2)``.  Zero for an unstable loop.
 
-Stability: the Nyquist count on the grid (:mod:`nestdesign.stability` describes the contour), and
-the closed-loop poles of a rational model when one is given:
+Stability: the Nyquist count on the grid with the open-loop unstable poles ``P`` counted, and
+the closed-loop poles of a rational model when one is given; both must agree, else the loop is
+reported unstable (:mod:`nestdesign.analysis.stability_verdict`).
 
-=====================  ==============  ===========================================================
-``rational``           loop            verdict reported
-=====================  ==============  ===========================================================
-None                   any             Nyquist grid (``stability_method = "nyquist-grid"``)
-``Zpk``                continuous      closed-loop poles, delay as Padé (``"both"``)
-``DiscreteZpk``        discrete        closed-loop z-poles, delays exact (``"both"``)
-``Zpk``                discrete        Nyquist grid; the poles of the continuous approximation are
-                                       reported beside it (``"both"``)
-=====================  ==============  ===========================================================
+=========================  ==========  ==================================================
+``rational``               loop        second verdict
+=========================  ==========  ==================================================
+None                       any         none (``stability_method = "nyquist-grid"``)
+``Zpk``                    continuous  closed-loop poles, delay as Padé (``"both"``)
+``DiscreteZpk``            discrete    closed-loop z-poles, delays exact (``"both"``)
+``SampledLoopModel``       discrete    exact z-poles of controller x ZOH x delay x plant
+``Zpk``                    discrete    poles of the continuous approximation beside the
+                                       grid verdict (a note when they differ)
+=========================  ==========  ==================================================
 
-A MarginWarning flags a disagreement between the two verdicts.  A discrete loop whose response
+A discrete loop whose response
 is exactly 0 at Nyquist (Tustin zeros at ``z = -1``) is evaluated at ``fs/2 (1 - 1e-6)`` there.
 
 Limitations: open-loop poles on the imaginary axis (unit circle) other than ``s = 0`` (``z = 1``),
@@ -62,10 +64,11 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nestdesign.analysis.stability_verdict import check_rational, stability_verdict
 from nestdesign.errors import AnalysisError, MarginWarning
 from nestdesign.lti.grid import ResponseFunc, check_grid, densify, refine_crossings, refine_extrema
+from nestdesign.lti.sampled_poles import SampledLoopModel
 from nestdesign.lti.stability import (
-    PADE_MAX_ORDER,
     DiscreteZpk,
     closed_loop_poles,
     detect_integrators,
@@ -73,7 +76,6 @@ from nestdesign.lti.stability import (
     nyquist_encirclements,
     pade_order_for,
     pade_zpk,
-    winding,
 )
 from nestdesign.lti.zpk import Zpk
 from nestdesign.units import TWO_PI, mag_to_db, wrap_deg
@@ -101,19 +103,14 @@ MARGIN_KEYS = (
     "gain_margins_db", "phase_crossovers_hz", "delay_margin_s", "modulus_margin",
     "modulus_margin_hz", "s_peak_db", "s_peak_hz", "t_peak_db", "t_peak_hz", "disk_margin",
     "disk_gain_margin_db", "disk_phase_margin_deg", "stable", "stability_method",
-    "encirclements", "f_min_hz", "f_max_hz",
+    "encirclements", "open_loop_rhp_poles", "open_loop_poles_known", "stability_detail",
+    "f_min_hz", "f_max_hz",
 )
 
-#: |L| at the end of a continuous grid above which "L small beyond the grid" warns
-END_GAIN_WARN = 0.1
 #: relative tolerance on "the discrete grid reaches Nyquist"
 NYQUIST_RTOL = 1e-3
 #: |Im L| / |L| at Nyquist below which L counts as real there
 NYQUIST_REAL_TOL = 0.01
-#: a grid step over which 1 + L turns by more than this (rad) makes the count unreliable
-MAX_STEP_RAD = 0.75 * math.pi
-#: |L| above which the delay still matters for the Padé order
-PADE_GAIN_LEVEL = 0.3
 
 
 def _json_float(x: float | None) -> float | None:
@@ -160,6 +157,8 @@ class Margins:
     f_max_hz: float
     integrators: int = 0
     open_loop_rhp_poles: int = 0
+    open_loop_poles_known: bool = True
+    stability_detail: str = ""
 
     def to_dict(self) -> dict:
         """JSON-safe dict with exactly the keys of :data:`MARGIN_KEYS`.
@@ -285,25 +284,6 @@ def _validate(f_hz, L, L_func, discrete_fs_hz):
     return f, h
 
 
-def _check_rational(rational: Any, discrete_fs_hz: float | None) -> Zpk | DiscreteZpk | None:
-    if rational is None or isinstance(rational, (Zpk, DiscreteZpk)):
-        r = rational
-    elif all(hasattr(rational, a) for a in ("zeros_z", "poles_z", "k", "fs_hz")):
-        r = DiscreteZpk.from_controller(rational)
-    else:
-        raise AnalysisError(
-            f"rational: expected a nestdesign Zpk or DiscreteZpk, got {type(rational).__name__}"
-        )
-    if isinstance(r, DiscreteZpk):
-        if discrete_fs_hz is None:
-            raise AnalysisError("rational: a DiscreteZpk needs discrete_fs_hz (a discrete loop)")
-        if abs(r.fs_hz / float(discrete_fs_hz) - 1) > 1e-9:
-            raise AnalysisError(
-                f"rational.fs_hz = {r.fs_hz!r} differs from discrete_fs_hz = {discrete_fs_hz!r}"
-            )
-    return r
-
-
 # --------------------------------------------------------------------------- grid evaluation
 
 
@@ -395,72 +375,6 @@ def _peaks(lp: _Loop) -> tuple[tuple[float, float], tuple[float, float], float]:
     return mm, tp, dmax
 
 
-# --------------------------------------------------------------------------- stability
-
-
-def _grid_verdict(lp: _Loop, n_int: int, P: int, discrete: bool, notes: list[str]) -> int:
-    """Net ccw encirclements of -1 on the grid's Nyquist contour (appends warnings to notes)."""
-    f, h = lp.f, lp.h
-    if not discrete and abs(h[-1]) > END_GAIN_WARN:
-        notes.append(
-            f"|L| = {abs(h[-1]):.3g} at the grid end {f[-1]:.6g} Hz (> {END_GAIN_WARN}): the "
-            "Nyquist count assumes |L| << 1 beyond the grid"
-        )
-    if n_int == 0 and abs(h[0]) > 1 and detect_integrators(f, h) > 0:
-        notes.append(
-            f"|L| = {abs(h[0]):.3g} falling like {detect_integrators(f, h)} integrator(s) at the "
-            f"grid start {f[0]:.6g} Hz: pass integrators=N or 'auto'"
-        )
-    contour, mismatch = nyquist_contour(f, h, integrators=n_int, discrete=discrete)
-    if mismatch > 90.0:
-        notes.append(
-            f"the phase at the grid start {f[0]:.6g} Hz is {mismatch:.0f} deg off the "
-            f"{n_int}-integrator asymptote: encirclement count unreliable"
-        )
-    wind, _ = winding(contour)
-    g = 1.0 + h
-    max_step = float(np.max(np.abs(np.angle(g[1:] / g[:-1]))))  # the joins are exact segments
-    if max_step > MAX_STEP_RAD:
-        notes.append(
-            f"1 + L turns by {math.degrees(max_step):.0f} deg between two grid points: the grid is "
-            "too coarse near -1 for a reliable encirclement count"
-        )
-    return int(round(wind))
-
-
-def _pole_verdict(rational: Zpk | DiscreteZpk, lp: _Loop, discrete: bool, stable_grid: bool,
-                  n_ccw: int, P: int, notes: list[str]) -> tuple[bool, tuple[complex, ...]]:
-    """Closed-loop poles of the model and the verdict to report (see the module docstring)."""
-    if isinstance(rational, DiscreteZpk):
-        cl, _ = closed_loop_poles(rational)
-        unstable = np.abs(cl) >= 1.0 - 1e-12
-    else:
-        above = lp.f[np.abs(lp.h) >= PADE_GAIN_LEVEL]
-        w_max = TWO_PI * float(above[-1] if above.size else lp.f[0])
-        cl, order = closed_loop_poles(rational, omega_max_rad_s=w_max)
-        if order >= PADE_MAX_ORDER and rational.delay_s * w_max > 0:
-            h = pade_zpk(1.0, order).response(np.array([rational.delay_s * w_max / TWO_PI]))[0]
-            err = abs(math.degrees(np.angle(h * np.exp(1j * rational.delay_s * w_max))))
-            if err > 1.0:
-                notes.append(
-                    f"delay {rational.delay_s:.3g} s at {w_max / TWO_PI:.3g} Hz: Padé order "
-                    f"{order} errs by {err:.1f} deg: closed-loop poles approximate"
-                )
-        scale = max(1.0, float(np.max(np.abs(cl)))) if cl.size else 1.0
-        unstable = cl.real >= -1e-12 * scale
-    stable_poles = not bool(np.any(unstable))
-    trust_poles = discrete == isinstance(rational, DiscreteZpk)
-    if stable_poles != stable_grid:
-        what = "stable" if stable_poles else f"unstable ({int(np.sum(unstable))} poles)"
-        kept = "the poles" if trust_poles else "the grid (the model is a continuous approximation)"
-        notes.append(
-            f"stability verdicts disagree: the Nyquist grid says "
-            f"{'stable' if stable_grid else 'unstable'} ({n_ccw} ccw encirclements, P = {P}), "
-            f"the model's closed-loop poles say {what}; reporting {kept}"
-        )
-    return (stable_poles if trust_poles else stable_grid), tuple(complex(x) for x in cl)
-
-
 # --------------------------------------------------------------------------- main entry
 
 
@@ -470,10 +384,11 @@ def compute_margins(
     *,
     L_func: ResponseFunc | None = None,
     ugf_hint_hz: float | None = None,
-    open_loop_rhp_poles: int = 0,
+    open_loop_rhp_poles: int | None = None,
     integrators: int | str = 0,
     discrete_fs_hz: float | None = None,
-    rational: Zpk | DiscreteZpk | None = None,
+    rational: Zpk | DiscreteZpk | SampledLoopModel | None = None,
+    count_from_hz: float | None = None,
 ) -> Margins:
     """Margins and closed-loop stability of a loop sampled on a frequency grid.
 
@@ -493,19 +408,25 @@ def compute_margins(
     ugf_hint_hz : float, optional
         Designate the gain crossover nearest to this frequency (in log f) as the UGF; otherwise
         the highest-frequency downward crossing.
-    open_loop_rhp_poles : int
-        ``P``: open-loop poles in the RHP (outside the unit circle for a discrete loop); 0 for a
-        measured stable plant.
+    open_loop_rhp_poles : int, optional
+        ``P``: open-loop poles in the RHP (outside the unit circle for a discrete loop).  Default:
+        counted from ``rational``; without a model the count assumes 0 and the verdict says so
+        (``open_loop_poles_known = False``).
     integrators : int or "auto"
         Open-loop poles at ``s = 0`` (``z = 1``).  ``"auto"`` counts them from the low-frequency
         slope of ``|L|`` (:func:`nestdesign.stability.detect_integrators`).
     discrete_fs_hz : float, optional
         Sample rate of a discrete loop: the Nyquist contour runs over ``[0, fs/2]``.
-    rational : Zpk or DiscreteZpk, optional
+    rational : Zpk, DiscreteZpk or SampledLoopModel, optional
         Rational open-loop model (anything with ``zeros_z, poles_z, k, fs_hz`` is taken as a
-        ``DiscreteZpk``).  Its closed-loop poles give a second stability verdict (table in the
-        module docstring); a continuous delay becomes a Padé approximant whose order keeps the
-        phase error below 0.5 deg up to the highest grid frequency where ``|L| >= 0.3``.
+        ``DiscreteZpk``).  Its closed-loop poles give a second stability verdict that must agree
+        with the Nyquist count (:mod:`nestdesign.analysis.stability_verdict`); a continuous delay
+        becomes a Padé approximant whose order keeps the phase error below 0.5 deg up to the
+        highest grid frequency where ``|L| >= 0.3``.
+    count_from_hz : float, optional
+        Start the Nyquist count's grid this low (values from ``L_func``), so that open-loop
+        roots below ``f_hz[0]`` are inside the contour; a model's own roots set it by default
+        (1/30 of the lowest non-zero root).
 
     Returns
     -------
@@ -524,17 +445,17 @@ def compute_margins(
         encirclement count; a grid that does not start in the integrator region; integrators
         seen but not declared; model/grid stability disagreement.
     """
-    rational = _check_rational(rational, discrete_fs_hz)
+    rational = check_rational(rational, discrete_fs_hz)
     discrete = discrete_fs_hz is not None
-    if L_func is None and rational is not None and discrete == isinstance(rational, DiscreteZpk):
+    if L_func is None and isinstance(rational, DiscreteZpk if discrete else Zpk):
         L_func = rational.response
     f, h = _validate(f_hz, L, L_func, discrete_fs_hz)
-    _check_int("open_loop_rhp_poles", open_loop_rhp_poles)
+    if open_loop_rhp_poles is not None:
+        _check_int("open_loop_rhp_poles", open_loop_rhp_poles)
     _check_int("integrators", integrators, allow_auto=True)
     n_int = detect_integrators(f, h) if integrators == "auto" else int(integrators)
-    P = int(open_loop_rhp_poles)
+    P = None if open_loop_rhp_poles is None else int(open_loop_rhp_poles)
     lp = _Loop(*(densify(L_func, f, h) if L_func is not None else (f, h)), L_func)
-    notes: list[str] = []
 
     crossings, pms = _gain_crossovers(lp)
     ugf = _designate(crossings, ugf_hint_hz)
@@ -546,13 +467,10 @@ def compute_margins(
             f"min |1 + L| = {mm:.3g} at {f_mm:.6g} Hz: the Nyquist curve passes through -1"
         )
 
-    n_ccw = _grid_verdict(lp, n_int, P, discrete, notes)
-    stable = (P - n_ccw) == 0
-    method, poles = "nyquist-grid", None
-    if rational is not None:
-        stable, poles = _pole_verdict(rational, lp, discrete, stable, n_ccw, P, notes)
-        method = "both"
-    for msg in notes:
+    v = stability_verdict(lp.f, lp.h, L_func=L_func, n_int=n_int, P=P, discrete=discrete,
+                          rational=rational, count_from_hz=count_from_hz)
+    stable = v.stable
+    for msg in v.notes:
         warnings.warn(msg, MarginWarning, stacklevel=2)
 
     alpha = 1.0 / dmax if stable else 0.0
@@ -584,11 +502,13 @@ def compute_margins(
         disk_gain_margin_db=dgm,
         disk_phase_margin_deg=float(dpm),
         stable=bool(stable),
-        stability_method=method,
-        encirclements=n_ccw,
-        closed_loop_poles=poles,
+        stability_method=v.method,
+        encirclements=v.encirclements,
+        closed_loop_poles=v.closed_loop_poles,
         f_min_hz=float(f[0]),
         f_max_hz=float(f[-1]),
         integrators=n_int,
-        open_loop_rhp_poles=P,
+        open_loop_rhp_poles=v.open_loop_rhp_poles,
+        open_loop_poles_known=v.open_loop_poles_known,
+        stability_detail=v.detail,
     )
