@@ -24,6 +24,8 @@ from nestdesign.errors import NestDesignError
 __all__ = ["main", "build_parser"]
 
 USER_ERROR = 2
+#: an unexpected exception (a bug): reported in one line, never as a traceback
+INTERNAL_ERROR = 3
 
 
 def _command_modules() -> list:
@@ -98,9 +100,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PermissionError as exc:
         sys.stderr.write(f"error: {exc.filename or exc}: permission denied\n")
         return USER_ERROR
+    except OSError as exc:  # FIFOs, full disks, read-only folders: one line, a user-side problem
+        sys.stderr.write(f"error: {exc.filename or ''}{': ' if exc.filename else ''}{exc.strerror or exc}\n")
+        return USER_ERROR
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
         return 130
+    except Exception as exc:  # a bug: one line, never a traceback; status 3 so tests catch it
+        sys.stderr.write(f"internal error: {type(exc).__name__}: {exc} (please report; -v for details)\n")
+        if args.verbose:
+            import traceback
+
+            traceback.print_exc()
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover

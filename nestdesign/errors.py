@@ -17,6 +17,7 @@ __all__ = [
     "TuningError",
     "ExportError",
     "SimulationError",
+    "OutputError",
     "NestDesignWarning",
     "DataQualityWarning",
     "FitQualityWarning",
@@ -52,6 +53,11 @@ class TuningError(NestDesignError, RuntimeError):
 
 class ExportError(NestDesignError, RuntimeError):
     """A discretised / quantised controller violates the user's limits, or a file can't be written."""
+
+
+class OutputError(NestDesignError, FileExistsError):
+    """An output path nestdesign may not write: a file where a folder goes, or a folder holding
+    files nestdesign did not write."""
 
 
 class SimulationError(NestDesignError, RuntimeError):

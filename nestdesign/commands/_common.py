@@ -17,6 +17,25 @@ def add_spec_arguments(p: argparse.ArgumentParser) -> None:
                    help="override a spec value (YAML-parsed), may be repeated")
 
 
+def nonneg_int(text: str) -> int:
+    """argparse type: an integer >= 0 (seeds)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 0") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 0")
+    return v
+
+
+def pos_int(text: str) -> int:
+    """argparse type: an integer >= 1 (counts)."""
+    v = nonneg_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 1")
+    return v
+
+
 def load_spec_from_args(args: argparse.Namespace):
     """Load the spec named by ``args.spec`` with ``args.overrides``."""
 

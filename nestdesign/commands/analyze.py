@@ -6,8 +6,9 @@ import sys
 from pathlib import Path
 
 from nestdesign.analysis.core import analyze
-from nestdesign.atomic import atomic_write_text
+from nestdesign.atomic import atomic_directory, atomic_write_text, check_output_folder
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
+from nestdesign.errors import OutputError
 from nestdesign.report import fsm_only_budgets
 from nestdesign.report.plots import write_analysis_figures
 
@@ -82,14 +83,22 @@ def export_responses(result, directory: str | Path) -> list[Path]:
 
 def run(args) -> int:
 
+    folders = [d for d in (args.export_responses, args.plot) if d]
+    if len(folders) == 2 and Path(folders[0]).resolve() == Path(folders[1]).resolve():
+        raise OutputError(f"--export-responses and --plot name the same folder {folders[0]}; give two folders")
+    for d in folders:
+        check_output_folder(d)  # refuse a file or a user's folder before any work
+    if args.json and Path(args.json).is_dir():
+        raise OutputError(f"--json {args.json}: is a folder; expected a file name")
     spec = load_spec_from_args(args)
     result = analyze(spec, raw=not args.no_raw)
     print_tables(result)
     if args.json:
         write_json(args.json, result.to_dict())
     if args.export_responses:
-        export_responses(result, args.export_responses)
+        with atomic_directory(args.export_responses) as tmp:
+            export_responses(result, tmp)
     if args.plot:
-
-        write_analysis_figures(result, args.plot, spec=spec, fsm_only=fsm_only_budgets(spec))
+        with atomic_directory(args.plot) as tmp:
+            write_analysis_figures(result, tmp, spec=spec, fsm_only=fsm_only_budgets(spec))
     return 0

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import sys
 
+from pathlib import Path
+
+from nestdesign.atomic import atomic_directory, check_output_folder
 from nestdesign.commands._common import fmt
 from nestdesign.errors import ExportError
 from nestdesign.export.coefficients import FORMATS, write_coefficients
@@ -63,21 +66,24 @@ def run(args) -> int:
         raise ExportError("give either --fixed-format or --word-bits/--frac-bits, not both")
     if args.lsq_f_max_fraction is not None and args.method != "lsq":
         raise ExportError("--lsq-f-max-fraction needs --method lsq")
+    check_output_folder(args.out)  # refuse a file or a user's folder before any work
     formats = list(args.formats or ["json"])
     fixed_opts = (args.fixed_format, args.word_bits, args.max_dev_db, args.max_dev_deg,
                   args.min_pole_margin)
     if any(v is not None for v in fixed_opts) or args.form != "df2t":
         formats.append("fixed")  # fixed-point options imply the fixed tables
-    res = write_coefficients(
-        args.design, args.out, formats, method=args.method,
-        fixed_format=args.fixed_format, word_bits=args.word_bits, frac_bits=args.frac_bits,
-        form=args.form, max_dev_db=args.max_dev_db, max_dev_deg=args.max_dev_deg,
-        min_pole_margin=args.min_pole_margin,
-        lsq_options=None if args.lsq_f_max_fraction is None else {
-            "f_max_fraction": args.lsq_f_max_fraction},
-        foton_options={"input_switch": args.foton_input, "output_switch": args.foton_output,
-                       "ramp_s": args.foton_ramp_s, "timeout_s": args.foton_timeout_s},
-    )
+    with atomic_directory(args.out) as tmp:  # replaced as a whole: no stale files of another design
+        res = write_coefficients(
+            args.design, tmp, formats, method=args.method,
+            fixed_format=args.fixed_format, word_bits=args.word_bits, frac_bits=args.frac_bits,
+            form=args.form, max_dev_db=args.max_dev_db, max_dev_deg=args.max_dev_deg,
+            min_pole_margin=args.min_pole_margin,
+            lsq_options=None if args.lsq_f_max_fraction is None else {
+                "f_max_fraction": args.lsq_f_max_fraction},
+            foton_options={"input_switch": args.foton_input, "output_switch": args.foton_output,
+                           "ramp_s": args.foton_ramp_s, "timeout_s": args.foton_timeout_s},
+        )
+    out_dir = Path(args.out)
     out = sys.stdout
     for name, lc in res.coefficients.loops.items():
         line = (f"{name}: fs {fmt(lc.fs_hz, '.10g')} Hz, {lc.method}"
@@ -93,6 +99,6 @@ def run(args) -> int:
                      f"{fmt(rep.max_dev_deg, '.3g')} deg, pole margin {fmt(rep.pole_margin, '.3g')}")
         out.write(line + "\n")
     for fm, paths in res.files.items():
-        out.write(f"wrote {', '.join(str(p) for p in paths)} (read back: max rel. diff "
+        out.write(f"wrote {', '.join(str(out_dir / Path(p).name) for p in paths)} (read back: max rel. diff "
                   f"{res.round_trip.get(fm, 0.0):.1e})\n")
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from nestdesign.commands._common import add_spec_arguments
+from nestdesign.commands._common import add_spec_arguments, nonneg_int, pos_int
 from nestdesign.pipeline import STAGES, run_pipeline
 
 NAME = "run"
@@ -30,11 +30,11 @@ def add_arguments(p) -> None:
         "--no-raw", action="store_true", help="skip raw-data views and raw-data verification"
     )
     p.add_argument(
-        "--starts", type=int, default=None, metavar="N", help="tuner: local solves per stage"
+        "--starts", type=pos_int, default=None, metavar="N", help="tuner: local solves per stage"
     )
     p.add_argument(
         "--seed",
-        type=int,
+        type=nonneg_int,
         default=None,
         metavar="N",
         help="tuner and fit seed (default: the spec's)",
@@ -109,4 +109,4 @@ def run(args) -> int:
         + (f", tuning {result.tuning_status}" if result.tuning_status else "")
         + ")"
     )
-    return 0
+    return 0 if result.all_goals_met else 1  # a failed goal is a failed run (docs/usage)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
+from nestdesign.atomic import atomic_directory, check_output_folder
+from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, nonneg_int, write_json
 from nestdesign.errors import SimulationError
 from nestdesign.report.plots.sim import save_figures
 from nestdesign.sim.core import CONFIGS, configs_for, parse_duration, simulate
@@ -28,7 +29,7 @@ def add_arguments(p) -> None:
                         "'all' adds zero-jitter (nested, jitter simulator static)")
     p.add_argument("--decoupled", action="store_true",
                    help="simulate each axis alone (Matrix2 by its diagonal) instead of both through the 2x2 matrices")
-    p.add_argument("--seed", type=int, default=None, help="random seed (default: the spec's)")
+    p.add_argument("--seed", type=nonneg_int, default=None, help="random seed (default: the spec's)")
     p.add_argument("--inner-rate", type=float, default=None, metavar="HZ",
                    help="override the DWS loop rate (controllers re-discretised)")
     p.add_argument("--engine", choices=["events", "fullrate"], default="events",
@@ -52,6 +53,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    check_output_folder(args.out)  # refuse a user's folder before any work
 
     if args.spec == "paper":
         spec = "paper"
@@ -78,10 +80,10 @@ def run(args) -> int:
     out = Path(args.out)
     doc = res.to_json_dict()
     doc["provenance"]["elapsed_s"] = round(elapsed, 3)
-    write_json(out / "simulation.json", doc)
-    if not args.no_figures:
-
-        save_figures(res, out, mask_level_rad_rthz=mask[0], f_c_hz=mask[1])
+    with atomic_directory(out) as tmp:  # the folder is replaced as a whole: no stale figures
+        write_json(tmp / "simulation.json", doc)
+        if not args.no_figures:
+            save_figures(res, tmp, mask_level_rad_rthz=mask[0], f_c_hz=mask[1])
     for ax, m in doc["axes"].items():
         print(f"{ax}: pointing std fsm-only {fmt(m['pointing_std_fsm_only_rad'], '.3e')} rad, nested "
               f"{fmt(m['pointing_std_nested_rad'], '.3e')} rad, improvement "

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args
+from nestdesign.atomic import check_output_folder
+from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, nonneg_int, pos_int
 from nestdesign.tuning import tune
 from nestdesign.tuning.output import write_outputs
 
@@ -15,11 +16,11 @@ HELP = "tune the compensators of a spec against its goals; write design.json, tu
 def add_arguments(p) -> None:
     add_spec_arguments(p)
     p.add_argument("-o", "--out", dest="out", required=True, metavar="OUTDIR",
-                   help="output folder (replaced atomically)")
+                   help="output folder: new, or one nestdesign wrote (replaced as a whole)")
     p.add_argument("--backend", choices=("auto", "casadi", "cvxpy"), default=None,
                    help="optimiser (default: the spec's tuning.backend)")
-    p.add_argument("--starts", type=int, default=None, metavar="N", help="local solves per stage")
-    p.add_argument("--seed", type=int, default=None, metavar="N", help="seed of the random starts")
+    p.add_argument("--starts", type=pos_int, default=None, metavar="N", help="local solves per stage")
+    p.add_argument("--seed", type=nonneg_int, default=None, metavar="N", help="seed of the random starts")
     p.add_argument("--sequential", action="store_true", default=None,
                    help="tune inner -> outer loop by loop, then polish jointly")
     p.add_argument("--formats", default="json", metavar="LIST",
@@ -63,7 +64,7 @@ def print_result(result, out=None) -> None:
 
 
 def run(args) -> int:
-
+    check_output_folder(args.out)  # refuse a user's folder before any work
     spec = load_spec_from_args(args)
     kw = dict(backend=args.backend, starts=args.starts, seed=args.seed, sequential=args.sequential,
               raw=not args.no_raw)
