@@ -9,7 +9,7 @@ import pytest
 
 from nestdesign import DataQualityWarning, MeasurementFormatError, read_response
 from nestdesign.io import RawFile, measurement_path, read_raw
-from nestdesign.io.sr785 import format_sr785_number, format_srmeasure
+from nestdesign.io.sr785_write import format_sr785_number, format_srmeasure
 
 from _fixtures import DATA, fixtures
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import re
+import stat
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,10 +20,15 @@ from numpy.typing import NDArray
 from nestdesign.errors import DataQualityWarning, MeasurementFormatError
 from nestdesign.response import Source
 
-__all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "row_ranges", "warn_low_quality", "MAX_BYTES"]
+__all__ = ["RawFile", "parse_table", "Drops", "parse_freq_hz", "row_ranges", "warn_low_quality", "MAX_BYTES",
+           "is_number", "check_header_line", "check_point_count", "MAX_NUMBER_CHARS", "MAX_HEADER_LINE_CHARS"]
 
-#: Refuse anything larger than this: a swept-sine export holds at most a few thousand rows.
-MAX_BYTES = 64 * 1024 * 1024
+#: Refuse anything larger than this: a swept-sine export of a few thousand rows is < 1 MB.
+MAX_BYTES = 16 * 1024 * 1024
+#: A number field longer than this is refused (a double needs at most ~25 characters).
+MAX_NUMBER_CHARS = 64
+#: Header lines longer than this are refused (keeps every header scan bounded).
+MAX_HEADER_LINE_CHARS = 4096
 
 
 @dataclass
@@ -49,20 +55,30 @@ class RawFile:
     def from_path(cls, path: str | Path) -> "RawFile":
         """Read ``path``; a missing file or directory is a :class:`MeasurementFormatError`."""
         p = Path(path)
-        if not p.exists():
-            raise MeasurementFormatError(f"{path}: file not found")
-        if p.is_dir():
-            raise MeasurementFormatError(f"{path}: is a directory, expected a measurement file")
-        size = p.stat().st_size
-        if size > MAX_BYTES:
-            raise MeasurementFormatError(
-                f"{path}: file is {size} bytes, larger than any swept-sine export "
-                f"({MAX_BYTES} bytes accepted)"
-            )
         try:
-            data = p.read_bytes()
+            st = p.stat()
+        except FileNotFoundError:
+            raise MeasurementFormatError(f"{path}: file not found") from None
         except OSError as exc:
             raise MeasurementFormatError(f"{path}: cannot be read ({exc.strerror or exc})") from exc
+        if stat.S_ISDIR(st.st_mode):
+            raise MeasurementFormatError(f"{path}: is a directory, expected a measurement file")
+        if not stat.S_ISREG(st.st_mode):  # a FIFO would block, /dev/zero never ends
+            kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode)
+                    or stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "special")
+            raise MeasurementFormatError(f"{path}: is {kind} file, expected a regular measurement file")
+        if st.st_size > MAX_BYTES:
+            raise MeasurementFormatError(
+                f"{path}: file is {st.st_size} bytes, larger than any swept-sine export "
+                f"(at most {MAX_BYTES} bytes accepted)"
+            )
+        try:
+            with open(p, "rb") as fh:
+                data = fh.read(MAX_BYTES + 1)  # bounded even if the file grows meanwhile
+        except OSError as exc:
+            raise MeasurementFormatError(f"{path}: cannot be read ({exc.strerror or exc})") from exc
+        if len(data) > MAX_BYTES:
+            raise MeasurementFormatError(f"{path}: file grew past {MAX_BYTES} bytes while being read")
         return cls(str(path), data)
 
     @property
@@ -108,7 +124,23 @@ class RawFile:
         return MeasurementFormatError(f"{self.name}: {msg}")
 
 
-_NUM_RE = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+# unambiguous (each character has one way to match): linear time even on 40,000-digit fields
+_NUM_RE = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+_FREQ_RE = re.compile(r"([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Zµ]*)")
+
+
+def is_number(tok: str) -> bool:
+    """True for a plain decimal number token of at most :data:`MAX_NUMBER_CHARS` characters."""
+    return len(tok) <= MAX_NUMBER_CHARS and _NUM_RE.fullmatch(tok) is not None
+
+
+def check_header_line(name: str, lineno: int, line: str) -> None:
+    """Refuse a header line longer than :data:`MAX_HEADER_LINE_CHARS` (bounded header scans)."""
+    if len(line) > MAX_HEADER_LINE_CHARS:
+        raise MeasurementFormatError(
+            f"{name}: line {lineno}: header line of {len(line)} characters "
+            f"(at most {MAX_HEADER_LINE_CHARS} expected)"
+        )
 
 
 def parse_table(
@@ -159,9 +191,11 @@ def parse_table(
             )
         vals = []
         for tok in toks:
-            if not _NUM_RE.match(tok):
+            if not is_number(tok):
+                what = (f"a {len(tok)}-character field (numbers have at most {MAX_NUMBER_CHARS})"
+                        if len(tok) > MAX_NUMBER_CHARS else "not a finite number")
                 raise MeasurementFormatError(
-                    f"{name}: line {lineno}: {tok[:40]!r} is not a finite number"
+                    f"{name}: line {lineno}: {tok[:40]!r} is {what}"
                 )
             v = float(tok)
             if not np.isfinite(v):
@@ -229,7 +263,10 @@ def parse_freq_hz(text: str) -> float | None:
 
     Note the case: ``mHz`` is milli-hertz, ``MHz`` mega-hertz.
     """
-    m = re.match(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Zµ]*)\s*$", text)
+    t = text.strip()
+    if len(t) > MAX_NUMBER_CHARS:
+        return None
+    m = _FREQ_RE.fullmatch(t)
     if not m:
         return None
     value = float(m.group(1))
@@ -244,6 +281,17 @@ def parse_freq_hz(text: str) -> float | None:
             return None
     v = value * scale
     return v if np.isfinite(v) else None
+
+
+def check_point_count(name: str, stated: int | None, found: int, what: str = "data rows") -> None:
+    """Warn (DataQualityWarning) when the header's point count differs from the rows read."""
+    if stated is not None and stated != found:
+        warnings.warn(
+            f"{name}: the header states {stated} frequency points but the file has {found} {what}"
+            f" ({'missing' if found < stated else 'extra'} rows: truncated or corrupted file?)",
+            DataQualityWarning,
+            stacklevel=4,
+        )
 
 
 def warn_low_quality(name: str, label: str, values: NDArray, f_hz: NDArray, threshold: float) -> None:

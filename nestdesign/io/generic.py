@@ -48,7 +48,7 @@ import re
 
 import numpy as np
 
-from nestdesign.io._raw import RawFile, parse_table, warn_low_quality
+from nestdesign.io._raw import RawFile, check_header_line, parse_table, warn_low_quality
 from nestdesign.response import FrequencyResponse
 
 __all__ = ["read_generic", "sniff_generic", "COLUMN_ALIASES"]
@@ -80,9 +80,11 @@ def _split_header(raw: RawFile) -> tuple[list[str], int, str, list[tuple[int, st
             continue
         if s.startswith("#"):
             if header is None:
+                check_header_line(raw.name, no, s)
                 comments.append(s)
             continue
         if header is None:
+            check_header_line(raw.name, no, s)
             header, hno = s, no
         else:
             rows.append((no, s))
@@ -129,10 +131,10 @@ def _comment_metadata(raw: RawFile, comments: list[str]) -> tuple[dict, int | No
     name = ""
     original: dict = {}
     for c in comments:
-        m = re.match(r"^#\s*([^:]+?)\s*:\s*(.*)$", c)
-        if not m:
+        key, colon, val = c[1:].partition(":")  # linear time: no backtracking regex
+        key, val = key.strip(), val.strip()
+        if not colon or not key:
             continue
-        key, val = m.group(1), m.group(2).strip()
         k = key.lower()
         if k == "averages":
             if not re.fullmatch(r"\+?\d{1,9}", val) or int(val) < 1:

@@ -41,13 +41,14 @@ Cleaning (every drop warns with a :class:`~nestdesign.errors.DataQualityWarning`
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from nestdesign.io._raw import Drops, RawFile, parse_freq_hz, parse_table, warn_low_quality
+from nestdesign.io._raw import Drops, RawFile, check_header_line, check_point_count, parse_table, warn_low_quality
+from nestdesign.io.sr785_header import _fields, _kind, _quoted, _setup, _Setup, _unit_kind
+from nestdesign.io.sr785_write import format_sr785_number, format_srmeasure
 from nestdesign.response import FrequencyResponse
 
 __all__ = [
@@ -81,90 +82,6 @@ _MAG_KINDS = ("mag_db", "mag", "mag_sq", "mag_sq_db")
 _PHASE_KINDS = ("phase_deg", "phase_rad")
 
 
-# ---------------------------------------------------------------------------------- header
-def _fields(lines: Sequence[str]) -> dict[str, str]:
-    """``key: value`` / ``key = value`` header fields (leading ``#`` stripped); first one wins."""
-    out: dict[str, str] = {}
-    for line in lines:
-        s = line.lstrip("#").strip()
-        m = re.match(r"^([^:=]+?)\s*[:=]\s?(.*)$", s)
-        if m and m.group(1) not in out:
-            out[m.group(1).strip()] = m.group(2).strip().replace("\u00fb", "\u221a")
-    return out
-
-
-def _quoted(value: str | None) -> list[str]:
-    return [] if value is None else re.findall(r'"([^"]*)"', value)
-
-
-def _kind(view: str, unit: str) -> str | None:
-    v = view.strip().lower()
-    u = unit.strip().lower()
-    if v in ("log magnitude", "linear magnitude"):
-        return "mag_db" if "db" in u else "mag"
-    if v == "magnitude squared":
-        return "mag_sq_db" if "db" in u else "mag_sq"
-    if v == "real part":
-        return "re"
-    if v in ("imaginary part", "imag part"):
-        return "im"
-    if v in ("phase", "unwrapped phase"):
-        return "phase_rad" if "rad" in u else "phase_deg"
-    return None
-
-
-def _unit_kind(unit: str) -> str | None:
-    """Column kind from a unit alone (the SRmeasure ``# [Freq(Hz) Display 0(dB) ...]`` line)."""
-    u = unit.strip().lower()
-    if u == "db":
-        return "mag_db"
-    if u in ("deg", "degrees", "\u00b0"):
-        return "phase_deg"
-    if u in ("rad", "radians"):
-        return "phase_rad"
-    return None
-
-
-@dataclass
-class _Setup:
-    """What the header says about the sweep."""
-
-    start_hz: float | None = None
-    stop_hz: float | None = None
-    points: int | None = None
-    averages: int | None = None
-
-
-def _setup(fields: dict[str, str]) -> _Setup:
-    st = _Setup()
-    for key, val in fields.items():
-        k = key.lower()
-        if k.startswith("start frequency"):
-            st.start_hz = _freq_with_key_unit(key, val)
-        elif k.startswith("stop frequency"):
-            st.stop_hz = _freq_with_key_unit(key, val)
-        elif k.startswith("number of frequency points"):
-            st.points = _positive_int(val)
-        elif k.startswith("integration cycles"):
-            st.averages = _positive_int(val)
-    return st
-
-
-def _freq_with_key_unit(key: str, val: str) -> float | None:
-    m = re.search(r"\(([^)]*)\)", key)
-    if m and not re.search(r"[a-zA-Z]", val):
-        return parse_freq_hz(val + m.group(1))
-    return parse_freq_hz(val)
-
-
-def _positive_int(val: str) -> int | None:
-    m = re.match(r"^\s*\+?(\d{1,9})(?:\.0*)?\b", val)
-    if not m:
-        return None
-    n = int(m.group(1))
-    return n if n >= 1 else None
-
-
 def _check_group(raw: RawFile, fields: dict[str, str], where: str) -> None:
     """Refuse anything but a swept-sine frequency response, naming what was found."""
     groups = _quoted(fields.get("Measurement Group"))
@@ -196,6 +113,8 @@ def _response(
     """Clean the rows, build h from the column kinds, attach quality, metadata and source."""
     drops = Drops(raw.name)
     n = table.shape[0]
+    if setup.points is not None and n != setup.points + 1:  # N + 1 with the wrap row is normal
+        check_point_count(raw.name, setup.points, n)
     f = table[:, 0]
     resp_cols = [i for i, k in enumerate(kinds) if k in _MAG_KINDS + _PHASE_KINDS + ("re", "im")]
     data_cols = list(range(1, table.shape[1]))
@@ -332,6 +251,7 @@ def read_srmeasure(raw: RawFile, *, channel: object = None) -> FrequencyResponse
         if not s:
             continue
         if s.startswith("#"):
+            check_header_line(raw.name, no, s)
             if in_data and re.match(r"^#\s*Channel\s*2\s*Data", s, re.I):
                 blocks.append([])
             elif not in_data:
@@ -470,7 +390,10 @@ def read_tfsr785(raw: RawFile, *, channel: object = None) -> FrequencyResponse:
     for r in (dat, par):
         if r.is_binary():
             raise r.fail("binary content (NUL bytes), not an SR785 text export")
-    fields = _fields(par.lines())
+    par_lines = par.lines()
+    for no, ln in enumerate(par_lines, start=1):
+        check_header_line(par.name, no, ln)
+    fields = _fields(par_lines)
     _check_group(par, fields, par.name)
     rows = [
         (no, s)
@@ -530,75 +453,3 @@ def _tf_kinds(par: RawFile, fields: dict[str, str], ncols: int) -> tuple[list[st
         source = "TFSR785 default (freq, dB, deg)"
     kinds += ["nv"] * (ncols - 3)
     return kinds, source
-
-
-# ---------------------------------------------------------------------------------- writer
-def format_sr785_number(x: float) -> str:
-    """Format like the instrument: sign, 8 significant digits, signed 3-digit exponent.
-
-    >>> format_sr785_number(10.0)
-    '+1.0000000e+001'
-    """
-    mant, exp = f"{float(x):+.7e}".split("e")
-    e = int(exp)
-    return f"{mant}e{'-' if e < 0 else '+'}{abs(e):03d}"
-
-
-def format_srmeasure(
-    f_hz: Sequence[float],
-    h: Sequence[complex],
-    *,
-    integration_cycles: int = 10,
-    settling_cycles: int = 15,
-    excitation_mv: float = 10.0,
-    timestamp: str = "Jan 01 2026 - 00:00:00",
-    comments: Sequence[str] = (),
-) -> str:
-    """Text of an SRmeasure-style file (log sweep, dB + deg displays) for ``h`` on ``f_hz``.
-
-    ``comments`` are extra ``#`` lines placed after the first header line (e.g. a SYNTHETIC
-    notice).  Encode the result as latin-1 (the unit line uses the instrument's 0xFB for the
-    square-root sign where one appears).
-    """
-    f = np.asarray(f_hz, dtype=float)
-    hh = np.asarray(h, dtype=complex)
-    db = 20.0 * np.log10(np.abs(hh))
-    deg = np.rad2deg(np.angle(hh))
-    lines = [f"# SR785 Measurement - Timestamp: {timestamp}"]
-    lines += [f"# {c}" for c in comments]
-    lines += [
-        "#---------- Measurement Setup ------------",
-        f"# Start frequency (Hz) = {f[0]:.6f}",
-        f"# Stop frequency (Hz) = {f[-1]:.6f}",
-        f"# Number of frequency points = {f.size}",
-        f"# Excitation amplitude (mV) = {excitation_mv:.6f}",
-        f"# Settling cycles = {settling_cycles}",
-        f"# Integration cycles = {integration_cycles}",
-        "#---------- Measurement Parameters ----------",
-        '# Measurement Group:  "Swept Sine" "Swept Sine"',
-        '# Measurements:  "Frequency Response" "Frequency Response"',
-        '# View:  "Log Magnitude" "Phase"',
-        '# Unit:  "dB" "deg"',
-        "#---------- Input Parameters ----------",
-        "# Input Source: Analog",
-        "# Input Mode: Single ended, Single ended",
-        "# Input Grounding: Float, Float",
-        "# Input Coupling: DC, DC",
-        "# Input Range: -30.0dBVpk, -30.0dBVpk",
-        "# Auto Range: On, On",
-        "# Auto Range Mode: Up Only, Up Only",
-        "# Anti-Aliasing Filter: On, On",
-        "# Auto Offset Monitor: On",
-        "#---------- Source Parameters ----------",
-        "# Source Type: Sine",
-        "# Source On: 1",
-        "",
-        f"# Source Amplitude: {excitation_mv:.1f}mV",
-        "#---------- Measurement Data ----------",
-        "# [Freq(Hz) Display 0(dB) Display 1(deg) ]",
-    ]
-    lines += [
-        f"{format_sr785_number(a)}    {format_sr785_number(b)}    {format_sr785_number(c)}"
-        for a, b, c in zip(f, db, deg)
-    ]
-    return "\n".join(lines) + "\n"
