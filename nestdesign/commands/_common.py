@@ -6,6 +6,9 @@ import argparse
 import math
 from typing import Any
 
+from pathlib import Path
+
+from nestdesign.errors import OutputError
 from nestdesign.jsonio import dumps_json, write_json  # noqa: F401  (re-exported for the commands)
 from nestdesign.spec.load import load_spec
 
@@ -34,6 +37,23 @@ def pos_int(text: str) -> int:
     if v < 1:
         raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 1")
     return v
+
+
+#: figure file types the --plot options write
+FIGURE_TYPES = ("png", "pdf", "svg")
+
+
+def figure_format(path: str | None, option: str = "--plot") -> str | None:
+    """The figure type of an output file name (``.png``, ``.pdf``, ``.svg``); refuses others and folders."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        raise OutputError(f"{option} {path}: is a folder; expected a figure file name ({', '.join(FIGURE_TYPES)})")
+    kind = p.suffix.lstrip(".").lower()
+    if kind not in FIGURE_TYPES:
+        raise OutputError(f"{option} {path}: expected a file name ending in .png, .pdf or .svg")
+    return kind
 
 
 def load_spec_from_args(args: argparse.Namespace):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 
 from pathlib import Path
@@ -58,6 +59,29 @@ def add_arguments(p) -> None:
                    help="fail if a quantised pole (other than an integrator) has 1 - |p| < X")
 
 
+#: a design.json larger than this is not a design (a few kB per loop)
+MAX_DESIGN_BYTES = 16 * 1024 * 1024
+
+
+def check_design_file(path: str) -> None:
+    """Refuse, in one line, a DESIGN.json that is not a readable JSON object of bounded size."""
+    p = Path(path)
+    if not p.is_file():
+        raise ExportError(f"{path}: {'not found' if not p.exists() else 'not a regular file'}; "
+                          "expected a design.json written by 'nestdesign tune'")
+    if p.stat().st_size > MAX_DESIGN_BYTES:
+        raise ExportError(f"{path}: {p.stat().st_size} bytes; a design.json is at most {MAX_DESIGN_BYTES} bytes")
+    try:
+        doc = json.loads(p.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ExportError(f"{path}: not UTF-8 text (byte {exc.start}); expected a design.json") from None
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise ExportError(f"{path}: not valid JSON ({getattr(exc, 'msg', 'nested too deeply')})") from None
+    if not isinstance(doc, dict):
+        raise ExportError(f"{path}: a JSON {type(doc).__name__}, expected an object with schema "
+                          "'nestdesign-design'")
+
+
 def run(args) -> int:
 
     if (args.word_bits is None) != (args.frac_bits is None):
@@ -67,6 +91,7 @@ def run(args) -> int:
     if args.lsq_f_max_fraction is not None and args.method != "lsq":
         raise ExportError("--lsq-f-max-fraction needs --method lsq")
     check_output_folder(args.out)  # refuse a file or a user's folder before any work
+    check_design_file(args.design)
     formats = list(args.formats or ["json"])
     fixed_opts = (args.fixed_format, args.word_bits, args.max_dev_db, args.max_dev_deg,
                   args.min_pole_margin)

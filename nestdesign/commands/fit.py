@@ -7,6 +7,7 @@ import io
 from pathlib import Path
 
 from nestdesign.atomic import atomic_write_bytes
+from nestdesign.commands._common import figure_format
 from nestdesign.errors import FitError
 from nestdesign.fit import fit_plant
 from nestdesign.io import read_response
@@ -75,6 +76,7 @@ def parse_delay(text: str):
 
 
 def run(args: argparse.Namespace) -> int:
+    figure_format(args.plot)  # refuse a bad figure name before any work
     from dataclasses import replace
 
 
@@ -104,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
 
         fig = plot_fit(resp.band(*args.band) if args.band else resp, model)
         buf = io.BytesIO()
-        fig.savefig(buf, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=110)
+        fig.savefig(buf, format=figure_format(args.plot), dpi=110)
         plt.close(fig)
         atomic_write_bytes(args.plot, buf.getvalue())
         print(f"plot: {args.plot}")

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from nestdesign.atomic import atomic_write_bytes
+from nestdesign.commands._common import figure_format
 from nestdesign.errors import DataQualityWarning, MeasurementFormatError
 from nestdesign.io import measurement_path, read_response
 from nestdesign.io._raw import row_ranges
@@ -96,6 +97,7 @@ def report(resp: FrequencyResponse) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    figure_format(args.plot)  # refuse a bad figure name before any work
 
     seen: set[str] = set()
     ok: list[FrequencyResponse] = []
@@ -128,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
 
         fig = bode_raw(ok)
         buf = io.BytesIO()
-        fig.savefig(buf, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=110)
+        fig.savefig(buf, format=figure_format(args.plot), dpi=110)
         plt.close(fig)
         atomic_write_bytes(args.plot, buf.getvalue())
         print(f"plot: {args.plot}")

@@ -12,6 +12,9 @@ from nestdesign.report.plots.sim import save_figures
 from nestdesign.sim.core import CONFIGS, configs_for, parse_duration, simulate
 from nestdesign.sim.measure import SweptSine, measure_loop, write_measurement
 
+#: longest simulated time span accepted (bounded work: the outer loop's samples and memory scale with it)
+MAX_DURATION_S = 10 * 86400.0
+
 NAME = "simulate"
 HELP = "time-domain simulation of the nested loops (jitter, noise, hexapod nonlinearity, TTL)"
 DESCRIPTION = (
@@ -72,8 +75,14 @@ def run(args) -> int:
         mask = (pt.mask.level_rad_rthz, pt.mask.f_c_hz) if pt is not None else (100e-9, 3e-3)
     if args.measure:
         return _measure(spec, args)
+    duration_s = parse_duration(duration)
+    if duration_s > MAX_DURATION_S:
+        raise SimulationError(
+            f"duration {duration!r} = {duration_s:.6g} s: longer than the {MAX_DURATION_S:.0f} s "
+            f"({MAX_DURATION_S / 86400:g} d) a simulation run accepts; split it into shorter runs"
+        )
     t0 = time.perf_counter()
-    res = simulate(spec, duration_s=parse_duration(duration), config=args.config, seed=seed,
+    res = simulate(spec, duration_s=duration_s, config=args.config, seed=seed,
                    engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear,
                    coefficients=args.coefficients, decoupled=args.decoupled)
     elapsed = time.perf_counter() - t0
