@@ -2,9 +2,9 @@
 
 The loop is ``u[k] = C_d(z) e[k]``, held by a zero-order hold, delayed by ``tau = (d + eps) T``
 (``d`` whole samples, ``0 <= eps < 1``) and applied to a continuous rational plant ``P(s)``
-sampled at ``t = k T``.  With ``P`` realised as a real cascade of first/second-order sections
-``(A, B, C, D)`` (no polynomial is expanded), one sample period gives exactly (the input changes at
-``t = k T + eps T``)::
+sampled at ``t = k T``.  With ``P`` realised as a real modal cascade ``(A, B, C, D)``
+(:func:`nestdesign.lti.plant_c2d.zoh_state_space`, no polynomial expanded), one sample period
+gives exactly (the input changes at ``t = k T + eps T``)::
 
     x[k+1] = Phi x[k] + G2 w[k] + G1 q[k],   q[k+1] = w[k],   w[k] = u[k - d]
     y[k]   = C x[k] + D (q[k] if eps > 0 else w[k])
@@ -23,11 +23,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from nestdesign.errors import AnalysisError
-from nestdesign.lti.c2d import _cascade_ss as real_cascade_ss
+from nestdesign.lti.plant_c2d import zoh_state_space
 from nestdesign.lti.stability import _cascade_ss as complex_cascade_ss
 from nestdesign.lti.zpk import Zpk
 
@@ -39,6 +38,10 @@ UNIT_CIRCLE_TOL = 1e-10
 
 def zoh_fractional_ss(plant: Zpk, fs_hz: float, delay_samples: float = 0.0):
     """Exact discrete state space of ``ZOH -> delay -> plant`` sampled at ``fs_hz``.
+
+    The core (modal real cascade, fractional delay exact) is
+    :func:`nestdesign.lti.plant_c2d.zoh_state_space`; the ``d`` whole samples are added here as
+    a shift register in front of it, so the result maps ``u[k] -> y[k]`` with no separate delay.
 
     Parameters
     ----------
@@ -52,35 +55,13 @@ def zoh_fractional_ss(plant: Zpk, fs_hz: float, delay_samples: float = 0.0):
     Returns
     -------
     (Ad, Bd, Cd, Dd) : real ndarrays
-        ``u[k] -> y[k]`` (whole-sample delays included as a shift register).
     """
     fs = float(fs_hz)
-    T = 1.0 / fs
-    tau = float(delay_samples) + plant.delay_s * fs
-    if not (math.isfinite(tau) and tau >= 0):
-        raise AnalysisError(f"sampled loop delay = {tau!r} samples: expected a finite value >= 0")
-    d = int(math.floor(tau + 1e-9))
-    eps = tau - d
-    if eps < 1e-9:
-        eps = 0.0
-    A, B, C, D = real_cascade_ss(Zpk(plant.zeros, plant.poles, plant.k))
-    n = A.shape[0]
-
-    def phi_int(t: float) -> tuple[NDArray, NDArray]:
-        M = scipy.linalg.expm(np.block([[A, B], [np.zeros((1, n + 1))]]) * t)
-        return M[:n, :n], M[:n, n:]
-
-    Phi, G = phi_int(T)
-    if eps > 0.0:
-        Ph1, G2 = phi_int((1.0 - eps) * T)
-        _, Ie = phi_int(eps * T)
-        Ad = np.block([[Phi, Ph1 @ Ie], [np.zeros((1, n + 1))]])
-        Bd = np.vstack([G2, [[1.0]]])
-        Cd = np.hstack([C, D])
-        Dd = np.zeros((1, 1))
-    else:
-        Ad, Bd, Cd, Dd = Phi, G, C, D
-    for _ in range(d):  # one sample of delay in front: new state holds the previous input
+    extra = float(delay_samples) / fs
+    if not (math.isfinite(extra) and extra >= 0):
+        raise AnalysisError(f"sampled loop delay = {delay_samples!r} samples: expected a finite value >= 0")
+    Ad, Bd, Cd, Dd, d, _ = zoh_state_space(plant, fs, delay_s=extra)
+    for _ in range(d):  # one sample of delay in front: a new state holds the previous input
         m = Ad.shape[0]
         Ad = np.block([[Ad, Bd], [np.zeros((1, m + 1))]])
         Bd = np.vstack([np.zeros((m, 1)), [[1.0]]])
