@@ -65,6 +65,7 @@ CASES = [
     ("analyze --json folder", lambda f: ["analyze", SPEC, "--json", f["user"]], 2, "is a folder"),
     ("tune --seed -1", lambda f: ["tune", SPEC, "--seed", "-1", "-o", f["tmp"] / "o"], 2, "integer >= 0"),
     ("tune --starts 0", lambda f: ["tune", SPEC, "--starts", "0", "-o", f["tmp"] / "o"], 2, "integer >= 1"),
+    ("tune --starts 1e9", lambda f: ["tune", SPEC, "--starts", "1000000000", "-o", f["tmp"] / "o"], 2, "<= 1000"),
     ("tune -o user folder", lambda f: ["tune", SPEC, "-o", f["user"]], 2, "thesis.tex"),
     ("tune -o FILE", lambda f: ["tune", SPEC, "-o", f["afile"]], 2, "not a folder"),
     ("export list.json", lambda f: ["export", f["list"], "-o", f["tmp"] / "e"], 2, "JSON list"),

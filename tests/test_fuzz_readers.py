@@ -4,7 +4,9 @@ read_raw must never be what catches it."""
 
 from __future__ import annotations
 
+import time
 import warnings
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from nestdesign import FrequencyResponse, MeasurementFormatError, read_response
+from nestdesign.errors import DataQualityWarning
 from nestdesign.io import RawFile, read_raw
 
 from _fixtures import DATA, REALDATA
@@ -48,7 +51,8 @@ def mutated(draw):
     buf = sib[key] if target_sibling else data
     for _ in range(draw(st.integers(1, 3))):
         op = draw(st.sampled_from(
-            ["truncate", "token", "shuffle", "duplicate", "delete", "columns", "noise", "flip", "empty", "huge"]))
+            ["truncate", "token", "shuffle", "duplicate", "delete", "columns", "noise", "flip", "empty", "huge",
+             "digits", "spaces", "hashrow", "droprows"]))
         lines = _lines(buf)
         i = draw(st.integers(0, max(len(lines) - 1, 0)))
         if op == "truncate":
@@ -88,25 +92,73 @@ def mutated(draw):
                 toks[-1] = draw(st.sampled_from([b"1e300", b"-1e300", b"1e38", b"1e-320", b"123456789e100"]))
                 lines[i] = b"    ".join(toks)
                 buf = b"\n".join(lines)
+        elif op == "digits":  # a 20,000-40,000-digit field (the old number regex took 34 s on it)
+            toks = lines[i].split()
+            if toks:
+                toks[draw(st.integers(0, len(toks) - 1))] = b"1" * draw(st.sampled_from([20000, 40000])) + \
+                    draw(st.sampled_from([b"", b"x", b"e", b".5e+"]))
+                lines[i] = b" ".join(toks)
+                buf = b"\n".join(lines)
+        elif op == "spaces":  # a long run of spaces in a header-like line (the old header regex backtracked)
+            lines[i] = lines[i][:8] + b" " * draw(st.sampled_from([3000, 20000])) + lines[i][8:]
+            buf = b"\n".join(lines)
+        elif op == "hashrow":  # a bit flip turning a data row's leading '+' into '#'
+            rows = [k for k, ln in enumerate(lines) if ln[:1] in (b"+", b"-") or ln[:1].isdigit()]
+            if rows:
+                k = rows[draw(st.integers(0, len(rows) - 1))]
+                lines[k] = b"#" + lines[k][1:]
+                buf = b"\n".join(lines)
+        elif op == "droprows":  # a truncated sweep: the last rows lost, the header still says N
+            rows = [k for k, ln in enumerate(lines) if ln[:1] in (b"+", b"-") or ln[:1].isdigit()]
+            if len(rows) > 2:
+                cut = rows[-draw(st.integers(1, len(rows) - 1))]
+                buf = b"\n".join(lines[:cut])
     if target_sibling:
         return name, data, {**sib, key: buf}
     return name, buf, sib
 
 
-def _check(name: str, data: bytes, sib: dict[str, bytes]) -> None:
+#: a read slower than this counts as a hang
+HANG_S = 10.0
+
+
+def classify(name: str, data: bytes, sib: dict[str, bytes]) -> str:
+    """``"read"``, ``"refused"`` (MeasurementFormatError naming the file), or what went wrong:
+    ``"escape"`` (any other exception, or a refusal without the file name / from the safety net),
+    ``"hang"`` (> HANG_S), ``"short"`` (fewer rows than the header states, without a warning),
+    ``"invalid"`` (a response that is not finite and increasing)."""
     raw = RawFile(name, data, sib)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         try:
             r = read_raw(raw)
+            outcome = "read"
         except MeasurementFormatError as exc:
             msg = str(exc)
-            assert name in msg, msg
-            assert "internal reader error" not in msg, msg
-            return
-    assert isinstance(r, FrequencyResponse)
-    assert r.n_points >= 1 and np.all(np.diff(r.f_hz) > 0) and np.all(r.f_hz > 0)
-    assert np.all(np.isfinite(r.h))
+            outcome = "refused" if name in msg and "internal reader error" not in msg else "escape"
+        except Exception:  # noqa: BLE001 - counted, reported by the callers
+            outcome = "escape"
+    if time.perf_counter() - t0 > HANG_S:
+        return "hang"
+    if outcome != "read":
+        return outcome
+    if not (isinstance(r, FrequencyResponse) and r.n_points >= 1 and np.all(np.diff(r.f_hz) > 0)
+            and np.all(r.f_hz > 0) and np.all(np.isfinite(r.h))):
+        return "invalid"
+    stated, rows = r.metadata.get("points_in_header"), r.metadata.get("rows_in_file")
+    if rows is not None:
+        rows -= sum(d["count"] for d in r.metadata.get("dropped", []) if d["reason"].startswith("wrap row"))
+    if stated is not None and rows is not None and rows != stated:
+        if not any(issubclass(w.category, DataQualityWarning) and "header states" in str(w.message)
+                   for w in caught):
+            return "short"
+    return "read"
+
+
+def _check(name: str, data: bytes, sib: dict[str, bytes]) -> None:
+    outcome = classify(name, data, sib)
+    assert outcome in ("read", "refused"), (outcome, name, data[:200])
 
 
 @settings(max_examples=2500, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
@@ -139,3 +191,53 @@ def test_on_disk_variants(tmp_path):
                 read_response(p)
         except MeasurementFormatError as exc:
             assert str(p) in str(exc) and "internal reader error" not in str(exc)
+
+
+def test_header_point_count_mismatch_warns_with_both_numbers():
+    base = (DATA / "srm_dbdeg.txt").read_bytes()
+    lines = base.split(b"\n")
+    rows = [k for k, ln in enumerate(lines) if ln[:1] in (b"+", b"-")]
+    lines[rows[3]] = b"#" + lines[rows[3]][1:]  # the bit flip of the audit
+    with pytest.warns(DataQualityWarning, match=r"header states (\d+) frequency points but the file has (\d+)"):
+        r = read_raw(RawFile("flip.txt", b"\n".join(lines)))
+    stated = r.metadata["points_in_header"]
+    assert r.metadata["rows_in_file"] == stated  # N + 1 rows with the wrap row, one lost
+
+
+def test_pathological_fields_are_fast():
+    base = (DATA / "srm_dbdeg.txt").read_bytes().split(b"\n")
+    k = next(i for i, ln in enumerate(base) if ln[:1] in (b"+", b"-"))
+    for bad in (b"1" * 40000 + b"x", b"1" * 40000, b"." + b"1" * 40000 + b"e"):
+        lines = list(base)
+        lines[k] = bad + b" 1 2"
+        t0 = time.perf_counter()
+        assert classify("long.txt", b"\n".join(lines), {}) == "refused"
+        assert time.perf_counter() - t0 < 1.0
+    lines = list(base)
+    lines[1] = b"# Measurement Group" + b" " * 30000 + b"x"  # no ':' after a long run of spaces
+    t0 = time.perf_counter()
+    assert classify("spaces.txt", b"\n".join(lines), {}) in ("read", "refused")
+    assert time.perf_counter() - t0 < 1.0
+
+
+def run_long_fuzz(n: int, seed: int = 0) -> Counter:
+    """Classify ``n`` hypothesis-generated corrupted files (deterministic for a seed); the counts."""
+    counts: Counter = Counter()
+
+    @settings(max_examples=n, deadline=None, suppress_health_check=list(HealthCheck), database=None,
+              derandomize=True)
+    @given(mutated())
+    def body(case):
+        counts[classify(*case)] += 1
+
+    body()
+    return counts
+
+
+@pytest.mark.slow
+def test_long_fuzz_run_10000_files():
+    """The long run of BENCHMARKS.md: ``pytest -m slow tests/test_fuzz_readers.py -k long -s``."""
+    counts = run_long_fuzz(10_000)
+    print(f"\nreader fuzz, 10000 files: {dict(counts)}")
+    assert sum(counts.values()) >= 10_000 * 0.95
+    assert counts["escape"] == counts["hang"] == counts["short"] == counts["invalid"] == 0, counts

@@ -182,3 +182,44 @@ def test_sampled_loop_model_random_plants_against_scipy():
             assert np.min(np.abs(got - r)) < 1e-6 * max(1, abs(r))
         assert ours.open_loop_unstable_poles() == sum(p > 0 for p in poles) + (abs(pc[0]) > 1)
         assert math.isfinite(float(np.max(np.abs(got))))
+
+
+def _tunable(comp):
+    out = [dict(b) for b in comp]
+    out[0] = {"type": "gain", "k": {"value": comp[0]["k"], "min": 10.0, "max": 5000.0}}
+    return out
+
+
+@pytest.mark.parametrize("comp, can_meet", [(INTEGRATING, False), (PI, True)], ids=["integrating", "pi"])
+def test_tune_never_returns_an_unstable_rhp_loop_met(tmp_path, comp, can_meet):
+    from nestdesign import tune
+    from stability_oracle import assert_met_designs_stable
+
+    spec = _spec(tmp_path, compensator=_tunable(comp), poles_hz=RHP_PLANT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = tune(spec, starts=2, seed=0)
+    if r.status == "met":
+        assert can_meet  # the integrating compensator cannot hold the RHP pole: never met
+        assert assert_met_designs_stable(spec, r.params) == 1  # confirmed by independent poles
+    else:
+        assert not can_meet, r.status
+        assert not r.goal("h.dws", "stable").met
+
+
+def test_shipped_specs_verdicts_match_independent_poles():
+    root = Path(__file__).resolve().parents[1]
+    checked = 0
+    for path in sorted((root / "specs").glob("*.yaml")):
+        spec = load_spec(path)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = analyze(spec, raw=False)
+        for lname, la in res.loops.items():
+            n = independent_unstable_count(spec, lname)
+            if n is None:  # inner closed loops / decimators: no independent rational model
+                continue
+            assert la.margins.stable is (n == 0), (path.name, lname, n, la.margins.stability_detail)
+            assert la.margins.stability_method == "both", (path.name, lname)
+            checked += 1
+    assert checked >= 4  # single-loop, fsm-only h/v, nested h/v dws

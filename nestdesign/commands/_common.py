@@ -31,11 +31,15 @@ def nonneg_int(text: str) -> int:
     return v
 
 
+#: largest count accepted by count options such as ``--starts`` (bounded work)
+MAX_COUNT = 1000
+
+
 def pos_int(text: str) -> int:
-    """argparse type: an integer >= 1 (counts)."""
+    """argparse type: an integer from 1 to :data:`MAX_COUNT` (counts such as ``--starts``)."""
     v = nonneg_int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 1")
+    if not 1 <= v <= MAX_COUNT:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 1 and <= {MAX_COUNT}")
     return v
 
 

@@ -101,4 +101,4 @@ def run(args) -> int:
     if args.plot:
         with atomic_directory(args.plot) as tmp:
             write_analysis_figures(result, tmp, spec=spec, fsm_only=fsm_only_budgets(spec))
-    return 0
+    return 0 if result.all_goals_met else 1  # a failed goal is a failed result (docs/usage)

@@ -113,8 +113,6 @@ def _response(
     """Clean the rows, build h from the column kinds, attach quality, metadata and source."""
     drops = Drops(raw.name)
     n = table.shape[0]
-    if setup.points is not None and n != setup.points + 1:  # N + 1 with the wrap row is normal
-        check_point_count(raw.name, setup.points, n)
     f = table[:, 0]
     resp_cols = [i for i, k in enumerate(kinds) if k in _MAG_KINDS + _PHASE_KINDS + ("re", "im")]
     data_cols = list(range(1, table.shape[1]))
@@ -123,6 +121,8 @@ def _response(
     # 1. the N+1 wrap row
     if n >= 3 and np.array_equal(table[-1, data_cols], table[0, data_cols]) and f[-1] > f[-2]:
         _drop_wrap(f, setup, keep, drops)
+    # the header's point count against the sweep rows (the N+1 wrap row does not count)
+    check_point_count(raw.name, setup.points, n - int(not keep[-1]), "sweep rows")
 
     # 2. sentinels (never-measured bins)
     sent = np.zeros(n, dtype=bool)
