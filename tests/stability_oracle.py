@@ -21,10 +21,25 @@ import numpy as np
 from scipy import signal
 
 from nestdesign.analysis.loops import NestedSystem
-from nestdesign.spec.compensators import _roots_from_hz
 
 __all__ = ["independent_closed_loop_poles", "independent_unstable_count", "assert_met_designs_stable",
            "rational_chain"]
+
+
+def _roots_from_hz(items, _where=""):
+    """Spec roots (Hz) to rad/s, written out here: f -> -2 pi f; {f_hz, q|zeta} -> a pair."""
+    out = []
+    for it in items or []:
+        if isinstance(it, dict):
+            w = 2 * math.pi * float(it["f_hz"])
+            zeta = float(it["zeta"]) if "zeta" in it else 1.0 / (2.0 * float(it["q"]))
+            re = -zeta * w
+            im = w * math.sqrt(max(1.0 - zeta * zeta, 0.0))
+            out += [complex(re, im), complex(re, -im)] if im else [complex(-w * (zeta - math.sqrt(zeta**2 - 1))),
+                                                                    complex(-w * (zeta + math.sqrt(zeta**2 - 1)))]
+        else:
+            out.append(complex(-2 * math.pi * float(it)))
+    return out
 
 
 def _zpk_sys(zeros, poles, k):

@@ -130,3 +130,9 @@ def test_run_exits_1_when_a_goal_fails(tmp_path, capsys):
     assert "Traceback" not in err
     assert rc == 1, err
     assert (tmp_path / "r" / "index.html").exists()
+
+
+def test_montecarlo_refuses_a_users_folder(files, capsys):
+    rc, err = _run(["montecarlo", SPEC, "-n", "2", "-o", files["user"]], capsys)
+    assert rc == 2 and "thesis.tex" in err and "Traceback" not in err
+    assert sorted(q.name for q in files["user"].iterdir()) == ["thesis.tex"]

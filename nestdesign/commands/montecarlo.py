@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from nestdesign.atomic import atomic_directory
+from nestdesign.atomic import atomic_directory, check_output_folder
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
 from nestdesign.errors import NestDesignError
 from nestdesign.report.robustness import write_montecarlo_figures
@@ -70,16 +70,16 @@ def print_summary(doc, out=None) -> None:
 def run(args) -> int:
     if args.n < 1:
         raise NestDesignError(f"-n: expected >= 1 draws, found {args.n}")
+    check_output_folder(args.out)  # refuse a file or a user's folder before any work
     spec = load_spec_from_args(args)
     res = montecarlo(spec, args.n, seed=args.seed, simulate=args.simulate, engine=args.engine,
                      workers=args.workers, scheduler=args.scheduler, batch_size=args.batch_size,
                      memory_limit=args.memory_limit, progress=not args.no_progress)
     doc = res.to_dict()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.no_figures:
-        with atomic_directory(out / "figures") as tmp:
-            write_montecarlo_figures(doc, tmp)
-    write_json(out / "montecarlo.json", doc)
+    with atomic_directory(Path(args.out)) as tmp:  # replaced as a whole: no stale figures
+        if not args.no_figures:
+            (tmp / "figures").mkdir()
+            write_montecarlo_figures(doc, tmp / "figures")
+        write_json(tmp / "montecarlo.json", doc)
     print_summary(doc)
     return 0
