@@ -119,10 +119,14 @@ def _measure(spec, args) -> int:
         sweep = SweptSine(band[0], band[1], args.measure_points, args.measure_amplitude,
                           args.settle_cycles, args.integration_cycles)
         jobs.append((name, cfg, kind, sweep))
-    for name, cfg, kind, sweep in jobs:  # all validated before the first file is written
-        t0 = time.perf_counter()
-        m = measure_loop(cfg, kind, sweep)
-        path = write_measurement(m, out / f"measure_{name}.txt")
+    done = []
+    with atomic_directory(out) as tmp:  # all validated before; the folder replaced as a whole
+        for name, cfg, kind, sweep in jobs:
+            t0 = time.perf_counter()
+            m = measure_loop(cfg, kind, sweep)
+            write_measurement(m, tmp / f"measure_{name}.txt")
+            done.append((out / f"measure_{name}.txt", sweep, time.perf_counter() - t0))
+    for path, sweep, dt in done:
         print(f"wrote {path} ({sweep.points} points {sweep.f_start_hz:.4g}-{sweep.f_stop_hz:.4g} Hz, "
-              f"{time.perf_counter() - t0:.1f} s)")
+              f"{dt:.1f} s)")
     return 0
