@@ -42,8 +42,10 @@ from nestdesign.export.coefficients import write_coefficients
 from nestdesign.export.design import Design, build_design
 from nestdesign.fit import fit_plant
 from nestdesign.io import read_response
+from nestdesign.jsonio import write_json
 from nestdesign.plant import load_plant
 from nestdesign.report import assemble_inputs, check_replaceable, write_report_files
+from nestdesign.robust.montecarlo import montecarlo as run_montecarlo
 from nestdesign.response import sha256_of
 from nestdesign.spec.load import load_spec
 from nestdesign.tuning import tune as tune_fn
@@ -254,6 +256,7 @@ def run_pipeline(
     backend: str | None = None,
     formats: Sequence[str] = ("json",),
     progress: Progress | None = None,
+    montecarlo: int | None = None,
 ) -> RunResult:
     """Run fit -> tune -> export -> analyse -> report for one spec.
 
@@ -278,6 +281,10 @@ def run_pipeline(
         Coefficient formats (``json`` always).
     progress : callable, optional
         ``progress(stage, message, fraction)`` after each step.
+    montecarlo : int, optional
+        Also run this many Monte-Carlo draws of the (tuned) design over the spec's uncertainty
+        (:func:`nestdesign.robust.montecarlo`, seed = the tuner's): ``OUT/montecarlo.json`` and the
+        report's robustness section.
 
     Returns
     -------
@@ -399,8 +406,12 @@ def run_pipeline(
                 stages=done,
                 plants={_spec_path_of(tuned_spec, r): r.model for r in fits if r.model is not None},
             )
+            if montecarlo:
+                mc = run_montecarlo(tuned_spec, int(montecarlo), seed=fit_seed).to_dict()
+                write_json(tmp / "montecarlo.json", mc)
+                inputs.montecarlo = mc
             write_report_files(inputs, tmp)
-            t.done("done", "index.html, summary.json, figures/")
+            t.done("done", "index.html, summary.json, figures/" + (", montecarlo.json" if montecarlo else ""))
     return RunResult(
         out_dir=out,
         index_html=out / "index.html",

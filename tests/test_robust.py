@@ -248,12 +248,21 @@ def test_montecarlo_document(small):
     assert np.all(np.array(env["mag_q50"]) <= np.array(env["mag_max"]))
 
 
-def test_cli_montecarlo_writes_json_and_figures(small, tmp_path, capsys):
+def test_cli_montecarlo_then_report_robustness_section(small, tmp_path, capsys):
     out = tmp_path / "mc"
     rc = main(["montecarlo", small.source_path, "-n", "3", "--engine", "serial", "--no-progress", "-o", str(out)])
     assert rc == 0
-    assert (out / "montecarlo.json").is_file() and (out / "figures" / "bode_h.aocs.png").is_file()
+    assert (out / "montecarlo.json").is_file() and (out / "figures" / "mc_bode_h.aocs.png").is_file()
     assert "yield" in capsys.readouterr().out
+    rep = tmp_path / "rep"
+    assert main(["report", small.source_path, "--no-raw", "--montecarlo", str(out / "montecarlo.json"),
+                 "-o", str(rep)]) == 0
+    page = (rep / "index.html").read_text()
+    assert "id='robustness'" in page and "3 plant draws" in page and (rep / "figures" / "mc_histograms.png").is_file()
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"schema": "nestdesign-analysis"}')
+    assert main(["report", small.source_path, "--montecarlo", str(bad), "-o", str(tmp_path / "r2")]) == 2
+    assert "schema: found 'nestdesign-analysis', expected 'nestdesign-montecarlo'" in capsys.readouterr().err
 
 
 def test_cli_interrupt_leaves_no_montecarlo_json(small, tmp_path, monkeypatch):

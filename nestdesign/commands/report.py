@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from nestdesign.report import check_out_dir, collect_inputs, write_report
+from nestdesign.robust.io import attach_robustness
 
 NAME = "report"
 HELP = "write the HTML/JSON/PNG design report of a tuner output folder, design.json or spec"
@@ -35,11 +36,14 @@ def add_arguments(p) -> None:
         help="override a spec value (YAML-parsed), may be repeated",
     )
     p.add_argument("--no-raw", action="store_true", help="skip the raw-data view")
+    p.add_argument("--montecarlo", metavar="montecarlo.json", default=None,
+                   help="add the robustness section of a 'nestdesign montecarlo' result")
 
 
 def run(args) -> int:
 
     inputs = collect_inputs(args.source, overrides=args.overrides, raw=not args.no_raw)
+    attach_robustness(inputs, args.source, args.montecarlo)
     out = Path(args.out) if args.out else Path("reports") / inputs.spec.name
     check_out_dir(args.source, out)
     result = write_report(inputs, out)

@@ -54,6 +54,8 @@ def add_arguments(p) -> None:
         default=None,
         help="fit cache (default $NESTDESIGN_CACHE_DIR or ~/.cache/nestdesign/fits)",
     )
+    p.add_argument("--montecarlo", type=int, default=None, metavar="N",
+                   help="also run N Monte-Carlo plant draws of the design (robustness section, montecarlo.json)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -75,6 +77,7 @@ def run(args) -> int:
         seed=args.seed,
         backend=args.backend,
         formats=formats,
+        montecarlo=args.montecarlo,
     )
     if args.quiet:
         result = run_pipeline(args.spec, args.out, **kw)

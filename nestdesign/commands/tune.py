@@ -6,6 +6,7 @@ import sys
 
 from nestdesign.atomic import check_output_folder
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, nonneg_int, pos_int
+from nestdesign.commands._robust import run_robust
 from nestdesign.tuning import tune
 from nestdesign.tuning.output import write_outputs
 
@@ -68,6 +69,8 @@ def run(args) -> int:
     spec = load_spec_from_args(args)
     kw = dict(backend=args.backend, starts=args.starts, seed=args.seed, sequential=args.sequential,
               raw=not args.no_raw)
+    if spec.tuning.robust is not None:  # scenario tuning over the spec's uncertainty (nestdesign.robust)
+        return run_robust(spec, args, kw, print_result)
     if args.quiet:
         result = tune(spec, **kw)
     else:

@@ -16,6 +16,7 @@ from nestdesign.report.plots.figures import loop_figures
 from nestdesign.report.plots.fit import plot_fit
 from nestdesign.report.plots.history import plot_tuning_history
 from nestdesign.report.plots.png import png_bytes
+from nestdesign.report.robustness import montecarlo_figures
 from nestdesign.report.summary import tuning_history
 
 __all__ = ["render_figures", "with_residuals"]
@@ -88,4 +89,7 @@ def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
                 fig = None
             if fig is not None:
                 figs[f"plant.{Path(path).stem}.png"] = fig
-    return {name: png_bytes(fig) for name, fig in figs.items()}
+    out = {name: png_bytes(fig) for name, fig in figs.items()}
+    if inputs.montecarlo is not None:
+        out.update(montecarlo_figures(inputs.montecarlo))
+    return out

@@ -59,6 +59,10 @@ class ReportInputs:
         Paths inside this folder are shown relative to it (the pipeline's output folder).
     stages : dict
         Stage name -> ``{"status": "done"|"cached"|"skipped", "detail": str}`` in chain order.
+    montecarlo : dict or None
+        A ``montecarlo.json`` (``nestdesign montecarlo``): the robustness section.
+    robust : dict or None
+        ``robust.json`` of a robust tuning (nominal and robust designs side by side).
     """
 
     spec: Any
@@ -72,6 +76,8 @@ class ReportInputs:
     files: dict[str, str] = field(default_factory=dict)
     path_base: Path | None = None
     stages: dict[str, dict[str, Any]] = field(default_factory=dict)
+    montecarlo: dict | None = None
+    robust: dict | None = None
 
     def display_path(self, path: str | Path) -> str:
         """A file path as shown in the report: relative to ``path_base`` when inside it, else relative

@@ -7,21 +7,22 @@
 * :func:`plot_pointing_band` -- the pointing-error ASD per axis: nominal, 5-95 % band, mask.
 
 Each takes ``ax=None`` (or axes) and returns the figure; :func:`write_montecarlo_figures` writes
-PNGs; :func:`robustness_section` is the report's HTML section.
+PNGs (:func:`montecarlo_figures` renders them in memory); the report's HTML section is
+:func:`nestdesign.report.html.robustness.robustness_section`.
 """
 
 from __future__ import annotations
 
-import html
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
 from nestdesign.atomic import atomic_write_bytes
+from nestdesign.report.plots.png import png_bytes
 
 __all__ = ["plot_bode_envelope", "plot_nyquist_envelope", "plot_histograms", "plot_pointing_band",
-           "write_montecarlo_figures", "robustness_section", "summary_rows"]
+           "montecarlo_figures", "write_montecarlo_figures"]
 
 
 def _arr(x: Any) -> np.ndarray:
@@ -141,80 +142,20 @@ def plot_pointing_band(doc: Mapping[str, Any], ax: Any = None):
     return fig
 
 
-def _save(fig: Any, path: Path) -> Path:
-    import io
-
-    import matplotlib.pyplot as plt  # deferred: matplotlib is only needed for figures
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
-
-
-def write_montecarlo_figures(doc: Mapping[str, Any], directory: str | Path) -> list[Path]:
-    """Write ``bode_<loop>.png``, ``nyquist_<loop>.png``, ``histograms.png`` and ``pointing_band.png``."""
-    d = Path(directory)
-    out = []
+def montecarlo_figures(doc: Mapping[str, Any]) -> dict[str, bytes]:
+    """PNG bytes by file name: ``mc_bode_<loop>.png``, ``mc_nyquist_<loop>.png``, ``mc_histograms.png``,
+    ``mc_pointing_band.png``."""
+    out = {}
     for loop in doc["loops"]:
-        out.append(_save(plot_bode_envelope(doc, loop), d / f"bode_{loop}.png"))
-        out.append(_save(plot_nyquist_envelope(doc, loop), d / f"nyquist_{loop}.png"))
-    out.append(_save(plot_histograms(doc), d / "histograms.png"))
+        out[f"mc_bode_{loop}.png"] = png_bytes(plot_bode_envelope(doc, loop))
+        out[f"mc_nyquist_{loop}.png"] = png_bytes(plot_nyquist_envelope(doc, loop))
+    out["mc_histograms.png"] = png_bytes(plot_histograms(doc))
     if doc.get("pointing_bands"):
-        out.append(_save(plot_pointing_band(doc), d / "pointing_band.png"))
+        out["mc_pointing_band.png"] = png_bytes(plot_pointing_band(doc))
     return out
 
 
-def _g(x: Any, fmt: str = ".4g") -> str:
-    return "-" if x is None else format(x, fmt)
-
-
-def summary_rows(doc: Mapping[str, Any]) -> list[list[str]]:
-    """One row per loop and metric: nominal, median, q05, q95, worst (draw index)."""
-    rows = []
-    for loop, ms in doc["loops"].items():
-        for metric in ("ugf_hz", "phase_margin_deg", "gain_margin_db", "modulus_margin", "disk_margin"):
-            s = ms.get(metric)
-            if s is None:
-                continue
-            w = s.get("worst") or {}
-            rows.append([loop, metric, _g(s["nominal"]), _g(s["median"]), _g(s["q05"]), _g(s["q95"]),
-                         f"{_g(w.get('value'))} (#{w.get('index')})" if w else "-"])
-    return rows
-
-
-def robustness_section(doc: Mapping[str, Any], figures: Mapping[str, str] | None = None,
-                       nominal_doc: Mapping[str, Any] | None = None) -> str:
-    """The report's robustness section (HTML); ``figures`` maps figure names to relative paths;
-    ``nominal_doc`` (a second ``montecarlo.json``, e.g. of the nominal design) is shown beside."""
-    y = doc["yield"]
-
-    def yline(d: Mapping[str, Any], label: str) -> str:
-        yy = d["yield"]
-        return (f"<tr><td>{html.escape(label)}</td><td>{yy['value']:.3f}</td>"
-                f"<td>[{yy['ci_low']:.3f}, {yy['ci_high']:.3f}]</td><td>{yy['k']}/{yy['n']}</td>"
-                f"<td>{'yes' if d.get('nominal_hard_goals_met') else 'NO'}</td></tr>")
-
-    parts = ["<section id='robustness'><h2>Robustness (Monte-Carlo)</h2>",
-             f"<p>{doc['n']} plant draws (seed {doc['seed']}, {html.escape(str(doc['engine']))} on "
-             f"{doc['workers']} workers). Yield = fraction of draws meeting every hard goal, with its "
-             f"{int(100 * y['confidence'])} % {y['method']} interval.</p>",
-             "<table><tr><th>design</th><th>yield</th><th>interval</th><th>draws</th>"
-             "<th>nominal plant meets hard goals</th></tr>"]
-    if nominal_doc is not None:
-        parts.append(yline(nominal_doc, "nominal design"))
-    parts.append(yline(doc, "this design"))
-    parts.append("</table>")
-    if doc.get("failed_goals"):
-        parts.append("<p>Failed goals (draws): " + ", ".join(
-            f"{html.escape(k)} {v}" for k, v in doc["failed_goals"].items()) + "</p>")
-    parts.append("<table><tr><th>loop</th><th>metric</th><th>nominal</th><th>median</th><th>q05</th>"
-                 "<th>q95</th><th>worst (draw)</th></tr>")
-    for r in summary_rows(doc):
-        parts.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>")
-    parts.append("</table>")
-    for name, rel in (figures or {}).items():
-        parts.append(f"<figure><img src='{html.escape(rel)}' alt='{html.escape(name)}' style='max-width:100%'>"
-                     f"<figcaption>{html.escape(name)}</figcaption></figure>")
-    parts.append("</section>")
-    return "\n".join(parts)
+def write_montecarlo_figures(doc: Mapping[str, Any], directory: str | Path) -> list[Path]:
+    """Write :func:`montecarlo_figures` into ``directory``."""
+    d = Path(directory)
+    return [atomic_write_bytes(d / name, data) for name, data in montecarlo_figures(doc).items()]

@@ -20,14 +20,16 @@ from __future__ import annotations
 import logging
 import math
 import os
+import uuid
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Sequence
 
 from nestdesign.errors import NestDesignError
 from nestdesign.robust.evaluate import DrawOutcome, Job, evaluate_batch
 
-__all__ = ["EngineInfo", "run_draws", "batches", "ENGINES", "DaskMissingError"]
+__all__ = ["EngineInfo", "run_draws", "batches", "local_scheduler", "ENGINES", "DaskMissingError"]
 
 ENGINES = ("dask", "processes", "serial")
 
@@ -69,31 +71,53 @@ def _collect(results: dict[int, DrawOutcome], batch_out: list[DrawOutcome]) -> i
     return len(batch_out)
 
 
-def _run_dask(job: Job, parts: list[list[int]], workers: int, scheduler: str | None, memory_limit: str,
-              bar: Any, task: Any, results: dict[int, DrawOutcome]) -> int:
-    try:  # optional dependency: imported only for this engine
-        from distributed import Client, LocalCluster, as_completed as dask_completed
+def _distributed():
+    try:  # optional dependency: imported only for the dask engine
+        import distributed
     except ImportError:
         raise DaskMissingError(
             "the dask engine needs dask.distributed: pip install 'nestdesign[dask]' "
             "(or run with --engine processes for a local process pool)"
         ) from None
-    cluster = None
     for name in ("distributed", "distributed.nanny", "distributed.scheduler", "distributed.worker"):
         logging.getLogger(name).setLevel(logging.ERROR)  # worker start/stop chatter is not the user's news
+    return distributed
+
+
+def _local_cluster(workers: int, memory_limit: str):
+    """A LocalCluster of ``workers`` one-thread processes, every socket on 127.0.0.1, no dashboard."""
+    return _distributed().LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                       dashboard_address=None, memory_limit=memory_limit, silence_logs=logging.ERROR)
+
+
+@contextmanager
+def local_scheduler(engine: str, workers: int | None, scheduler: str | None, memory_limit: str = "auto"):
+    """Yield ``(engine, scheduler address)`` for several runs sharing one cluster: with the dask
+    engine and no address a LocalCluster is started here and closed on exit."""
+    if engine != "dask" or scheduler is not None:
+        yield engine, scheduler
+        return
+    with _local_cluster(int(workers or os.cpu_count() or 1), memory_limit) as cluster:
+        yield engine, cluster.scheduler_address
+
+
+def _run_dask(job: Job, parts: list[list[int]], workers: int, scheduler: str | None, memory_limit: str,
+              bar: Any, task: Any, results: dict[int, DrawOutcome]) -> int:
+    distributed = _distributed()
+    cluster = None
     try:
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address=None, memory_limit=memory_limit, silence_logs=40)
-            client = Client(cluster)
+            cluster = _local_cluster(workers, memory_limit)
+            client = distributed.Client(cluster)
         else:
-            client = Client(scheduler, timeout="20s")
+            client = distributed.Client(scheduler, timeout="20s")
         with client:
             n_workers = len(client.scheduler_info().get("workers", {})) or workers
             job_f = client.scatter(job, broadcast=True, hash=False)
-            futs = [client.submit(evaluate_batch, job_f, p, key=f"nestdesign-mc-{job.seed}-{p[0]}-{id(job)}",
+            run_id = uuid.uuid4().hex[:12]
+            futs = [client.submit(evaluate_batch, job_f, p, key=f"nestdesign-mc-{run_id}-{p[0]}",
                                   retries=3, pure=False) for p in parts]
-            for fut in dask_completed(futs):
+            for fut in distributed.as_completed(futs):
                 bar.advance(task, _collect(results, fut.result()))
             return n_workers
     finally:

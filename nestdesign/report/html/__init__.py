@@ -20,6 +20,7 @@ from nestdesign.report.html.compensators import compensators_section
 from nestdesign.report.html.goals import summary_section
 from nestdesign.report.html.loops import margins_section
 from nestdesign.report.html.plants import plants_section
+from nestdesign.report.html.robustness import robustness_section
 from nestdesign.report.html.results import (
     pointing_section,
     provenance_section,
@@ -61,6 +62,7 @@ def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -
             ("summary", "Summary"),
             ("loops", "Loops"),
             ("pointing", "Pointing"),
+            *((("robustness", "Robustness"),) if inputs.montecarlo or inputs.robust else ()),
             ("plants", "Plants"),
             ("compensators", "Compensators"),
             ("tuning", "Tuning"),
@@ -83,6 +85,7 @@ def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -
             summary_section(inputs, summary),
             margins_section(inputs, pngs),
             pointing_section(inputs, pngs),
+            robustness_section(inputs.montecarlo, inputs.robust, pngs),
             plants_section(inputs, pngs),
             compensators_section(inputs),
             tuning_section(inputs, pngs),
