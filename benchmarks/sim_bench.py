@@ -1,6 +1,7 @@
 """Benchmark: 24 h of one axis of the nested-loop simulation vs peers on the same closed loop.
 
 Run:  /tmp/ndv/bin/python benchmarks/sim_bench.py [--hours 24] [--fs 10000]
+      python benchmarks/sim_bench.py --full-chain specs/grace-fo-nested.yaml   (issue 15 target)
 
 Measured in the same run (inner-loop samples per second, and the ratio to our engine):
 
@@ -51,11 +52,39 @@ def per_sample_loop(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
+def full_chain(hours: float, spec: str) -> None:
+    """Issue 15 target: 24 h, both axes coupled, FSM-only + nested + zero-jitter, whole chain
+    (jitter synthesis, noise synthesis, coupled event engine, LPSD spectra, metrics), against
+    ``run_fullrate`` (every inner sample) on the same spec in the same run, as inner samples/s."""
+    from nestdesign.sim.core import configs_for, simulate
+
+    dur = hours * 3600
+    t = _timeit(lambda: simulate(spec, duration_s=dur, config="all", seed=0))
+    cfgs = configs_for(spec)
+    n_inner = sum(c.fs_dws_hz for c in cfgs.values()) * dur * 3  # 2 axes x 3 configurations
+    cfg = cfgs["h"].with_noise(lambda f: np.full(np.shape(f), 3e-9), lambda f: np.full(np.shape(f), 3e-9))
+    d_ref = 60.0
+    jit = synthesize_jitter(JitterModel(), d_ref + 10, np.random.default_rng(1))
+    t_ref = _timeit(lambda: simulate_axis(cfg, jit, d_ref, engine="fullrate", noise="fullrate",
+                                          rng=np.random.default_rng(2)))
+    rate_ref = d_ref * cfg.fs_dws_hz / t_ref
+    print(f"load {os.getloadavg()[0]:.2f}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}")
+    print(f"ours: simulate({spec!r}, {hours:g} h, config='all', coupled): {t:.2f} s for {n_inner:.3g} inner samples "
+          f"({n_inner / t:.3g} samples/s)")
+    print(f"run_fullrate (h axis, {d_ref:g} s, full-rate white noise): {rate_ref:.3g} samples/s -> the same "
+          f"{hours:g} h x 2 axes x 3 configurations would take {n_inner / rate_ref:.0f} s; ratio {n_inner / rate_ref / t:.0f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--hours", type=float, default=24.0)
     ap.add_argument("--fs", type=float, default=10_000.0)
+    ap.add_argument("--full-chain", metavar="SPEC", default=None,
+                    help="time simulate(SPEC, config='all') coupled against run_fullrate instead")
     args = ap.parse_args()
+    if args.full_chain:
+        full_chain(args.hours, args.full_chain)
+        return
     fs = args.fs
     cfg = paper_axis_config("h", fs_dws_hz=fs)  # nonlinear hexapod, physics-sheet noise
     dur = args.hours * 3600

@@ -150,3 +150,28 @@ def test_shipped_spec_24h_done_when():
         assert m["ttl_suppression_below_6mhz"] >= 10, ax
         assert m["ttl_suppression_below_0p45mhz"] >= 100, ax
         assert 5e-6 < m["saa_peak_rad"] < 80e-6, ax
+
+
+def test_analyze_json_has_the_fsm_only_budget_beside_the_nested_one():
+    """Issue 15.7: pointing.<axis>.fsm_only.rms_rad; FSM-only means the AOCS factors are open."""
+    import warnings
+
+    from nestdesign.analysis.core import analyze, band_limited_rms
+    from nestdesign.analysis.requirements import asd_function
+    from nestdesign.spec import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested.yaml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = analyze(spec, raw=False)
+    d = res.to_dict()["pointing"]
+    for ax in ("h", "v"):
+        fo = res.pointing_fsm_only[ax]
+        assert d[ax]["fsm_only"]["rms_rad"] == pytest.approx(fo.rms_rad, rel=1e-12)
+        # dws_offset goes through S.aocs only: FSM-only it is the bare source ASD
+        src = spec.requirements.pointing.sources["dws_offset"]
+        np.testing.assert_allclose(fo.contributions["dws_offset"], asd_function(src.asd, spec.base_dir())(fo.f_hz),
+                                   rtol=1e-12)
+        assert fo.rms_rad == pytest.approx(band_limited_rms(fo.f_hz, fo.total, *fo.rms_band_hz), rel=1e-12)
+        gain = 20 * np.log10(fo.rms_rad / res.pointing[ax].rms_rad)
+        assert d[ax]["nested_vs_fsm_only_db"] == pytest.approx(gain, rel=1e-9)

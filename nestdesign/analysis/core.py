@@ -17,6 +17,8 @@ the band-limited rms of the paper's eq. (3).
 
 from __future__ import annotations
 
+import math
+
 import warnings
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -43,6 +45,7 @@ from nestdesign.lti.spectra import band_limited_rms as _blrms
 from nestdesign.spec.schema import Spec
 
 __all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
+           "fsm_only_budgets",
            "margins", "Margins", "band_limited_rms"]
 
 
@@ -171,6 +174,16 @@ class AnalysisResult:
     warnings: list[str]
     date: str
     pointing_is_goal: bool = False
+    pointing_fsm_only: dict[str, PointingBudget] = field(default_factory=dict)
+
+    def _pointing_dict(self, axis: str) -> dict[str, Any]:
+        """The nested budget of ``axis``, with the FSM-only one and the gain between them."""
+        d = self.pointing[axis].to_dict()
+        fo = self.pointing_fsm_only.get(axis)
+        d["fsm_only"] = None if fo is None else fo.to_dict()
+        rn, rf = d.get("rms_rad"), None if fo is None else fo.rms_rad
+        d["nested_vs_fsm_only_db"] = 20 * math.log10(rf / rn) if rn and rf else None
+        return d
 
     @property
     def pointing_met(self) -> bool:
@@ -193,7 +206,7 @@ class AnalysisResult:
             "spec": {"name": self.spec_name, "sha256": self.spec_sha256},
             "params": dict(self.params),
             "loops": {k: v.to_dict() for k, v in self.loops.items()},
-            "pointing": {k: v.to_dict() for k, v in self.pointing.items()},
+            "pointing": {k: self._pointing_dict(k) for k in self.pointing},
             "pointing_is_goal": self.pointing_is_goal,
             "pointing_met": self.pointing_met,
             "all_goals_met": self.all_goals_met,
@@ -381,6 +394,46 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
                           rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz))
 
 
+def fsm_only_budgets(spec: Spec, params: Mapping[str, float] | None = None, *,
+                     plants: Mapping[str, Any] | None = None, matrices: Mapping[str, Any] | None = None,
+                     coupling_tol: float = 1e-12) -> dict[str, PointingBudget]:
+    """Pointing budgets of the FSM-only design: the same spec with every AOCS loop removed.
+
+    Factors ``S.aocs`` / ``T.aocs`` of the sources' paths then evaluate to 1 / 0 (the loop is open),
+    which is what "FSM only" means in the paper's comparison.  Returns ``{}`` when the spec has no
+    pointing requirement or no AOCS loop.
+
+    Parameters
+    ----------
+    spec : nestdesign.spec.Spec
+        The nested design.
+    params : mapping, optional
+        Tuned parameter values (``axis.loop.block.param`` -> value); AOCS entries are dropped.
+    plants, matrices : mapping, optional
+        Plant / matrix overrides, as :func:`analyze`.
+    coupling_tol : float
+        As :func:`analyze`.
+
+    Returns
+    -------
+    dict
+        Axis -> :class:`PointingBudget`.
+    """
+    if spec.requirements.pointing is None or not any(ax.aocs is not None for ax in spec.axes.values()):
+        return {}
+    axes = {a: ax.model_copy(update={"aocs": None}) for a, ax in spec.axes.items()}
+    reduced = spec.model_copy(update={"axes": axes})
+    keep = {k: v for k, v in (params or {}).items() if k.split(".")[1] != "aocs"}
+    system = NestedSystem(reduced, keep, plants=dict(plants or {}), matrices=dict(matrices or {}),
+                          coupling_tol=coupling_tol)
+    out = {}
+    for a in reduced.axes:
+        pb = pointing_budget(system, a)
+        if pb is not None:
+            out[a] = pb
+    return out
+
+
 def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True,
             continuous: bool = True, plants: Mapping[str, Any] | None = None,
             matrices: Mapping[str, Any] | None = None, coupling_tol: float = 1e-12) -> AnalysisResult:
@@ -431,8 +484,10 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
         pb = pointing_budget(system, axis)
         if pb is not None:
             pointing[axis] = pb
+    fsm_only = fsm_only_budgets(spec, params, plants=plants, matrices=matrices, coupling_tol=coupling_tol)
     return AnalysisResult(
         spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
+        pointing_fsm_only=fsm_only,
         params=dict(params or {}), warnings=all_warnings,
         date=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         pointing_is_goal=bool(spec.requirements.pointing and spec.requirements.pointing.goal),

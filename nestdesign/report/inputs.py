@@ -16,8 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from nestdesign.analysis.core import analyze, pointing_budget
-from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.core import analyze, fsm_only_budgets
 from nestdesign.errors import NestDesignError
 from nestdesign.io import read_response
 from nestdesign.plant import load_plant
@@ -143,41 +142,6 @@ def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
     design = folder / DESIGN_FILE
     coeffs = folder / COEFFICIENTS_FILE
     return spec, design if design.exists() else None, coeffs if coeffs.exists() else None
-
-
-def fsm_only_budgets(spec, params: Mapping[str, float] | None = None) -> dict[str, Any]:
-    """Pointing budgets of the FSM-only design: the same spec with every AOCS loop removed.
-
-    Factors ``S.aocs`` / ``T.aocs`` of the sources' paths then evaluate to 1 / 0 (the loop is open),
-    which is what "FSM only" means in the paper's comparison.  Returns ``{}`` when the spec has no
-    pointing requirement or no AOCS loop.
-
-    Parameters
-    ----------
-    spec : nestdesign.spec.Spec
-        The nested design.
-    params : mapping, optional
-        Tuned parameter values (``axis.loop.block.param`` -> value); AOCS entries are dropped.
-
-    Returns
-    -------
-    dict
-        Axis -> :class:`~nestdesign.analysis.PointingBudget`.
-    """
-    if spec.requirements.pointing is None or not any(
-        ax.aocs is not None for ax in spec.axes.values()
-    ):
-        return {}
-    axes = {a: ax.model_copy(update={"aocs": None}) for a, ax in spec.axes.items()}
-    reduced = spec.model_copy(update={"axes": axes})
-    keep = {k: v for k, v in (params or {}).items() if k.split(".")[1] != "aocs"}
-    system = NestedSystem(reduced, keep)
-    out = {}
-    for a in reduced.axes:
-        pb = pointing_budget(system, a)
-        if pb is not None:
-            out[a] = pb
-    return out
 
 
 def _load_plants(spec, notes: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:

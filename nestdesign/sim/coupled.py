@@ -20,6 +20,7 @@ product so that a caller can warn when it is not negligible).
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -179,7 +180,11 @@ def run_events_coupled(
                         coef[i][l][r] -= W[i, j, l] * kp.explicit[r * R - dh[l]]
                     c0[i][l] -= W[i, j, l] * kp.c0
                     c1[i][l] -= W[i, j, l] * kp.c1
-        rho_log = [kh[0][l]["phi"].rho_log for l in range(2)]
+        # python floats in the per-update loop (numpy scalars cost ~10x per operation)
+        coef = [[[float(v) for v in coef[i][l]] for l in range(2)] for i in range(2)]
+        c0 = [[float(v) for v in row] for row in c0]
+        c1 = [[float(v) for v in row] for row in c1]
+        rho_log = [float(kh[0][l]["phi"].rho_log) for l in range(2)]
         w_old = [math.exp(((jmax[l] + 1) * R - dh[l]) * rho_log[l]) for l in range(2)]
         qR = [math.exp(R * rho_log[l]) for l in range(2)]
         ctrl = [SosStepper(a.controller_sos) for a in aocs]
@@ -191,25 +196,31 @@ def run_events_coupled(
         prev = [0.0, 0.0]
         ext = [(G[i, 0] * phi[0] + G[i, 1] * phi[1]).tolist() for i in range(2)]
         tg = [[0.0] * K, [0.0] * K]
+        # explicit part as one dot product per (i, l): cf[r] * delta(k - r), r = 1..jmax, with the
+        # ring deltas[l][1:] holding delta(k - jmax) .. delta(k - 1)
+        cf_rev = [[[coef[i][l][jmax[l] + 1 - q] for q in range(1, jmax[l] + 1)] for l in range(2)] for i in range(2)]
+        mul = operator.mul
+        ext0, ext1 = ext
         for k in range(K):
+            tg_k = [0.0, 0.0]
             for l in range(2):
-                gsum[l] *= qR[l]
                 d_old = deltas[l][0]
                 dsum[l] += d_old
-                gsum[l] += d_old * w_old[l]
+                gsum[l] = gsum[l] * qR[l] + d_old * w_old[l]
+            tails = [deltas[0][1:], deltas[1][1:]]
             for i in range(2):
-                acc = ext[i][k]
-                for l in range(2):
-                    cf, dl = coef[i][l], deltas[l]
-                    for r in range(1, jmax[l] + 1):
-                        acc += cf[r] * dl[-r]
-                    acc += c0[i][l] * dsum[l] + c1[i][l] * gsum[l]
+                acc = ext0[k] if i == 0 else ext1[k]
+                ci, c0i, c1i = cf_rev[i], c0[i], c1[i]
+                acc += (sum(map(mul, ci[0], tails[0])) + sum(map(mul, ci[1], tails[1]))
+                        + c0i[0] * dsum[0] + c1i[0] * gsum[0] + c0i[1] * dsum[1] + c1i[1] * gsum[1])
                 u = ctrl[i].step(acc)
-                tgt = u if linear[i] else nl[i].step(u)
-                tg[i][k] = tgt
-                deltas[i].append(tgt - prev[i])
-                deltas[i].pop(0)
-                prev[i] = tgt
+                tg_k[i] = float(u if linear[i] else nl[i].step(u))
+            for i in range(2):
+                tg[i][k] = tg_k[i]
+                dl = deltas[i]
+                dl.append(tg_k[i] - prev[i])
+                del dl[0]
+                prev[i] = tg_k[i]
         for l in range(2):
             targets[l] = np.asarray(tg[l])
         nh = [np.arange(K, dtype=np.int64) * R + dh[l] for l in range(2)]
