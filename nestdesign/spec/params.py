@@ -105,7 +105,13 @@ def check_number(kind: str, v: Any, path: str, *, lo: float | None = None, hi: f
             raise ParamError(path, f"found {v!r}, expected an integer in [{lo_:g}, {hi_:g}]")
         return int(v)
     if kind == "real":
-        return _as_number(v, path, "a number")
+        if lo is None and hi is None:
+            return _as_number(v, path, "a finite number")
+        lo_, hi_ = -math.inf if lo is None else lo, math.inf if hi is None else hi
+        x = _as_number(v, path, f"a number in [{lo_:g}, {hi_:g}]")
+        if not lo_ <= x <= hi_:
+            raise ParamError(path, f"found {v!r}, expected a number in [{lo_:g}, {hi_:g}]")
+        return x
     if kind == "gain":
         g_lo, g_hi = LIMITS["gain"]
         x = _as_number(v, path, f"a non-zero gain with {g_lo:g} <= |k| <= {g_hi:g}")
@@ -244,6 +250,41 @@ class ParamSpec:
     def tunable(self) -> bool:
         """Whether the kind can be tuned (numbers on a log scale)."""
         return self.kind in ("gain", "frequency", "q", "ratio")
+
+    def json_schema(self, *, tunable: bool = False) -> dict[str, Any]:
+        """JSON Schema of the parameter's value (``tunable``: also ``{value, min, max, tune}``)."""
+        k = self.kind
+        if k in ("gain", "frequency", "q", "ratio", "delay", "real"):
+            out: dict[str, Any] = {"type": "number"}
+            lo, hi = (self.lo, self.hi) if k == "gain" else (
+                LIMITS.get(k, (None, None))[0] if self.lo is None else self.lo,
+                LIMITS.get(k, (None, None))[1] if self.hi is None else self.hi)
+            if k != "gain" and lo is not None:
+                out["minimum"], out["maximum"] = lo, hi
+        elif k == "int":
+            out = {"type": "integer", "minimum": LIMITS["int"][0] if self.lo is None else self.lo,
+                   "maximum": LIMITS["int"][1] if self.hi is None else self.hi}
+        elif k == "roots":
+            out = {"type": "array", "maxItems": int(LIMITS["roots"][1]), "items": {"anyOf": [
+                {"type": "number"},
+                {"type": "object", "properties": {"f_hz": {"type": "number"}, "q": {"type": "number"},
+                                                  "zeta": {"type": "number"}},
+                 "required": ["f_hz"], "additionalProperties": False}]}}
+        elif k == "bool":
+            out = {"type": "boolean"}
+        elif k == "choice":
+            out = {"enum": list(self.choices)}
+        else:
+            out = {"type": "string", "minLength": 1}
+        if tunable and self.tunable:
+            out = {"anyOf": [out, {"type": "object", "properties": {
+                "value": out, "min": out, "max": out, "tune": {"type": "boolean"}},
+                "required": ["value"], "additionalProperties": False}]}
+        if self.default is not None and self.default != ():
+            out["default"] = self.default
+        if self.doc:
+            out["description"] = self.doc
+        return out
 
     def check(self, v: Any, path: str | None = None) -> Any:
         """Validate a fixed value of this parameter; returns the normalised value.

@@ -25,6 +25,8 @@ from pydantic import ConfigDict, Field, model_validator
 from nestdesign.errors import SpecError
 from nestdesign.spec.base import LOOP_ORDER, SPEC_SCHEMA, SPEC_SCHEMA_VERSION, Factor, Hz, SpecModel, spec_error
 from nestdesign.spec.blocks import CompBlock, PlantBlock, Tunable
+from nestdesign.spec.compensators import REGISTRY
+from nestdesign.spec.plant_blocks import PLANT_BLOCKS
 from nestdesign.spec.goals import Goals, Objective, SBound, Tuning, UgfRange
 from nestdesign.spec.requirements import (
     TTL,
@@ -200,4 +202,25 @@ def json_schema() -> dict[str, Any]:
     props.pop("source_path", None)
     props.pop("resolved_sha256", None)
     props["+inherit"] = {"type": "string", "description": "base spec file merged under this one"}
+    defs = schema.get("$defs", {})
+    for def_name, registry, tunable in (("PlantBlock", {n: (b.fields, b.doc) for n, b in PLANT_BLOCKS.items()}, False),
+                                        ("CompBlock", {n: (b.params, b.doc) for n, b in REGISTRY.items()}, True)):
+        if def_name in defs:
+            defs[def_name] = _block_schema(defs[def_name], registry, tunable)
     return schema
+
+
+def _block_schema(base: dict[str, Any], registry: dict[str, Any], tunable: bool) -> dict[str, Any]:
+    """One ``oneOf`` branch per registered block type: its ``type`` constant and its keys."""
+    common = {k: v for k, v in base.get("properties", {}).items() if k != "type"}
+    branches = []
+    for name, (params, doc) in sorted(registry.items()):
+        props = {"type": {"const": name}, **common}
+        for p in params:
+            props[p.name] = p.json_schema(tunable=tunable)
+        if "q" in props:
+            props["zeta"] = {"type": "number", "description": "damping ratio, instead of q (q = 1/(2 zeta))"}
+        req = ["type", *(p.name for p in params if p.required)]
+        branches.append({"title": name, "description": doc, "type": "object", "properties": props,
+                         "required": req, "additionalProperties": False})
+    return {"title": base.get("title"), "description": base.get("description"), "oneOf": branches}
