@@ -108,8 +108,8 @@ class Goals(SpecModel):
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             return {"target": v}
         if isinstance(v, (list, tuple)):
-            if len(v) != 2:
-                raise spec_error(f"found {list(v)!r}, expected [min, max] in Hz")
+            if len(v) != 2 or any(x is None for x in v):
+                raise spec_error(f"found {list(v)!r}, expected [min, max] in Hz (or {{max: ...}} for no lower bound)")
             return {"min": v[0], "max": v[1]}
         if v is None or isinstance(v, (dict, UgfRange)):
             return v

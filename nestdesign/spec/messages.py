@@ -39,6 +39,9 @@ def _model_fields(model: type[BaseModel] | None, loc: tuple) -> list[str] | None
             tp = args[-1] if typing.get_origin(tp) is dict else (args[0] if args else Any)
         else:
             return None
+    tp = _unwrap(tp)
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        return [fi.alias or n for n, fi in tp.model_fields.items() if not fi.exclude]
     return None
 
 

@@ -57,6 +57,10 @@ __all__ = [
 
 MAX_DELAY_SAMPLES = 100.0
 """Largest computation delay (samples) a loop may declare; real controllers have 0-2."""
+MAX_DELAY_TURNS = 1000.0
+"""Largest delay x top analysis frequency (phase turns): 1e3 analyses in seconds, 1e5 took minutes."""
+DEFAULT_CONTINUOUS_F_MAX_HZ = 1e5
+"""Top of the analysis band of a continuous loop without f_max_hz (as ``NestedSystem.loop_band``)."""
 
 
 class Discretization(SpecModel):
@@ -90,7 +94,23 @@ class LoopSpec(SpecModel):
                              f"{self.fs_hz / 2:g} Hz of fs_hz {self.fs_hz:g}", "f_max_hz")
         if not self.plant:
             raise spec_error("found an empty plant chain, expected at least one block", "plant")
+        self._check_delay_turns()
         return self
+
+    def _check_delay_turns(self) -> None:
+        """Bounded work: the analysis grid follows every phase turn of the loop's delay."""
+        f_max = self.f_max_hz or (self.fs_hz / 2 if self.fs_hz else DEFAULT_CONTINUOUS_F_MAX_HZ)
+        tau = self.computation_delay_samples / self.fs_hz if self.fs_hz else 0.0
+        for b in self.plant:
+            try:
+                tau += b.block_type.sampled_meaning(b).mean_delay_s
+            except (AttributeError, TypeError):  # a block whose delay needs its data files: not counted
+                continue
+        if tau * f_max > MAX_DELAY_TURNS:
+            raise spec_error(f"found a total delay of {tau:.6g} s (computation delay and plant delays), "
+                             f"{tau * f_max:.3g} phase turns up to {f_max:.6g} Hz; expected at most "
+                             f"{MAX_DELAY_TURNS:g} turns (the analysis resolves each): lower the delay or "
+                             "set f_max_hz", "plant")
 
 
 class AxisSpec(SpecModel):

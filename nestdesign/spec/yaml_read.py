@@ -170,19 +170,21 @@ def _at(mark: Any) -> str:
 
 def read_yaml_file(path: Path) -> Any:
     """Read and parse one YAML file (size-limited; regular files only)."""
+    if "\x00" in str(path):
+        raise SpecError(f"{str(path)!r}: a NUL character in the file name")
     try:
-        if not path.is_file():
-            if not path.exists():
-                raise SpecError(f"{path}: file not found")
-            raise SpecError(f"{path}: not a regular file")
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise SpecError(f"{path}: {size} bytes, expected a spec of at most {MAX_BYTES} bytes")
+        is_file, exists = path.is_file(), path.exists()
+        size = path.stat().st_size if is_file else 0
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if not is_file:
+        raise SpecError(f"{path}: not a regular file" if exists else f"{path}: file not found")
+    if size > MAX_BYTES:
+        raise SpecError(f"{path}: {size} bytes, expected a spec of at most {MAX_BYTES} bytes")
+    try:
         raw = path.read_bytes()
     except OSError as exc:
         raise SpecError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    except ValueError:  # a NUL byte in the path
-        raise SpecError(f"{str(path)!r}: a NUL character in the file name") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
