@@ -12,12 +12,15 @@ import importlib
 import inspect
 import pkgutil
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import nestdesign
 from nestdesign.cli import build_parser
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _packages() -> list:
@@ -132,6 +135,10 @@ def test_the_walk_finds_the_public_api():
     assert len(FUNCTIONS) > 150 and len(PUBLIC) > 200
 
 
+def test_all_names_resolve():
+    assert not UNRESOLVED, f"names in __all__ that do not import: {UNRESOLVED}"
+
+
 @pytest.mark.parametrize("qualname", sorted(PUBLIC))
 def test_public_names_are_documented(qualname):
     doc = inspect.getdoc(PUBLIC[qualname])
@@ -192,12 +199,20 @@ def _plant_block_call():
     return PlantBlock(type="gain", k=1.0, kk=2.0)
 
 
+def _robust_tune_call():
+    from nestdesign.robust import robust_tune
+    from nestdesign.spec import load_spec
+
+    return robust_tune(load_spec(ROOT / "specs" / "grace-fo-nested.yaml"), strats=2)  # the keyword is starts
+
+
 #: every public callable with ``**kwargs`` and a call with a misspelt keyword that must raise
 KWARGS_CHECKS = {
     "nestdesign.analysis.core.margins": _margins_call,
     "nestdesign.plant.PlantModel": _plant_model_call,
     "nestdesign.spec.blocks.CompBlock": _comp_block_call,
     "nestdesign.spec.blocks.PlantBlock": _plant_block_call,
+    "nestdesign.robust.tuning.robust_tune": _robust_tune_call,
 }
 
 
@@ -224,7 +239,7 @@ def test_var_keyword_callables_reject_unknown_keywords(qualname):
     # TypeError as Python raises for a plain signature; ValueError from pydantic's validation
     with pytest.raises((TypeError, ValueError)) as info:
         KWARGS_CHECKS[qualname]()
-    assert any(w in str(info.value) for w in ("ugf_hint", "colour", "kk")), str(info.value)
+    assert any(w in str(info.value) for w in ("ugf_hint", "colour", "kk", "strats")), str(info.value)
 
 
 def test_public_functions_reject_unknown_keywords():

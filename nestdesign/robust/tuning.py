@@ -18,6 +18,7 @@ the tightened goals are an ordinary spec, so verification, repairs and raw-data 
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from dataclasses import dataclass, field
@@ -179,6 +180,7 @@ def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None,
     -------
     RobustTuneResult
     """
+    inspect.signature(tune).bind(spec, **tune_kwargs)  # a misspelt keyword fails here, not after a solve
     t0 = time.perf_counter()
     rb = spec.tuning.robust
     if rb is None:

@@ -269,7 +269,18 @@ def _fit_like(nominal: PlantModel, path: str, where: str) -> PlantModel:
 
 
 def build_uncertainty(spec: Spec) -> Uncertainty:
-    """The uncertain plants (each plant file once) and matrices of a spec, in spec order."""
+    """The uncertain plants (each plant file once) and matrices of a spec, in spec order.
+
+    Parameters
+    ----------
+    spec : Spec
+        The spec; plant blocks with ``uncertainty`` or ``measurements`` and matrices with
+        ``uncertainty`` are collected.
+
+    Returns
+    -------
+    Uncertainty
+    """
     plants: dict[str, UncertainPlant] = {}
     src = spec.source_path or "spec"
     for lname in spec.loop_names():
