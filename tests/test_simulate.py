@@ -329,3 +329,22 @@ def test_noise_synthesis_nyquist_bin_has_half_a_bin_of_variance():
     only_nyq = np.array([gaussian_noise_from_psd(lambda f: np.where(f == fs / 2, P, 0.0), n, fs, rng)
                          for _ in range(40000)])
     assert np.mean(only_nyq**2) == pytest.approx(P * fs / n / 2, rel=0.03)
+
+
+def test_seeds_report_median_and_16_84_percent_of_the_single_runs():
+    """Issue 15.6: seeds=N gives each headline metric as median and 16-84 % over N realisations."""
+    h = {"h": paper_axis_config("h", fs_dws_hz=FS_LOW)}
+    r = simulate(h, duration_s=900, config="both", seed=7, seeds=3)
+    singles = [simulate(h, duration_s=900, config="both", seed=s).metrics["h"] for s in (7, 8, 9)]
+    st = r.to_json_dict()["seeds"]
+    assert st["n"] == 3 and st["seeds"] == [7, 8, 9]
+    vals = [m.pointing_std_nested_rad for m in singles]
+    got = st["axes"]["h"]["pointing_std_nested_rad"]
+    assert got["median"] == pytest.approx(np.median(vals), rel=1e-12)
+    assert got["p16"] == pytest.approx(np.percentile(vals, 16), rel=1e-12)
+    assert got["p84"] == pytest.approx(np.percentile(vals, 84), rel=1e-12)
+    assert got["p16"] <= got["median"] <= got["p84"]
+    # the returned runs are those of the first seed
+    assert r.metrics["h"].pointing_std_nested_rad == pytest.approx(vals[0], rel=1e-12)
+    with pytest.raises(SimulationError, match="seeds"):
+        simulate(h, duration_s=900, seeds=0)

@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 from nestdesign.atomic import atomic_directory, check_output_folder
-from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, nonneg_int, write_json
+from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, nonneg_int, pos_int, write_json
 from nestdesign.errors import SimulationError
 from nestdesign.report.plots.sim import save_figures
 from nestdesign.sim.core import CONFIGS, configs_for, parse_duration, simulate
@@ -33,6 +33,8 @@ def add_arguments(p) -> None:
     p.add_argument("--decoupled", action="store_true",
                    help="simulate each axis alone (Matrix2 by its diagonal) instead of both through the 2x2 matrices")
     p.add_argument("--seed", type=nonneg_int, default=None, help="random seed (default: the spec's)")
+    p.add_argument("--seeds", type=pos_int, default=1, metavar="N",
+                   help="run N noise/jitter realisations (seeds SEED..SEED+N-1); metrics as median and 16-84 %%")
     p.add_argument("--inner-rate", type=float, default=None, metavar="HZ",
                    help="override the DWS loop rate (controllers re-discretised)")
     p.add_argument("--engine", choices=["events", "fullrate"], default="events",
@@ -84,7 +86,7 @@ def run(args) -> int:
     t0 = time.perf_counter()
     res = simulate(spec, duration_s=duration_s, config=args.config, seed=seed,
                    engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear,
-                   coefficients=args.coefficients, decoupled=args.decoupled)
+                   coefficients=args.coefficients, decoupled=args.decoupled, seeds=args.seeds)
     elapsed = time.perf_counter() - t0
     out = Path(args.out)
     doc = res.to_json_dict()
@@ -99,6 +101,11 @@ def run(args) -> int:
               f"{fmt(m['pointing_improvement_db'], '.2f')} dB; TTL suppression <6 mHz "
               f"{fmt(m['ttl_suppression_below_6mhz'], '.3g')}x, <0.45 mHz {fmt(m['ttl_suppression_below_0p45mhz'], '.3g')}x; "
               f"SAA peak {fmt(m['saa_peak_rad'] * 1e6, '.3g')} urad")
+    for ax, st in ((doc.get("seeds") or {}).get("axes") or {}).items():
+        g = st.get("pointing_improvement_db")
+        if g:
+            print(f"{ax}: over {g['n']} seeds, improvement median {g['median']:.2f} dB, 16-84 % "
+                  f"[{g['p16']:.2f}, {g['p84']:.2f}] dB")
     print(f"wrote {out / 'simulation.json'} ({elapsed:.1f} s)")
     return 0
 

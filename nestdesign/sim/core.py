@@ -124,6 +124,8 @@ class SimulationResult:
     spectra: dict[str, dict[str, Spectrum]] = field(default_factory=dict)
     ttl_total: dict[str, float | None] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
+    seed_stats: dict[str, Any] = field(default_factory=dict)
+    spectra_bands: dict[str, dict[str, tuple[NDArray, NDArray, NDArray]]] = field(default_factory=dict)
 
     def to_json_dict(self) -> dict[str, Any]:
         """The ``simulation.json`` content."""
@@ -146,8 +148,39 @@ class SimulationResult:
             "seed": self.seed,
             "duration_s": self.duration_s,
             "configs": list(self.configs),
+            "seeds": self.seed_stats or None,
             "provenance": self.provenance,
         }
+
+
+def _stats(values: list[float | None]) -> dict[str, Any] | None:
+    v = np.array([x for x in values if x is not None], float)
+    if v.size == 0:
+        return None
+    p16, med, p84 = np.percentile(v, [16, 50, 84])
+    return {"median": float(med), "p16": float(p16), "p84": float(p84), "n": int(v.size)}
+
+
+def _with_seed_stats(results: list[SimulationResult]) -> SimulationResult:
+    """The first result, with median and 16-84 % ranges over all of ``results``."""
+    first = results[0]
+    axes: dict[str, Any] = {}
+    for ax in first.metrics:
+        per = [r.to_json_dict()["axes"][ax] for r in results]
+        axes[ax] = {k: _stats([p[k] for p in per]) for k, v in per[0].items() if k != "band_hz"}
+    ttl = {k: _stats([r.ttl_total.get(k) for r in results]) for k in first.ttl_total}
+    first.seed_stats = {"n": len(results), "seeds": [r.seed for r in results], "axes": axes, "ttl_total": ttl,
+                        "statistic": "median and 16-84 % percentiles over the realisations"}
+    bands: dict[str, dict[str, tuple[NDArray, NDArray, NDArray]]] = {}
+    for c in first.configs:
+        bands[c] = {}
+        for key, s in first.spectra[c].items():
+            stack = [r.spectra[c][key].asd for r in results if r.spectra[c][key].asd.shape == s.asd.shape]
+            p16, med, p84 = np.percentile(np.array(stack), [16, 50, 84], axis=0)
+            bands[c][key] = (med, p16, p84)
+    first.spectra_bands = bands
+    first.provenance["seeds"] = first.seed_stats["seeds"]
+    return first
 
 
 def parse_duration(text: str | float) -> float:
@@ -431,6 +464,7 @@ def simulate(
     coefficients: Any = None,
     decoupled: bool = False,
     coupling: AxisCoupling | None = None,
+    seeds: int = 1,
 ) -> SimulationResult:
     """Simulate the nested loops of every axis and compare configurations.
 
@@ -460,6 +494,11 @@ def simulate(
         the same coefficients the real-time system runs.
     decoupled : bool
         Simulate each axis alone (Matrix2 by its diagonal), as before the coupled engine.
+    seeds : int
+        Number of noise/jitter realisations (seeds ``seed, seed + 1, ...``).  With more than one,
+        ``seed_stats`` (``simulation.json: seeds``) gives every headline metric as median and
+        16-84 % range over them, and ``spectra_bands`` the per-bin median / 16 / 84 % ASDs; the
+        returned runs and spectra are those of ``seed``.  Realisations run one after the other.
     coupling : AxisCoupling, optional
         The 2x2 couplings (default: from the spec's matrices, or the lab's for ``"paper"``; none
         for bare configurations).  The coupled engine needs ``engine="events"``; with
@@ -471,6 +510,14 @@ def simulate(
     """
     if config not in CONFIGS:
         raise SimulationError(f"config={config!r}: expected one of {CONFIGS}")
+    if int(seeds) != seeds or seeds < 1:
+        raise SimulationError(f"seeds={seeds!r}: expected an integer >= 1")
+    if seeds > 1:
+        kw = dict(duration_s=duration_s, config=config, engine=engine, noise=noise, jitter=jitter, ttl=ttl,
+                  inner_rate_hz=inner_rate_hz, nonlinear=nonlinear, coefficients=coefficients,
+                  decoupled=decoupled, coupling=coupling)
+        results = [simulate(spec_or_config, seed=seed + i, **kw) for i in range(int(seeds))]
+        return _with_seed_stats(results)
     dur = parse_duration(duration_s)
     cfgs = _as_configs(spec_or_config, inner_rate_hz)
     spec_info: dict[str, Any] = {}

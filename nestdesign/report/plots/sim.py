@@ -1,8 +1,8 @@
 """Figures of a :class:`~nestdesign.sim.SimulationResult`, after the paper's Figs. 3-5.
 
 * :func:`plot_attitude` -- spacecraft attitude angles (SAA) vs time, FSM-only vs nested;
-* :func:`plot_pointing_asd` -- pointing-error ASD per axis (jitter, FSM-only, nested) with the
-  ``level * NSF(f)`` mask;
+* :func:`plot_pointing_asd` -- pointing-error ASD per axis (jitter, FSM-only, nested, zero-jitter)
+  with the ``level * NSF(f)`` mask (median and 16-84 % band when several seeds ran);
 * :func:`plot_lps` -- LPS (eq. 4) vs time and its ASD.
 
 Each takes ``ax=None`` (or axes) and returns the figure; :func:`save_figures` writes PNGs.
@@ -80,9 +80,17 @@ def plot_pointing_asd(result: Any, ax: Any = None, *, mask_level_rad_rthz: float
     axes = sorted(result.metrics)
     fig, axs = _fig(ax, len(axes), (7, 3.2 * len(axes)))
     for a, axis in zip(axs, axes):
+        bands = getattr(result, "spectra_bands", None) or {}
         for c in result.configs:
             s = result.spectra[c][f"pointing.{axis}"]
-            a.loglog(s.f_hz, s.asd, color=_COLORS.get(c), label=c)
+            band = bands.get(c, {}).get(f"pointing.{axis}")
+            if band is None:
+                a.loglog(s.f_hz, s.asd, color=_COLORS.get(c), label=c)
+            else:  # several realisations: median and 16-84 % band
+                med, p16, p84 = band
+                n = result.seed_stats.get("n")
+                a.loglog(s.f_hz, med, color=_COLORS.get(c), label=f"{c} (median of {n})")
+                a.fill_between(s.f_hz, p16, p84, color=_COLORS.get(c), alpha=0.25, lw=0)
         r = result.runs[result.configs[0]][axis]
         js = lpsd(r.jitter_rad - r.jitter_rad.mean(), r.fs_hz, n_freq=200)
         a.loglog(js.f_hz, js.asd, color=_COLORS["jitter"], lw=0.8, label="jitter")
@@ -90,6 +98,10 @@ def plot_pointing_asd(result: Any, ax: Any = None, *, mask_level_rad_rthz: float
         a.loglog(f, mask_level_rad_rthz * nsf(f, f_c_hz), "k--", lw=0.8, label="mask · NSF")
         lo, hi = result.metrics[axis].band_hz
         a.axvspan(lo, hi, color="0.9", zorder=0)
+        g = (getattr(result, "seed_stats", None) or {}).get("axes", {}).get(axis, {}).get("pointing_improvement_db")
+        if g:
+            a.set_title(f"{axis}: nested vs FSM-only {g['median']:.2f} dB "
+                        f"[{g['p16']:.2f}, {g['p84']:.2f}] (16-84 %, {g['n']} seeds)", fontsize=9)
         a.set_ylabel(f"{axis} pointing [rad/√Hz]")
         a.legend(fontsize=8)
         a.grid(True, which="both", alpha=0.3)
