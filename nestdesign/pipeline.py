@@ -28,14 +28,12 @@ import hashlib
 import json
 import os
 import time
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from nestdesign._version import __version__
-from nestdesign.analysis.core import analyze
 from nestdesign.analysis.loops import tunable_parameters
 from nestdesign.atomic import atomic_directory, atomic_write_text
 from nestdesign.export.coefficients import write_coefficients
@@ -44,7 +42,12 @@ from nestdesign.fit import fit_plant
 from nestdesign.io import read_response
 from nestdesign.jsonio import write_json
 from nestdesign.plant import load_plant
-from nestdesign.report import assemble_inputs, check_replaceable, write_report_files
+from nestdesign.report import (
+    analyze_recording_warnings,
+    assemble_inputs,
+    check_replaceable,
+    write_report_files,
+)
 from nestdesign.robust.montecarlo import montecarlo as run_montecarlo
 from nestdesign.response import sha256_of
 from nestdesign.spec.load import load_spec
@@ -353,12 +356,7 @@ def run_pipeline(
                     f"status {result.status}, {len(result.history)} local solves, {result.wall_s:.1f} s",
                 )
         with _Timer(stages, progress, "analyze") as t:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                analysis = analyze(tuned_spec, raw=raw)
-            analysis.warnings.extend(
-                str(w.message) for w in caught if str(w.message) not in analysis.warnings
-            )
+            analysis = analyze_recording_warnings(tuned_spec, raw=raw)
             t.done(
                 "done",
                 f"{len(analysis.loops)} loops, all goals {'met' if analysis.all_goals_met else 'NOT met'}",

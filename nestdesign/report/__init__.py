@@ -20,7 +20,13 @@ bytes), :mod:`~.html` (the page, with its stylesheet as a package resource), :mo
 from __future__ import annotations
 
 from nestdesign.report.figures import render_figures, with_residuals
-from nestdesign.report.inputs import ReportInputs, assemble_inputs, collect_inputs, fsm_only_budgets
+from nestdesign.report.inputs import (
+    ReportInputs,
+    analyze_recording_warnings,
+    assemble_inputs,
+    collect_inputs,
+    fsm_only_budgets,
+)
 from nestdesign.report.summary import (
     REPORT_SCHEMA,
     REPORT_SCHEMA_VERSION,
@@ -42,6 +48,7 @@ __all__ = [
     "REPORT_SCHEMA_VERSION",
     "ReportInputs",
     "ReportResult",
+    "analyze_recording_warnings",
     "assemble_inputs",
     "build_summary",
     "check_out_dir",

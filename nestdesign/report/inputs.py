@@ -22,7 +22,13 @@ from nestdesign.io import read_response
 from nestdesign.plant import load_plant
 from nestdesign.spec.load import load_spec
 
-__all__ = ["ReportInputs", "assemble_inputs", "collect_inputs", "fsm_only_budgets"]
+__all__ = [
+    "ReportInputs",
+    "analyze_recording_warnings",
+    "assemble_inputs",
+    "collect_inputs",
+    "fsm_only_budgets",
+]
 
 #: file names the report looks for in an OUTDIR
 DESIGN_FILE = "design.json"
@@ -142,6 +148,30 @@ def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
     design = folder / DESIGN_FILE
     coeffs = folder / COEFFICIENTS_FILE
     return spec, design if design.exists() else None, coeffs if coeffs.exists() else None
+
+
+def analyze_recording_warnings(spec, *, raw: bool = True):
+    """:func:`~nestdesign.analysis.analyze` with every warning it emits also kept in the result.
+
+    Parameters
+    ----------
+    spec : nestdesign.spec.Spec
+        The spec to analyse.
+    raw : bool
+        Analyse the raw-data view where measurements exist.
+
+    Returns
+    -------
+    AnalysisResult
+        Its ``warnings`` list holds each message once (the report and ``summary.json`` show them).
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        analysis = analyze(spec, raw=raw)
+    for w in caught:
+        if str(w.message) not in analysis.warnings:
+            analysis.warnings.append(str(w.message))
+    return analysis
 
 
 def _load_plants(spec, notes: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -268,12 +298,7 @@ def assemble_inputs(
     if "spec" not in files and spec.source_path:
         files["spec"] = spec.source_path
     if analysis is None:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            analysis = analyze(spec, raw=raw)
-        for w in caught:
-            if str(w.message) not in analysis.warnings:
-                analysis.warnings.append(str(w.message))
+        analysis = analyze_recording_warnings(spec, raw=raw)
     if stages is None:
         stages = {
             "tune": {
