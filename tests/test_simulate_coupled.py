@@ -72,3 +72,30 @@ def test_simulate_paper_runs_coupled_by_default_and_decoupled_on_request():
     x, y = a.runs["nested"]["v"].saa_rad, b.runs["nested"]["v"].saa_rad
     assert np.array_equal(a.runs["nested"]["v"].jitter_rad, b.runs["nested"]["v"].jitter_rad)
     assert 0 < np.max(np.abs(x - y)) < 0.2 * np.max(np.abs(y))
+
+
+def test_measurement_chain_qpr2_environment_and_imperfect_jitter_hexapod():
+    """Issue 15.4: QPR2 = (1 + g) eps + n + offset with one noise draw for every configuration;
+    the lab environment enters the DWS path (written onto the pointing by T); HXP2 quantises."""
+    from dataclasses import replace
+
+    from nestdesign.sim.core import hxp2_angles
+    from nestdesign.sim.hexapod import HexapodModel
+
+    env = 50e-9
+    cfg = replace(paper_axis_config("h", fs_dws_hz=FS_LOW, noise=False), qpr2_gain_error=0.02,
+                  qpr2_offset_rad=1e-7, qpr2_noise_asd=lambda f: np.full(np.shape(f), 5e-9),
+                  environment_asd=lambda f: np.full(np.shape(f), env),
+                  jitter_hexapod=HexapodModel(0.774, 0.1, 1e-6, 0.0, None))
+    r = simulate({"h": cfg}, duration_s=7200, config="both", seed=5)
+    a, b = r.runs["fsm-only"]["h"], r.runs["nested"]["h"]
+    np.testing.assert_allclose(a.qpr2_rad - b.qpr2_rad, 1.02 * (a.pointing_rad - b.pointing_rad), atol=1e-18)
+    assert abs(np.mean(a.qpr2_rad - 1.02 * a.pointing_rad) - 1e-7) < 2e-9
+    # the environment floor: T_dws ~ 1 far below the DWS UGF, so the pointing ASD ~ env at 0.1-0.5 Hz
+    s = r.spectra["nested"]["pointing.h"]
+    sel = (s.f_hz > 0.1) & (s.f_hz < 0.5)
+    assert np.median(s.asd[sel]) == pytest.approx(np.hypot(env * 1.02, 5e-9), rel=0.15)
+    # HXP2 moves to the quantiser grid
+    jit = synthesize_jitter(JitterModel(), 300.0, np.random.default_rng(0))
+    q = hxp2_angles(cfg, jit) / 1e-6
+    assert np.allclose(q, np.round(q), atol=1e-9) and not np.allclose(q * 1e-6, jit.angle_rad)

@@ -70,6 +70,13 @@ class AxisSimConfig:
         Jitter simulator update interval.
     dws_offset_coupling : float
         DWS offset per rad of SAA (the paper's SAA-dependent DWS offset, seen as pointing error).
+    environment_asd : callable or None
+        Lab-environment (air, thermal) angle noise seen by the in-loop DWS sensor, beam-angle
+        rad/sqrt(Hz); it adds to the DWS noise (the loop writes both onto the pointing).
+    qpr2_noise_asd : callable or None
+        Read-out noise of the out-of-loop pointing sensor (QPR2), rad/sqrt(Hz) at the output rate.
+    qpr2_gain_error, qpr2_offset_rad : float
+        QPR2 conversion error (relative) and static offset: ``qpr2 = (1 + g) eps + n + offset``.
     """
 
     name: str
@@ -89,6 +96,10 @@ class AxisSimConfig:
     aocs_ugf_hz: float | None = None
     jitter_update_s: float = 1.0
     dws_offset_coupling: float = 0.0
+    environment_asd: NoiseFn | None = None
+    qpr2_noise_asd: NoiseFn | None = None
+    qpr2_gain_error: float = 0.0
+    qpr2_offset_rad: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.fs_dws_hz > 0 and math.isfinite(self.fs_dws_hz)):
@@ -115,6 +126,15 @@ class AxisSimConfig:
         """The same axis with the hexapod nonlinearity off."""
         return replace(self, hexapod=self.hexapod.linear())
 
+    def dws_path_asd(self) -> NoiseFn | None:
+        """DWS sensor noise and lab environment together (independent, PSDs add)."""
+        d, e = self.dws_noise_asd, self.environment_asd
+        if e is None:
+            return d
+        if d is None:
+            return e
+        return lambda f: np.sqrt(np.asarray(d(f), float) ** 2 + np.asarray(e(f), float) ** 2)
+
     def with_noise(self, dws: NoiseFn | None, ass: NoiseFn | None) -> "AxisSimConfig":
         """The same axis with other noise ASDs (None: off)."""
         return replace(self, dws_noise_asd=dws, ass_noise_asd=ass)
@@ -129,6 +149,10 @@ class AxisSimConfig:
             "computation_delay_samples": self.computation_delay_samples,
             "m_fsm_from_hex": self.m_fsm_from_hex,
             "dws_offset_coupling": self.dws_offset_coupling,
+            "environment": self.environment_asd is not None,
+            "qpr2_noise": self.qpr2_noise_asd is not None,
+            "qpr2_gain_error": self.qpr2_gain_error,
+            "qpr2_offset_rad": self.qpr2_offset_rad,
             "g_meas": self.g_meas,
             "ass_closed_loop": self.ass_closed_loop.to_dict(),
             "dws_controller_sos": np.asarray(self.dws_controller_sos).tolist(),

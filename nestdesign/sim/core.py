@@ -35,12 +35,13 @@ from numpy.typing import NDArray
 from nestdesign._version import __version__
 from nestdesign.errors import SimulationError
 from nestdesign.lti.sos import sos_response
-from nestdesign.lti.spectra import Spectrum, band_limited_rms, lpsd
+from nestdesign.lti.spectra import Spectrum, band_limited_rms, gaussian_noise_from_psd, lpsd
 from nestdesign.sim.config import AxisSimConfig, paper_axis_config
 from nestdesign.lti.hold import decimator_response, hold_response
 from nestdesign.sim.discrete import ClosedDwsLoop, build_closed_dws_loop
 from nestdesign.sim.coupled import AxisCoupling, CoupledAxis, run_events_coupled
 from nestdesign.sim.engines import AocsSetup, AxisOutputs, run_events, run_fullrate
+from nestdesign.sim.hexapod import HexapodNonlinearity
 from nestdesign.sim.noise import NoiseFn, fullrate_noise_outputs, synth_noise_outputs, white_noise_fullrate
 from nestdesign.models import lab
 from nestdesign.sim.from_spec import (
@@ -65,6 +66,7 @@ __all__ = [
     "simulate",
     "simulate_axis",
     "simulate_coupled",
+    "hxp2_angles",
     "aocs_loop_response",
     "parse_duration",
     "paper_axis_config",
@@ -92,6 +94,9 @@ class AxisRun:
     hexapod_rad: NDArray[np.float64]
     jitter_rad: NDArray[np.float64]
     lps_part_m: NDArray[np.float64]
+    qpr2_rad: NDArray[np.float64] | None = None
+    """Out-of-loop pointing reading (QPR2: conversion error, read-out noise, offset); the
+    pointing metrics and spectra use it (it equals ``pointing_rad`` without a read-out model)."""
 
 
 @dataclass(frozen=True)
@@ -259,7 +264,7 @@ class SimCache:
             _, ne, nphi, after = hit
             rng.bit_generator.state = after
             return ne, nphi
-        ne, nphi = synth_noise_outputs(loop, cfg.dws_noise_asd, ass_beam, int(cfg.decimation), cfg.cic_order, K, rng)
+        ne, nphi = synth_noise_outputs(loop, cfg.dws_path_asd(), ass_beam, int(cfg.decimation), cfg.cic_order, K, rng)
         self._noise[key] = (cfg, ne, nphi, rng.bit_generator.state)
         return ne, nphi
 
@@ -298,13 +303,34 @@ def _setup(cfg: AxisSimConfig, jitter: JitterSeries, duration_s: float, nested: 
     return loop, R, K, aocs, ass_beam, cfg.jitter_hexapod.linear()
 
 
+def hxp2_angles(cfg: AxisSimConfig, jitter: JitterSeries) -> NDArray[np.float64]:
+    """Jitter-simulator targets: the series through HXP2's nonlinearity (identity when linear).
+
+    Parameters
+    ----------
+    cfg : AxisSimConfig
+        Axis whose ``jitter_hexapod`` sets quantiser, backlash and rate limit.
+    jitter : JitterSeries
+        The commanded attitude series (one command per ``update_s``).
+
+    Returns
+    -------
+    ndarray
+        The targets HXP2 actually moves to.
+    """
+    if cfg.jitter_hexapod.is_linear:
+        return jitter.angle_rad
+    nl = HexapodNonlinearity(cfg.jitter_hexapod, jitter.update_s)
+    return np.array([nl.step(float(a)) for a in jitter.angle_rad])
+
+
 def _event_noise(cfg: AxisSimConfig, loop: ClosedDwsLoop, ass_beam: NoiseFn | None, K: int, noise: str,
                  rng: np.random.Generator, cache: SimCache) -> tuple[NDArray | None, NDArray | None]:
     """Noise parts of (eps, phi_m) at the output rate for the event engine."""
     if noise == "fullrate":
-        dw, aw = _white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS")
+        dw, aw = _white_level(cfg.dws_path_asd(), "DWS"), _white_level(ass_beam, "ASS")
         return fullrate_noise_outputs(loop, dw, aw, int(cfg.decimation), cfg.cic_order, K, rng)
-    if noise == "synth" and (cfg.dws_noise_asd is not None or ass_beam is not None):
+    if noise == "synth" and (cfg.dws_path_asd() is not None or ass_beam is not None):
         return cache.synth_noise(cfg, loop, ass_beam, K, rng)
     return None, None
 
@@ -339,11 +365,11 @@ def simulate_axis(
     rng = rng or np.random.default_rng(0)
     cache = cache or SimCache()
     loop, R, K, aocs, ass_beam, jhex = _setup(cfg, jitter, duration_s, nested, cache)
-    jit = jitter.angle_rad
+    jit = hxp2_angles(cfg, jitter)
     if engine == "fullrate":
         if noise == "off":
             return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs)
-        dw, aw = _white_level(cfg.dws_noise_asd, "DWS"), _white_level(ass_beam, "ASS")
+        dw, aw = _white_level(cfg.dws_path_asd(), "DWS"), _white_level(ass_beam, "ASS")
         nd, na = white_noise_fullrate(dw, aw, cfg.fs_dws_hz, (K - 1) * R + 1, rng)
         return run_fullrate(loop, R, cfg.cic_order, K, jit, jitter.update_s, jhex, aocs, nd, na)
     ne, nphi = _event_noise(cfg, loop, ass_beam, K, noise, rng, cache)
@@ -396,7 +422,7 @@ def simulate_coupled(
         rng = (rngs or {}).get(ax) or np.random.default_rng(0)
         loop, R, K, aocs, ass_beam, jhex = _setup(cfg, jitter[ax], duration_s, nested, cache)
         ne, nphi = _event_noise(cfg, loop, ass_beam, K, noise, rng, cache)
-        parts.append((cfg, CoupledAxis(loop, jitter[ax].angle_rad, aocs, ne, nphi), R, K, jhex))
+        parts.append((cfg, CoupledAxis(loop, hxp2_angles(cfg, jitter[ax]), aocs, ne, nphi), R, K, jhex))
     (c0, a0, R, K, jhex), (c1, a1, R1, K1, _) = parts
     if (R, K, c0.cic_order) != (R1, K1, c1.cic_order) or c0.jitter_update_s != c1.jitter_update_s:
         raise SimulationError(
@@ -435,6 +461,16 @@ def _as_configs(spec_or_config: Any, inner_rate_hz: float | None) -> dict[str, A
         return {a: paper_axis_config(a, **kw) for a in ("h", "v")}
 
     return configs_from_spec(spec_or_config, inner_rate_hz=inner_rate_hz)
+
+
+def _qpr2(cfg: AxisSimConfig, out: AxisOutputs, seed: np.random.SeedSequence) -> NDArray[np.float64]:
+    """QPR2 reading ``(1 + g) eps + n_qpr2 + offset`` (the same noise draw in every configuration)."""
+    q = (1.0 + cfg.qpr2_gain_error) * out.pointing + cfg.qpr2_offset_rad
+    if cfg.qpr2_noise_asd is not None:
+        rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key))
+        fn = cfg.qpr2_noise_asd
+        q = q + gaussian_noise_from_psd(lambda f: np.asarray(fn(f), float) ** 2, q.size, out.fs_hz, rng)
+    return q
 
 
 def _spectrum(x: NDArray, fs: float) -> Spectrum:
@@ -546,8 +582,9 @@ def simulate(
     metrics: dict[str, AxisMetrics] = {}
     jsers: dict[str, JitterSeries] = {}
     nseeds: dict[str, np.random.SeedSequence] = {}
+    qseeds: dict[str, np.random.SeedSequence] = {}
     for ax in sorted(cfgs):
-        js, nseeds[ax] = axis_seeds[ax].spawn(2)
+        js, nseeds[ax], qseeds[ax] = axis_seeds[ax].spawn(3)
         if isinstance(jitter, Mapping):
             if ax not in jitter:
                 raise SimulationError(f"jitter: no series for axis {ax!r}")
@@ -578,9 +615,10 @@ def simulate(
                                          rng=fresh(ax), cache=cache)
         for ax, out in outs.items():
             t = np.arange(out.pointing.size) / out.fs_hz
+            q = _qpr2(cfgs[ax], out, qseeds[ax])
             runs[c][ax] = AxisRun(t, out.fs_hz, out.pointing, out.phi_m * cfgs[ax].m_fsm_from_hex, out.saa,
-                                  out.hexapod, out.jitter, ttl.part(ax, out.saa))
-            spectra[c][f"pointing.{ax}"] = _spectrum(out.pointing, out.fs_hz)
+                                  out.hexapod, out.jitter, ttl.part(ax, out.saa), q)
+            spectra[c][f"pointing.{ax}"] = _spectrum(q, out.fs_hz)
             spectra[c][f"lps.{ax}"] = _spectrum(runs[c][ax].lps_part_m, out.fs_hz)
     for ax in sorted(cfgs):
         cfg = cfgs[ax]

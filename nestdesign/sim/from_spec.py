@@ -189,6 +189,16 @@ def _noise_for(sources: Mapping[str, Any], model: str, axis: str) -> Any:
     return fn if axes is None or axis in axes else None
 
 
+def _hexapod_model(tau_m_s: float, delay_s: float, hx: Any) -> HexapodModel:
+    """Lag + delay with the spec's nonlinearity (``simulation.hexapod`` / ``jitter_hexapod``)."""
+    return HexapodModel(
+        tau_m_s, delay_s,
+        hx.quantum_rad if hx.enabled else 0.0,
+        hx.backlash_rad if hx.enabled else 0.0,
+        hx.rate_limit_rad_s if hx.enabled else None,
+    )
+
+
 def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None = None,
                           system: NestedSystem | None = None) -> Any:
     """One :class:`~nestdesign.simulate.AxisSimConfig` from a spec (see module docstring).
@@ -218,12 +228,9 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
         raise SimulationError(f"axis {axis}: inner rate {fs} Hz is not above the AOCS rate {ch['fs_aocs_hz']} Hz")
     sim = spec.simulation
     hx = sim.hexapod
-    hexa = HexapodModel(
-        ch["tau_m_s"], ch["delay_s"],
-        hx.quantum_rad if hx.enabled else 0.0,
-        hx.backlash_rad if hx.enabled else 0.0,
-        hx.rate_limit_rad_s if hx.enabled else None,
-    )
+    hexa = _hexapod_model(ch["tau_m_s"], ch["delay_s"], hx)
+    ro = sim.readout
+    base = spec.base_dir()
     src = _sources(spec)
     ugf = ax.aocs.goals.ugf_hz
     ugf_hz = float(np.sqrt(np.prod(ugf.bounds()))) if ugf is not None and all(np.isfinite(ugf.bounds())) else None
@@ -236,7 +243,7 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
         aocs_controller_sos=_controller_sos(ns, spec, f"{axis}.aocs", fs / R),
         m_fsm_from_hex=ch["m"],
         hexapod=hexa,
-        jitter_hexapod=HexapodModel(sim.jitter_hexapod_tau_s, sim.jitter_hexapod_delay_s),
+        jitter_hexapod=_hexapod_model(sim.jitter_hexapod_tau_s, sim.jitter_hexapod_delay_s, sim.jitter_hexapod),
         computation_delay_samples=dc,
         cic_order=ch["cic_order"],
         dws_noise_asd=_noise_for(src, "dws_noise", axis),
@@ -246,6 +253,10 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
         jitter_update_s=sim.jitter.update_s,
         # optional (not in every spec schema): SAA-dependent DWS offset, rad per rad
         dws_offset_coupling=float(getattr(sim, "dws_offset_coupling", 0.0) or 0.0),
+        environment_asd=None if ro.environment is None else asd_function(ro.environment, base),
+        qpr2_noise_asd=None if ro.qpr2_noise is None else asd_function(ro.qpr2_noise, base),
+        qpr2_gain_error=float(ro.qpr2_gain_error),
+        qpr2_offset_rad=float(ro.qpr2_offset_rad),
     )
 
 

@@ -162,6 +162,22 @@ class Jitter(SpecModel):
         return v
 
 
+class Readout(SpecModel):
+    """The paper's measurement chain: an out-of-loop pointing sensor (QPR2) and the lab environment.
+
+    ``environment``: angle noise of the in-air, thermally uncontrolled bench as seen by the
+    in-loop DWS sensor (QPR1 path); the DWS loop writes it onto the real pointing (through
+    ``T.dws``), so it appears in the out-of-loop reading of every configuration.  ``qpr2_noise``:
+    the QPR2 read-out noise (read-out only).  ``qpr2_gain_error``: relative error of QPR2's
+    conversion matrix element; ``qpr2_offset_rad``: its static offset.
+    """
+
+    environment: AsdSpec | None = None
+    qpr2_noise: AsdSpec | None = None
+    qpr2_gain_error: float = Field(default=0.0, ge=-0.5, le=0.5)
+    qpr2_offset_rad: float = Field(default=0.0, ge=-1.0, le=1.0)
+
+
 class Simulation(SpecModel):
     """Time-domain simulation settings."""
 
@@ -172,6 +188,9 @@ class Simulation(SpecModel):
     hexapod: Hexapod = Hexapod()
     jitter_hexapod_tau_s: Seconds = 0.774
     jitter_hexapod_delay_s: Seconds = 0.1
+    jitter_hexapod: Hexapod = Hexapod(enabled=False)
+    """Nonlinearity of the jitter simulator (HXP2), same options as the AOCS hexapod; off by default."""
+    readout: Readout = Readout()
     dws_offset_coupling: float = Field(default=0.0, ge=0, le=1e6)
     """Pointing error (rad) per rad of spacecraft attitude from the SAA-dependent DWS offset
     (the paper: "the DWS offset ... varies with the SAA"); 0 disables it."""
