@@ -322,3 +322,31 @@ def test_uncertainty_fit_without_covariance_names_the_block(tmp_path):
     (tmp_path / "s.yaml").write_text(spec_text)
     with pytest.raises(SpecError, match=r"axes\.h\.aocs\.plant\.0: uncertainty: fit needs the fit's covariance"):
         build_uncertainty(load_spec(tmp_path / "s.yaml"))
+
+
+# ------------------------------------------------------------------------ robust tuning
+def test_robust_tune_meets_every_scenario_and_raises_the_yield(tmp_path):
+    from nestdesign.robust.tuning import robust_tune
+
+    text = small_spec_text(k="{value: 0.3, min: 0.05, max: 2.0}").replace(
+        "goals: {ugf_hz: [0.05, 0.09], pm_min_deg: 40}", "goals: {ugf_hz: [0.05, 0.07], pm_min_deg: 40}")
+    text += "tuning:\n  objective: {type: max_low_freq_gain}\n  starts: 1\n"
+    text += "  robust: {samples: 12, yield: 0.9, seed: 4, verify_samples: 60}\n"
+    p = tmp_path / "rt.yaml"
+    p.write_text(text)
+    spec = load_spec(p)
+    r = robust_tune(spec, engine="serial", jobs=1, raw=False)
+    # the nominal optimum sits on the UGF limit: about half the draws cross it
+    assert r.nominal.status == "met" and r.yield_nominal["value"] < 0.9
+    assert r.scenarios_met and r.rounds >= 1 and r.robust.status == "met"
+    lo, hi = r.backoff["h.aocs"]["ugf_hz"]
+    assert lo == 0.05 and hi < 0.07
+    assert r.yield_robust["value"] >= 0.9 and r.status == "met"
+    # independent check of one scenario: the robust design analysed on draw 0 of the scenario seed
+    from nestdesign.analysis import analyze
+
+    ps = build_uncertainty(spec).draw(4, 0)
+    la = analyze(spec, params=r.robust.params, raw=False, plants=ps.plants).loops["h.aocs"]
+    assert la.hard_goals_met and la.margins.ugf_hz <= 0.07
+    d = r.to_dict()
+    assert d["schema"] == "nestdesign-robust-tuning" and d["verification"]["samples"] == 60
