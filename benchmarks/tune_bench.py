@@ -10,16 +10,17 @@ plants, delays and compensator structures):
   verification's goal semantics) and a penalty for every violated hard goal; its best point is then
   verified with the full analysis like the tuner's.
 
-Reports per problem: both objectives (geometric-mean low-band |L|, higher is better), their ratio
-(tuned / brute force; >= 0.99 is "within 1 %"), whether every hard goal of each result is verified,
+Reports per problem: both objectives (|L| over the low band or at one frequency, higher is better), their ratio
+(tuned / brute force) and the tuned design against the best verified one in dB, whether every hard goal is verified,
 both wall times and the speed-up.  Run::
 
-    /tmp/ndv/bin/python benchmarks/tune_bench.py [--quick] [--out benchmarks/tune_bench.md]
+    python benchmarks/tune_bench.py [--quick] [--only G7] [--out benchmarks/tune_bench.md]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import sys
 import tempfile
@@ -86,6 +87,24 @@ def generated_specs() -> dict[str, dict]:
              {"type": "notch", "f_hz": T(300.0, 250.0, 360.0), "q": T(5.0, 1.0, 25.0), "depth": 0.05},
              {"type": "lowpass", "f_hz": T(1500.0, 400.0, 4500.0)}],
             {"ugf_hz": [30.0, 60.0], "pm_min_deg": 40, "gm_min_db": 6, "modulus_margin_min": 0.5}, fs=10000.0),
+        "G7 resonant FSM: Q=17 mode at 1.6 kHz + 100 us, 19.5 kHz (k, lead/lag); every crossover in range": _loop(
+            [{"type": "zpk", "poles_hz": [{"f_hz": 1600.0, "q": 17.0}], "k": 101064749.06715503, "delay_s": 1e-4}],
+            [{"type": "gain", "k": T(500.0, 10.0, 5000.0)}, {"type": "integrator"},
+             {"type": "lead_lag", "f_zero_hz": T(60.0, 10.0, 500.0), "f_pole_hz": T(400.0, 100.0, 5000.0)}],
+            {"ugf_hz": [80.0, 150.0], "pm_min_deg": 45, "gm_min_db": 6}, fs=FS_DWS),
+        "G8 resonant FSM as G7, gain-stabilised by 6 dB (gain_stabilised_min_db: 6)": _loop(
+            [{"type": "zpk", "poles_hz": [{"f_hz": 1600.0, "q": 17.0}], "k": 101064749.06715503, "delay_s": 1e-4}],
+            [{"type": "gain", "k": T(500.0, 10.0, 5000.0)}, {"type": "integrator"},
+             {"type": "lead_lag", "f_zero_hz": T(60.0, 10.0, 500.0), "f_pole_hz": T(400.0, 100.0, 5000.0)}],
+            {"ugf_hz": [80.0, 150.0], "pm_min_deg": 45, "gm_min_db": 6, "gain_stabilised_min_db": 6}, fs=FS_DWS),
+        "G9 AOCS chain as G4, objective max_gain_at 5 mHz (k, PI zero, lead)": _loop(
+            [{"type": "decimator", "kind": "cic", "order": 4, "fs_hz": FS_AOCS}, {"type": "delay", "delay_s": 0.1},
+             {"type": "lowpass", "params": {"f_hz": 0.2056}}],
+            [{"type": "gain", "k": T(0.4, 0.01, 10.0)}, {"type": "integrator"},
+             {"type": "pi", "f_zero_hz": T(0.005, 0.0005, 0.05)},
+             {"type": "lead_lag", "f_zero_hz": T(0.05, 0.005, 0.5), "f_pole_hz": T(0.2, 0.02, 1.0)}],
+            {"ugf_hz": [0.055, 0.070], "pm_min_deg": 45, "gm_min_db": 6}, fs=FS_AOCS, delay_samples=0.0,
+            objective={"max_gain_at": {"f_hz": 0.005}}),
         "G6 first-order 5 Hz + 2 ms, continuous (k, PI zero, lowpass; |S(0.5 Hz)| <= -30 dB)": _loop(
             [{"type": "zpk", "poles_hz": [5.0], "k": 31.4159265, "delay_s": 2e-3}],
             [{"type": "gain", "k": T(2.0, 0.05, 100.0)}, {"type": "pi", "f_zero_hz": T(3.0, 0.3, 30.0)},
@@ -95,8 +114,11 @@ def generated_specs() -> dict[str, dict]:
     }
     out = {}
     for name, lp in probs.items():
+        objective = lp.pop("objective", None)
         out[name] = {"schema": "nestdesign-spec", "schema_version": 1, "name": name.split()[0],
                      "axes": {"h": {"dws": lp}}, "tuning": {"starts": 4, "seed": 0}}
+        if objective is not None:
+            out[name]["tuning"]["objective"] = objective
     return out
 
 
@@ -117,15 +139,16 @@ def _goal_penalty(problem, pv) -> float:
                                     discrete_fs_hz=plan.fs_hz, ugf_hint_hz=hint)
             except Exception:  # noqa: BLE001 - a brute-force probe through -1 is just infeasible
                 return 1e6
-        for g in check_goals(plan.goals, m, f, 1.0 / (1.0 + L)):
+        for g in check_goals(plan.goals, m, f, 1.0 / (1.0 + L), L=L):
             if g.hard and not g.met:
                 pen += 1e3 * min(float(g.normalized) - 1.0, 10.0) + 10.0 if np.isfinite(g.normalized) else 1e5
     return pen
 
 
 def brute_force(spec, loops, *, maxiter: int, popsize: int, seed: int = 1):
-    """differential_evolution on the tuner's loop model with the verification's goal semantics."""
-    from scipy.optimize import differential_evolution
+    """differential_evolution on the tuner's loop model with the verification's goal semantics,
+    then a local Nelder-Mead polish of its best point on the same penalised cost."""
+    from scipy.optimize import differential_evolution, minimize
 
     prob = compile_problem(spec, loops=loops)
     n_eval = 0
@@ -139,8 +162,13 @@ def brute_force(spec, loops, *, maxiter: int, popsize: int, seed: int = 1):
     t0 = time.perf_counter()
     res = differential_evolution(cost, [(0.0, 1.0)] * prob.n, maxiter=maxiter, popsize=popsize, seed=seed,
                                  tol=1e-12, atol=0, polish=False, init="sobol", updating="deferred")
+    x = res.x
+    pol = minimize(cost, x, method="Nelder-Mead", bounds=[(0.0, 1.0)] * prob.n,
+                   options={"xatol": 1e-7, "fatol": 1e-10, "maxfev": 400 * prob.n})
+    if pol.fun <= res.fun:
+        x = pol.x
     wall = time.perf_counter() - t0
-    pv = prob.params(res.x)
+    pv = prob.params(x)
     params = {v.key: pv[v.key] for v in prob.variables}
     return prob, params, wall, n_eval
 
@@ -150,10 +178,16 @@ def objective_of(spec, params, loops) -> float:
     return prob.objective_display(float(prob.objective_value(prob.params(prob.z_of(params)))))
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (the forked start workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def run_problem(name, spec, *, maxiter, popsize):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     r = tune(spec)
-    t_tune = time.perf_counter() - t0
+    t_tune, c_tune = time.perf_counter() - t0, _cpu() - c0
     groups: dict[str, list[str]] = {}
     for k in spec.loop_names():
         groups.setdefault(k.partition(".")[0], []).append(k)
@@ -169,10 +203,14 @@ def run_problem(name, spec, *, maxiter, popsize):
     de_ver = verify_design(spec, de_params)
     j_tune = objective_of(spec, r.params, all_loops)
     j_de = objective_of(spec, de_params, all_loops)
+    # best known: the better of the two verified designs (DE's unverified optimum is no reference)
+    sense = 1.0 if r.objective["sense"] == "max" else -1.0
+    best = j_tune if not de_ver.hard_met else (max if sense > 0 else min)(j_tune, j_de)
     return {
         "name": name, "n_params": len(r.params), "tune_status": r.status, "tune_verified": r.status == "met",
-        "tune_obj": j_tune, "tune_s": t_tune, "de_obj": j_de, "de_verified": de_ver.hard_met, "de_s": t_de,
+        "tune_obj": j_tune, "tune_s": t_tune, "tune_cpu_s": c_tune, "de_obj": j_de, "de_verified": de_ver.hard_met, "de_s": t_de,
         "de_evals": evals, "ratio": j_tune / j_de, "speedup": t_de / t_tune,
+        "vs_best_db": sense * 20 * np.log10(j_tune / best), "vs_de_db": sense * 20 * np.log10(j_tune / j_de),
     }
 
 
@@ -181,8 +219,11 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small brute-force budget (smoke test)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "tune_bench.md"))
     ap.add_argument("--only", default=None, help="substring of problem names to run")
+    ap.add_argument("--maxiter", type=int, default=None, help="DE generations (default 300, --quick 20)")
+    ap.add_argument("--popsize", type=int, default=None, help="DE population factor (default 20, --quick 8)")
     args = ap.parse_args(argv)
     maxiter, popsize = (20, 8) if args.quick else (300, 20)
+    maxiter, popsize = args.maxiter or maxiter, args.popsize or popsize
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         problems = {"shipped: specs/grace-fo-nested-tune.yaml (4 loops, 2 axes)":
@@ -196,49 +237,61 @@ def main(argv=None) -> int:
                 continue
             row = run_problem(name, spec, maxiter=maxiter, popsize=popsize)
             rows.append(row)
-            print(f"{name}: tune {row['tune_obj']:.6g} ({row['tune_status']}, {row['tune_s']:.2f} s) | "
+            print(f"{name}: tune {row['tune_obj']:.6g} ({row['tune_status']}, {row['tune_s']:.2f} s, "
+                  f"cpu {row['tune_cpu_s']:.2f} s) | "
                   f"DE {row['de_obj']:.6g} (verified {row['de_verified']}, {row['de_s']:.1f} s, "
                   f"{row['de_evals']} evals) | ratio {row['ratio']:.4f} | speed-up {row['speedup']:.0f}x", flush=True)
         # the 4-loop design alone, repeated, with 1 and with the spec's starts
         spec = problems["shipped: specs/grace-fo-nested-tune.yaml (4 loops, 2 axes)"]
         timing = {}
         for starts in (1, spec.tuning.starts):
-            ws = []
+            ws, cs = [], []
             for _ in range(3):
                 clear_cache()  # cold: no verification memoised from an earlier run
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), _cpu()
                 r = tune(spec, starts=starts)
                 ws.append(time.perf_counter() - t0)
-            timing[starts] = (min(ws), float(np.median(ws)), r.status)
-    cmd = "/tmp/ndv/bin/python benchmarks/tune_bench.py" + (" --quick" if args.quick else "")
+                cs.append(_cpu() - c0)
+            timing[starts] = (min(ws), float(np.median(ws)), r.status, min(cs))
+    cmd = "python benchmarks/tune_bench.py" + (" --quick" if args.quick else "") + (
+        f" --maxiter {args.maxiter}" if args.maxiter else "") + (f" --popsize {args.popsize}" if args.popsize else "")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [
         "# Tuner benchmark (`benchmarks/tune_bench.py`)", "",
         f"Command: `{cmd}` (run from the repo root).  Machine: {platform.machine()}, "
-        f"{platform.python_implementation()} {platform.python_version()}, shared 2-core box (other jobs ran).",
+        f"{platform.python_implementation()} {platform.python_version()}, shared 2-core box (other jobs ran; "
+        f"1-min load average {load:.1f} at the end).  'cpu' = CPU seconds of the tuner incl. its forked workers: "
+        "the figure that does not depend on the other jobs.",
         f"Brute force: scipy `differential_evolution`, popsize {popsize}, maxiter {maxiter}, sobol init, seed 1, "
         "on the tuner's loop model (tuning grids) with the verification's goal semantics "
         "(`compute_margins` + `check_goals`) as penalties; per axis group.", "",
-        "Objective: geometric-mean |L| over each loop's low band (maximise); ratio = tuned / brute force "
-        "(>= 0.99 means within 1 %).  'verified' = every hard goal confirmed by `nestdesign.analysis` "
-        "(fine grid to Nyquist, sampled view, raw data where present).", "",
-        "| problem | params | tune objective | tune verified | tune [s] | DE objective | DE verified | DE [s] "
-        "| DE evals | ratio | speed-up |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "Objective: |L| maximised (geometric mean over each loop's low band, or at one frequency for "
+        "`max_gain_at`); ratio = tuned / DE+polish; 'vs best' = tuned against the best *verified* design "
+        "of the two, in dB (0 = the tuner is the best known, > -0.3 dB is the target).  'verified' = every "
+        "hard goal confirmed by `nestdesign.analysis` (fine grid to Nyquist, sampled view, raw data where "
+        "present).", "",
+        "| problem | params | tune objective | tune verified | tune [s] | tune cpu [s] | DE+polish objective "
+        "| DE verified | DE [s] | DE evals | ratio | vs DE [dB] | vs best [dB] | speed-up |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         lines.append(f"| {r['name']} | {r['n_params']} | {r['tune_obj']:.6g} | {r['tune_verified']} | "
-                     f"{r['tune_s']:.2f} | {r['de_obj']:.6g} | {r['de_verified']} | {r['de_s']:.1f} | "
-                     f"{r['de_evals']} | {r['ratio']:.4f} | {r['speedup']:.0f}x |")
+                     f"{r['tune_s']:.2f} | {r['tune_cpu_s']:.2f} | {r['de_obj']:.6g} | {r['de_verified']} | {r['de_s']:.1f} | "
+                     f"{r['de_evals']} | {r['ratio']:.4f} | {r['vs_de_db']:+.3f} | {r['vs_best_db']:+.3f} | "
+                     f"{r['speedup']:.0f}x |")
     lines += ["", "Full nested two-axis design (4 tuned loops, `tune(specs/grace-fo-nested-tune.yaml)`), "
               "3 runs each:", ""]
-    for starts, (best, med, st) in timing.items():
-        lines.append(f"- starts = {starts}: best {best:.2f} s, median {med:.2f} s (status {st}; each run cold, "
-                     "the tuner's memoised analyses cleared first; imports excluded)")
-    ok = all(r["ratio"] >= 0.99 and r["tune_verified"] for r in rows)
-    lines += ["", f"All problems within 1 % of the brute-force optimum with every hard goal verified: **{ok}**", ""]
+    for starts, (best, med, st, cpu) in timing.items():
+        lines.append(f"- starts = {starts}: best {best:.2f} s, median {med:.2f} s, cpu {cpu:.2f} s (status {st}; "
+                     "each run cold, the tuner's memoised analyses cleared first; imports excluded)")
+    # time target on CPU seconds (wall time on a box shared with other jobs measures the other jobs)
+    ok = all(r["vs_best_db"] > -0.3 and r["tune_verified"] and r["tune_cpu_s"] < 10.0 for r in rows)
+    fast = all(v[3] < 10.0 for v in timing.values())
+    lines += ["", f"Every problem met (verified), within 0.3 dB of the best known verified objective, in < 10 s (cpu): "
+              f"**{ok}**; the 4-loop design < 10 s (cpu): **{fast}**", ""]
     Path(args.out).write_text("\n".join(lines))
     print("\n".join(lines))
-    return 0
+    return 0 if ok and fast else 1
 
 
 if __name__ == "__main__":

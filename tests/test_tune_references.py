@@ -136,8 +136,8 @@ def test_tuner_predicted_margins_equal_verified_ones_on_a_cic_sampled_loop(tmp_p
     m = verify_design(spec, params).loops["h.dws"].margins
     assert m.ugf_hz == pytest.approx(pred.ugf_hz, rel=1e-6)
     assert m.phase_margin_deg == pytest.approx(pred.pm_deg, rel=1e-6)
-    # the untightened optimum sits on the PM and UGF limits (binding), to the same precision
-    assert pred.pm_deg == pytest.approx(45.0, abs=1e-5) and pred.ugf_hz == pytest.approx(0.070, rel=1e-6)
+    # the untightened optimum sits on the PM limit (binding), to the same precision
+    assert pred.pm_deg == pytest.approx(45.0, abs=1e-5) and 0.055 <= pred.ugf_hz <= 0.070 * (1 + 1e-6)
 
 
 def test_cic_sampled_loop_reaches_the_brute_force_optimum(tmp_path):

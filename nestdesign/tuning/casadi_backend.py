@@ -45,7 +45,7 @@ __all__ = ["CasadiSolver", "StartResult", "PredictedCrossover", "SOFT_WEIGHT", "
 
 SOFT_WEIGHT = 10.0
 BEST_EFFORT_WEIGHT = 1e3
-GM_WEDGE_DEG = 10.0
+GM_WEDGE_DEG = 30.0
 MM_GUARD = 0.1
 #: constraint screening: rows whose slack at the start exceeds this (log units) are left out unless
 #: they fall on the sparse sample; rows violated at a solution are added back and the solve repeated
@@ -71,7 +71,7 @@ class StartResult:
     iterations: int
     wall_s: float
     max_violation: float | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
+    best_effort_slack: float | None = None  # the shared hard-goal slack ``t`` (best-effort mode only)
     predicted: dict[str, "PredictedCrossover"] = field(default_factory=dict)
 
 
@@ -195,17 +195,16 @@ class CasadiSolver:
         labels: list[str] = []
         origin: list[tuple[str, int]] = []
 
-        def add(label: str, expr: Any, pts: Sequence[int] | None = None, lo: float = 0.0, hi: float = np.inf,
-                relax: bool = True) -> None:
-            loop, _, goal = label.partition(":")
+        def add(loop: str, gid: GoalId, expr: Any, pts: Sequence[int] | None = None, lo: float = 0.0,
+                hi: float = np.inf, relax: bool = True) -> None:
+            label = f"{loop}:{gid}"
             if keep is not None and pts is not None:
                 m = [i for i, q in enumerate(pts) if (label, int(q)) in keep]
                 if not m:
                     return
                 if len(m) < len(pts):
                     expr, pts = expr[m], [pts[i] for i in m]
-            base = GoalId.parse(goal).name
-            key = f"{loop}:{goal}" if f"{loop}:{goal}" in soft_names else f"{loop}:{base}"
+            key = label if label in soft_names else f"{loop}:{gid.name}"
             if relax and key in soft_names:
                 expr = expr + sl[soft_names.index(key)] * (1 if np.isinf(hi) else -1)
             elif relax and best_effort:
@@ -246,25 +245,25 @@ class CasadiSolver:
                 ubu.append(float(np.log(TWO_PI * min(w_hi, plan.xfit.band_hz[1]))))
                 re, im = self._lfun(lname)(self._z, plan.xfit.data_at(p.chain(lname), u[j]))
                 Lc = CX(re, im)
-                add(f"{lname}:crossover", _ln_abs2(Lc), None, 0.0, 0.0, relax=False)
+                add(lname, GoalId("crossover"), _ln_abs2(Lc), None, 0.0, 0.0, relax=False)
                 if relax_ugf:
-                    add(f"{lname}:ugf_hz", u[j] - float(np.log(TWO_PI * lo_t)))
-                    add(f"{lname}:ugf_hz", float(np.log(TWO_PI * hi_t)) - u[j])
+                    add(lname, GoalId("ugf_hz"), u[j] - float(np.log(TWO_PI * lo_t)))
+                    add(lname, GoalId("ugf_hz"), float(np.log(TWO_PI * hi_t)) - u[j])
                 if not goals.allow_extra_crossovers:
                     # every crossover in the range: |L| >= 1 below it, <= 1 above it
                     for mask, sign in ((f < lo_t, 1.0), (f > hi_t, -1.0)):
                         loc, pts = rows(mask)
                         if loc:
-                            add(f"{lname}:ugf_hz", sign * lnL2[loc], pts)
+                            add(lname, GoalId("ugf_hz"), sign * lnL2[loc], pts)
             if goals.gain_stabilised_min_db is not None and plan.peak_idx is not None:
                 lim = 2.0 * (goals.gain_stabilised_min_db + tight.get("gain_stabilised_min_db", 0.0)) / 20.0 * LN10
                 loc, pts = rows(np.isin(gidx, plan.peak_idx))
                 if loc:
-                    add(f"{lname}:gain_stabilised_min_db", -lim - lnL2[loc], pts)
+                    add(lname, GoalId("gain_stabilised_min_db"), -lim - lnL2[loc], pts)
             if goals.pm_min_deg is not None and Lc is not None:
                 pm = np.radians(goals.pm_min_deg + tight.get("pm_min_deg", 0.0))
-                add(f"{lname}:pm_min_deg", _ln_abs2(1.0 + Lc) - float(np.log((2 * np.sin(pm / 2)) ** 2)))
-                add(f"{lname}:pm_min_deg", -Lc.im)
+                add(lname, GoalId("pm_min_deg"), _ln_abs2(1.0 + Lc) - float(np.log((2 * np.sin(pm / 2)) ** 2)))
+                add(lname, GoalId("pm_min_deg"), -Lc.im)
             if goals.gm_min_db is not None:
                 a = 10 ** (-(goals.gm_min_db + tight.get("gm_min_db", 0.0)) / 20.0)
                 kap = 1.0 / np.tan(np.radians(GM_WEDGE_DEG))
@@ -273,7 +272,7 @@ class CasadiSolver:
                 if loc:
                     Li = CX(L.re[loc], L.im[loc])
                     expr = (Li.re + a + kap * ca.sqrt(Li.im * Li.im + (1e-3 * a) ** 2)) / (ca.sqrt(Li.abs2()) + a)
-                    add(f"{lname}:gm_min_db", expr, pts)
+                    add(lname, GoalId("gm_min_db"), expr, pts)
             mm_floor = []
             if goals.modulus_margin_min is not None:
                 mm_floor.append(("modulus_margin_min",
@@ -283,9 +282,9 @@ class CasadiSolver:
                                  10 ** (-(goals.s_peak_max_db - tight.get("s_peak_max_db", 0)) / 20)))
             all_loc, all_pts = rows(np.ones(f.size, bool))
             for gname, mm in mm_floor:
-                add(f"{lname}:{gname}", ln1L2 - float(np.log(mm**2)), all_pts)
+                add(lname, GoalId(gname), ln1L2 - float(np.log(mm**2)), all_pts)
             if not mm_floor or best_effort:
-                add(f"{lname}:stability_guard", ln1L2 - float(np.log(MM_GUARD**2)), all_pts, relax=best_effort)
+                add(lname, GoalId("stability_guard"), ln1L2 - float(np.log(MM_GUARD**2)), all_pts, relax=best_effort)
             for kind, bounds in (("s_bounds", goals.s_bounds), ("l_bounds", goals.l_bounds)):
                 for i, b in enumerate(bounds):
                     fg = plan.grid.f_hz
@@ -302,12 +301,12 @@ class CasadiSolver:
                     ln_x2 = {"S": -ln1L2[loc], "T": lnL2[loc] - ln1L2[loc], "L": lnL2[loc]}[fn]
                     sign = 1.0 if b.sense == "max" else -1.0
                     lim = 2.0 * (b.limit_db - sign * tight.get(kind, 0.0)) / 20.0 * LN10
-                    add(f"{lname}:{kind}[{i}]", sign * (lim - ln_x2), pts)
+                    add(lname, GoalId(kind, i), sign * (lim - ln_x2), pts)
         for axis, d in p.pointing.items():
-            if d["goal"]:
-                idx = np.flatnonzero(d["mask_sel"]).tolist()
+            if d.goal:
+                idx = np.flatnonzero(d.mask_sel).tolist()
                 psd = p.pointing_asd2(axis, self._pv_sx, casadi=True, L_on=self._L_on)
-                add(f"{axis}:pointing_mask", ca.log(ca.DM(d["mask2"][idx])) - ca.log(psd[idx]))
+                add(axis, GoalId("pointing_mask"), ca.log(ca.DM(d.mask2[idx])) - ca.log(psd[idx]))
         J = p.objective_value(self._pv_sx, casadi=True, L_on=self._L_on)
         obj = J
         if soft_names:
@@ -372,6 +371,22 @@ class CasadiSolver:
             out.append(min(wc, key=lambda w: abs(w - centre)) if wc else centre)
         return np.array(out, float)
 
+    def screen(self, zs: np.ndarray) -> list[tuple[float, float]]:
+        """``(worst constraint violation, objective)`` of the full numeric model at each row of ``zs``
+        (the crossover variables at the design's own crossing; the crossover rows themselves are
+        left out): cheap, used to pick start points before any local solve."""
+        keep = np.array([not lab.endswith(":crossover") for lab in self.g_labels], bool)
+        out = []
+        n_extra = len(self.soft_names) + (1 if self.best_effort else 0)
+        for z in np.atleast_2d(zs):
+            x = np.concatenate([z, self.crossover_start(z), np.zeros(n_extra)])
+            if self.best_effort:
+                x[-1] = 0.0
+            g = np.asarray(self.g_fn(x)).ravel()
+            v = np.maximum(self.lbg - g, g - self.ubg)[keep]
+            out.append((float(np.max(v, initial=0.0)), float(self.objective_fn(z))))
+        return out
+
     def solve(self, z0: Sequence[float], start: int = 0) -> StartResult:
         """One IPOPT run from ``z0``."""
         p = self.problem
@@ -408,5 +423,5 @@ class CasadiSolver:
             objective=float(self.objective_fn(z)), solver_status=status,
             success=bool(st.get("success", False)), iterations=iters, wall_s=wall,
             max_violation=viol,
-            extra={"slack": float(x[-1]) if self.best_effort else None}, predicted=predicted,
+            best_effort_slack=float(x[-1]) if self.best_effort else None, predicted=predicted,
         )

@@ -52,6 +52,11 @@ DEFAULT_TIGHTEN = {"ugf_hz": 2e-4, "pm_min_deg": 0.02, "gm_min_db": 0.02, "modul
 REPAIR_STEP = {"ugf_hz": 2e-3, "pm_min_deg": 0.3, "gm_min_db": 0.2, "modulus_margin_min": 0.01,
                "s_peak_max_db": 0.2, "s_bounds": 0.2, "l_bounds": 0.2, "gain_stabilised_min_db": 0.2}
 
+#: random draws screened per random start (see ``_Stage._screened_starts``)
+SCREEN_PER_START = 24
+#: violations (log units) below this count as feasible when ranking screened draws
+SCREEN_FEASIBLE = 0.05
+
 Progress = Callable[[str, int, int], None]
 
 
@@ -121,7 +126,7 @@ class _Stage:
             self.stats.build_s += solver.build_s
             self.stats.constraints = max(self.stats.constraints, solver.n_constraints)
             if z_seed is None:
-                z_seed = [prob.z_of(params)] + [self.rng.uniform(size=prob.n) for _ in range(self.starts - 1)]
+                z_seed = [prob.z_of(params)] + self._screened_starts(solver, prob.n)
             results = []
             starts = list(enumerate(z_seed))
             for i, r in enumerate(self.pool.map(lambda a, _s=solver: _s.solve(a[1], start=a[0]), starts)):
@@ -173,6 +178,16 @@ class _Stage:
         if best is None or ver0.worst_violation() <= best[0]:
             return params, ver0, ver0.hard_met
         return best[1], best[2], False
+
+    def _screened_starts(self, solver: CasadiSolver, n: int) -> list[np.ndarray]:
+        """``starts - 1`` random start points: the best of ``SCREEN_PER_START`` seeded uniform draws
+        each, ranked by the full numeric model (feasible ones by objective, then by violation)."""
+        if self.starts <= 1:
+            return []
+        pool = self.rng.uniform(size=(SCREEN_PER_START * (self.starts - 1), n))
+        scores = solver.screen(pool)
+        order = sorted(range(len(pool)), key=lambda i: (max(scores[i][0], SCREEN_FEASIBLE), scores[i][1]))
+        return [pool[i] for i in order[: self.starts - 1]]
 
     @staticmethod
     def _candidate(prob: Any, params: Mapping[str, float], z: np.ndarray) -> dict[str, float]:

@@ -20,15 +20,14 @@ Goals
     Goal values are normalised as in :mod:`nestdesign.requirements` (``<= 1`` met).  Hard goals
     become constraints, soft goals (``goals.soft``) penalised slacks in the objective.
 
-The formulation itself (which constraint expresses which goal) lives in the backends; this
-module owns data, maps and the numeric evaluation of the same model (used by the brute-force
-benchmark and by start-point selection).
+The formulation itself (which constraint expresses which goal) lives in the backends; the data
+model, maps and the numeric evaluation of the same model (used by the brute-force benchmark and
+by start-point selection) live in :mod:`.model`; this module builds it from a spec.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,269 +43,23 @@ from nestdesign.analysis.requirements import asd_function, mask_asd
 from nestdesign.errors import TuningError
 from nestdesign.lti.grid import loop_grid
 from nestdesign.spec.schema import Spec
-from nestdesign.tuning.blocks import CX, abs2, compensator_response
+from nestdesign.tuning.model import CrossoverFit, FreqSet, LoopPlan, PointingData, TuningProblem
 from nestdesign.tuning.verify import cached_system
 from nestdesign.units import TWO_PI
 
-__all__ = ["TuningProblem", "FreqSet", "CrossoverFit", "compile_problem", "OBJECTIVES"]
+__all__ = ["TuningProblem", "FreqSet", "CrossoverFit", "LoopPlan", "PointingData", "compile_problem", "freq_set",
+           "crossover_fit", "OBJECTIVES"]
 
 OBJECTIVES = ("max_low_freq_gain", "min_pointing_rms", "min_ttl")
 
 #: grid density of the tuning grids (the verification uses 200 per decade)
 TUNE_POINTS_PER_DECADE = 40
 #: density from the UGF range to a decade above it (where the phase crossovers are)
-TUNE_DENSE_POINTS_PER_DECADE = 120
+TUNE_DENSE_POINTS_PER_DECADE = 400
 #: points per resonance / crossover-band cluster of the tuning grids
 TUNE_CLUSTER_POINTS = 25
 #: points within +-10 % of each resonance above the UGF of a loop with ``gain_stabilised_min_db``
 PEAK_POINTS = 121
-
-
-@dataclass
-class FreqSet:
-    """Numeric frequencies and the parameter-independent data of every loop needed on them."""
-
-    f_hz: NDArray
-    ctrl_w: dict[str, NDArray]  # rad/s at which each loop's continuous compensator is evaluated
-    fixed: dict[str, NDArray]  # hold * delay * plant blocks other than closed inner loops
-
-    def s(self, lname: str, casadi: bool) -> Any:
-        """Laplace variable at which the loop's continuous compensator is evaluated."""
-        w = self.ctrl_w[lname]
-        if not isinstance(w, np.ndarray):
-            return CX(0.0, w)  # symbolic
-        return CX(0.0, _dm(w)) if casadi else 1j * w
-
-    def fixed_of(self, lname: str, casadi: bool) -> Any:
-        """Parameter-independent part of the loop (a :class:`CX` when symbolic)."""
-        g = self.fixed[lname]
-        if isinstance(g, CX):
-            return g
-        return CX(_dm(g.real), _dm(g.imag)) if casadi else g
-
-    def data_matrix(self, chain: Sequence[str]) -> NDArray:
-        """Rows ``[ctrl_w, Re fixed, Im fixed]`` per loop of ``chain``, one column per frequency."""
-        rows = []
-        for k in chain:
-            rows.extend([self.ctrl_w[k], self.fixed[k].real, self.fixed[k].imag])
-        return np.array(rows, float)
-
-
-def _dm(x: NDArray) -> Any:
-    import casadi as ca
-
-    return ca.DM(np.asarray(x, float))
-
-
-@dataclass
-class CrossoverFit:
-    """Chebyshev fits (in ``x = (ln w - mid) / half``) of the fixed parts of a loop chain on a band."""
-
-    band_hz: tuple[float, float]
-    mid: float
-    half: float
-    mag: dict[str, NDArray]
-    phase: dict[str, NDArray]
-    warp: dict[str, tuple[float | None, float | None]]  # (c, T) of Tustin loops, (None, None) else
-    max_error: float
-
-    def data_at(self, chain: Sequence[str], u: Any) -> Any:
-        """Column ``[ctrl_w, Re fixed, Im fixed]`` per loop of ``chain`` at ``w = exp(u)`` (casadi)."""
-        import casadi as ca
-
-        x = (u - self.mid) / self.half
-        w = ca.exp(u)
-        rows = []
-        for k in chain:
-            c, T = self.warp[k]
-            amp = ca.exp(_clenshaw(self.mag[k], x))
-            ph = _clenshaw(self.phase[k], x)
-            rows.extend([c * ca.tan(w * T / 2.0) if c is not None else w, amp * ca.cos(ph), amp * ca.sin(ph)])
-        return ca.vertcat(*rows)
-
-
-def _clenshaw(c: NDArray, x: Any) -> Any:
-    b1: Any = 0.0
-    b2: Any = 0.0
-    for ck in c[:0:-1]:
-        b1, b2 = 2.0 * x * b1 - b2 + float(ck), b1
-    return x * b1 - b2 + float(c[0])
-
-
-@dataclass
-class LoopPlan:
-    """One loop being tuned: grid, goals, crossover band and the loops it closes."""
-
-    name: str
-    fs_hz: float | None
-    grid: FreqSet
-    ugf_band_hz: tuple[float, float] | None
-    xfit: CrossoverFit | None
-    low_band: FreqSet | None
-    goals: Any
-    tighten: dict[str, float] = field(default_factory=dict)
-    #: grid indices where ``gain_stabilised_min_db`` is enforced (None without that goal)
-    peak_idx: NDArray | None = None
-
-
-@dataclass
-class TuningProblem:
-    """A compiled tuning problem (see the module docstring).
-
-    Attributes
-    ----------
-    spec : Spec
-    loops : list of str
-        Loops whose parameters and goals are in the problem (others are fixed).
-    variables : list of TunableParam
-        One per entry of the decision vector ``z``.
-    fixed_params : dict
-        Values of tunable parameters of loops outside the problem.
-    plans : dict
-        :class:`LoopPlan` per loop.
-    closures : dict
-        ``loop -> [(inner_loop, "T"|"S")]`` from the plant chains.
-    pointing : dict
-        Per axis, a :class:`FreqSet` on the pointing band with the source ASDs and mask.
-    objective : str
-    """
-
-    spec: Spec
-    system: NestedSystem
-    loops: list[str]
-    variables: list[TunableParam]
-    fixed_params: dict[str, float]
-    plans: dict[str, LoopPlan]
-    closures: dict[str, list[tuple[str, str]]]
-    pointing: dict[str, dict[str, Any]]
-    objective: str
-    objective_loops: list[str]
-    source: str = "model"
-
-    # ------------------------------------------------------------ maps
-    @property
-    def n(self) -> int:
-        """Number of decision variables (without crossovers)."""
-        return len(self.variables)
-
-    def params(self, z: Sequence[float]) -> dict[str, float]:
-        """Named parameters (physical units) from a decision vector."""
-        z = np.clip(np.asarray(z, float), 0.0, 1.0)
-        out = dict(self.fixed_params)
-        for v, zi in zip(self.variables, z):
-            out[v.key] = float(v.lower * (v.upper / v.lower) ** zi)
-        return out
-
-    def z_of(self, params: Mapping[str, float]) -> NDArray:
-        """Decision vector of named parameters (values clipped into the bounds)."""
-        z = []
-        for v in self.variables:
-            val = float(params.get(v.key, v.value))
-            z.append(np.log(val / v.lower) / np.log(v.upper / v.lower) if v.upper > v.lower else 0.0)
-        return np.clip(np.array(z, float), 0.0, 1.0)
-
-    def z_start(self) -> NDArray:
-        """Decision vector of the spec's start values."""
-        return self.z_of({v.key: v.value for v in self.variables})
-
-    # ------------------------------------------------------------ loop algebra (numpy or casadi)
-    def blocks(self, lname: str, pv: Mapping[str, Any]) -> list[tuple[str, dict[str, Any]]]:
-        """``(type, values)`` of a loop's compensator blocks with parameters from ``pv``."""
-        out = []
-        for label, btype, vals in self.system.compensator_values(lname):
-            v = dict(vals)
-            for pname in list(v):
-                key = f"{lname}.{label}.{pname}"
-                if key in pv:
-                    v[pname] = pv[key]
-            out.append((btype, v))
-        return out
-
-    def controller(self, lname: str, s: Any, pv: Mapping[str, Any], casadi: bool) -> Any:
-        """Continuous compensator at ``s``."""
-        c = compensator_response(self.blocks(lname, pv), s)
-        return CX.wrap(c) if casadi and not isinstance(c, CX) else c
-
-    def loop_L(self, lname: str, fs: FreqSet, pv: Mapping[str, Any], casadi: bool = False) -> Any:
-        """Open loop of ``lname`` on a numeric :class:`FreqSet` (inner loops closed)."""
-        L = self.controller(lname, fs.s(lname, casadi), pv, casadi) * fs.fixed_of(lname, casadi)
-        for inner, fn in self.closures[lname]:
-            Li = self.loop_L(inner, fs, pv, casadi)
-            L = L * (Li / (1.0 + Li) if fn == "T" else 1.0 / (1.0 + Li))
-        return L
-
-    def chain(self, lname: str) -> list[str]:
-        """The loop and every loop it closes (recursively)."""
-        out = [lname]
-        for inner, _ in self.closures[lname]:
-            out.extend(k for k in self.chain(inner) if k not in out)
-        return out
-
-    # ------------------------------------------------------------ objective / pointing (generic)
-    def pointing_asd2(self, axis: str, pv: Mapping[str, Any], casadi: bool = False, L_on: Any = None) -> Any:
-        """Total pointing-error PSD (rad^2/Hz) of an axis on its pointing grid.
-
-        ``L_on(lname, freqset)`` evaluates a loop (default :meth:`loop_L`); backends pass their own.
-        """
-        L_on = L_on or (lambda k, fs: self.loop_L(k, fs, pv, casadi))
-        d = self.pointing[axis]
-        fs = d["freqs"]
-        cache: dict[str, Any] = {}
-        total: Any = 0.0
-        for src_path, asd in d["sources"]:
-            g2: Any = 1.0
-            for factor in src_path:
-                if not isinstance(factor, str):
-                    g2 = g2 * float(factor) ** 2
-                    continue
-                fn, _, loop = factor.partition(".")
-                lname = f"{axis}.{loop}"
-                if lname not in fs.ctrl_w:
-                    g2 = g2 * (1.0 if fn == "S" else 0.0)
-                    continue
-                if lname not in cache:
-                    cache[lname] = L_on(lname, fs)
-                L = cache[lname]
-                g2 = g2 * (abs2(1.0 / (1.0 + L)) if fn == "S" else abs2(L / (1.0 + L)))
-            total = total + g2 * (asd**2 if casadi is False else _dm(asd**2))
-        return total
-
-    def objective_value(self, pv: Mapping[str, Any], casadi: bool = False, L_on: Any = None) -> Any:
-        """The objective in *minimisation* form, log-scaled (see :meth:`objective_display`)."""
-        L_on = L_on or (lambda k, fs: self.loop_L(k, fs, pv, casadi))
-        log = _lib(casadi, "log")
-        sm = _lib(casadi, "sum")
-        if self.objective == "max_low_freq_gain":
-            terms = []
-            for lname in self.objective_loops:
-                fs = self.plans[lname].low_band
-                L = L_on(lname, fs)
-                terms.append(-sm(log(abs2(L))) / (2.0 * fs.f_hz.size))
-            return sum(terms) / len(terms)
-        total: Any = 0.0
-        for axis, d in self.pointing.items():
-            psd = self.pointing_asd2(axis, pv, casadi, L_on)
-            if self.objective == "min_ttl":
-                psd = psd * d["ttl_weight2"]
-            total = total + sm(psd * (d["weights"] if not casadi else _dm(d["weights"])))
-        return 0.5 * log(total)
-
-    def objective_display(self, j: float) -> float:
-        """The objective in its physical form: geometric-mean |L| (gain) or rms (rad, m)."""
-        return float(np.exp(-j)) if self.objective == "max_low_freq_gain" else float(np.exp(j))
-
-    @property
-    def objective_sense(self) -> str:
-        """``"max"`` for loop gain, ``"min"`` for rms objectives."""
-        return "max" if self.objective == "max_low_freq_gain" else "min"
-
-
-def _lib(casadi: bool, name: str) -> Any:
-    if casadi:
-        import casadi as ca
-
-        return {"log": ca.log, "sum": ca.sum1}[name]
-    return {"log": np.log, "sum": np.sum}[name]
 
 
 # ---------------------------------------------------------------------------------- compile
@@ -448,6 +201,31 @@ def _tuning_grid(system: NestedSystem, lname: str, band: tuple[float, float] | N
     return f
 
 
+#: relative half-width and points of the dense clusters around the compile-time design's gain and
+#: phase crossovers (the GM wedge and the every-crossover-in-range rows hold between grid points)
+CROSSING_CLUSTER = (0.04, 41)
+
+
+def _refine_crossings(system: NestedSystem, lname: str, f: NDArray) -> NDArray:
+    """``f`` plus dense clusters around the gain and phase crossovers of the loop at the design the
+    problem is compiled at (the start design, then the last verified candidate in repair rounds)."""
+    if not system.has_model_view(lname):
+        return f
+    L = system.loop_response(lname, f, view="sampled" if system.spec.loop(lname).fs_hz else "continuous").L
+    with np.errstate(divide="ignore"):
+        lm = np.log(np.abs(L))
+    ph = np.angle(L)
+    gain = np.flatnonzero(np.diff(np.sign(lm)) != 0)
+    phase = np.flatnonzero((np.diff(np.sign(ph)) != 0) & (np.abs(ph[:-1]) > np.pi / 2))  # through -180 deg
+    h, n = CROSSING_CLUSTER
+    pts = [np.geomspace(f[i] / (1 + h), f[i + 1] * (1 + h), n) for i in np.concatenate([gain, phase])]
+    if not pts:
+        return f
+    extra = np.concatenate(pts)
+    out = np.unique(np.concatenate([f, extra[(extra > f[0]) & (extra < f[-1])]]))
+    return out
+
+
 def _raw_grid(system: NestedSystem, lname: str) -> NDArray:
     """The measured frequencies of a loop's raw view (up to Nyquist for sampled loops)."""
     f = system.raw_grid(lname)
@@ -459,7 +237,7 @@ def _raw_grid(system: NestedSystem, lname: str) -> NDArray:
     return np.asarray(f, float)
 
 
-def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[str, dict[str, Any]]:
+def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[str, PointingData]:
     spec = system.spec
     req = spec.requirements.pointing
     if req is None:
@@ -495,8 +273,7 @@ def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[st
                     else 0.0) ** 2
         msk = mask_asd(req.mask, f)
         msel = (f >= req.mask.band_hz[0]) & (f <= req.mask.band_hz[1])
-        out[axis] = {"freqs": freq_set(system, loops, f, source), "sources": sources, "weights": w,
-                     "ttl_weight2": ttl2, "mask2": msk**2, "mask_sel": msel, "goal": bool(req.goal)}
+        out[axis] = PointingData(freq_set(system, loops, f, source), sources, w, ttl2, msk**2, msel, bool(req.goal))
     return out
 
 
@@ -567,6 +344,7 @@ def compile_problem(
             f = np.array(system.loop_band(lname), float)
         else:
             f = _tuning_grid(system, lname, band, (extra_freqs or {}).get(lname, ()))
+            f = _refine_crossings(system, lname, f)
         xfit = None
         if band is not None and not objective_only:
             wide = wide_crossover or "ugf_hz" in spec.loop(lname).goals.soft
