@@ -63,6 +63,12 @@ class FitStats:
     rms_rel_error: float
     max_rel_error: float
     orders_tried: tuple[dict, ...] = ()
+    verdict: str = ""
+    verdict_detail: str = ""
+    worst_band_hz: tuple[float, float] | None = None
+    flags: tuple[str, ...] = ()
+    deweighted: tuple[dict, ...] = ()
+    systematic_floor: float = 0.0
     f_hz: NDArray | None = field(default=None, repr=False)
     residual: NDArray | None = field(default=None, repr=False)
     sigma: NDArray | None = field(default=None, repr=False)
@@ -82,6 +88,12 @@ class FitStats:
             "rms_rel_error": float(self.rms_rel_error),
             "max_rel_error": float(self.max_rel_error),
             "orders_tried": [dict(d) for d in self.orders_tried],
+            "verdict": self.verdict,
+            "verdict_detail": self.verdict_detail,
+            "worst_band_hz": None if self.worst_band_hz is None else list(self.worst_band_hz),
+            "flags": list(self.flags),
+            "deweighted": [dict(d) for d in self.deweighted],
+            "systematic_floor": float(self.systematic_floor),
         }
 
     @classmethod
@@ -100,6 +112,13 @@ class FitStats:
             rms_rel_error=float(d["rms_rel_error"]),
             max_rel_error=float(d["max_rel_error"]),
             orders_tried=tuple(dict(x) for x in d.get("orders_tried", [])),
+            verdict=str(d.get("verdict", "")),
+            verdict_detail=str(d.get("verdict_detail", "")),
+            worst_band_hz=None if d.get("worst_band_hz") is None
+            else tuple(float(v) for v in d["worst_band_hz"]),
+            flags=tuple(str(x) for x in d.get("flags", [])),
+            deweighted=tuple(dict(x) for x in d.get("deweighted", [])),
+            systematic_floor=float(d.get("systematic_floor", 0.0)),
         )
 
 
@@ -399,6 +418,13 @@ class PlantModel:
                 f"rms |dH/H| = {s.rms_rel_error:.3g}, max = {s.max_rel_error:.3g}, "
                 f"noise floor {'reached' if s.reached_noise_floor else 'NOT reached'}"
             )
+            if s.verdict_detail:
+                lines.append(f"  verdict {s.verdict_detail}")
+            for flag in s.flags:
+                lines.append(f"  flag    {flag}")
+            if s.deweighted:
+                pts = ", ".join(f"{d['f_hz']:.6g} Hz" for d in s.deweighted)
+                lines.append(f"  de-weighted {len(s.deweighted)} point(s): {pts}")
         return "\n".join(lines)
 
     # ----------------------------------------------------------------- YAML

@@ -71,14 +71,17 @@ def test_bendat_piersol_and_variance_weights():
     f = np.geomspace(1, 100, 20)
     h = np.full(f.size, 2.0 + 0j)
     g2 = np.linspace(0.5, 0.99, f.size)
-    w = data_weights(FrequencyResponse(f, h, coherence=g2, averages=8))
+    w = data_weights(FrequencyResponse(f, h, coherence=g2, averages=8), floor=0.0)
     np.testing.assert_allclose(w.sigma, np.sqrt((1 - g2) / (16 * g2)))
+    wf = data_weights(FrequencyResponse(f, h, coherence=g2, averages=8), floor=0.05)
+    np.testing.assert_allclose(wf.sigma, np.hypot(np.sqrt((1 - g2) / (16 * g2)), 0.05))
+    np.testing.assert_allclose(wf.stat_sigma, w.sigma)
     assert w.kind == "coherence" and w.absolute
     nv = np.full(f.size, 2e-4)
-    w = data_weights(FrequencyResponse(f, h, normalized_variance=nv))
+    w = data_weights(FrequencyResponse(f, h, normalized_variance=nv), floor=0.0)
     np.testing.assert_allclose(w.sigma, 0.01)
     var = np.full(f.size, 8e-4)  # |dh|^2 = 8e-4 -> |dh/h|^2 = 2e-4 -> per quadrature 1e-4
-    w = data_weights(FrequencyResponse(f, h, variance=var))
+    w = data_weights(FrequencyResponse(f, h, variance=var), floor=0.0)
     np.testing.assert_allclose(w.sigma, 0.01)
     w = data_weights(FrequencyResponse(f, h))
     assert w.kind == "estimated" and not w.absolute

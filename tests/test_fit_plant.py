@@ -61,9 +61,15 @@ def test_order_selection_prefers_the_true_size_and_forced_order_warns():
     tried = {(d["nz"], d["np"]) for d in m.stats.orders_tried}
     assert (0, 2) in tried  # smaller models were tried and rejected
     assert all(not d["passes"] for d in m.stats.orders_tried if d["nz"] + d["np"] < 6)
-    with pytest.warns(FitQualityWarning, match=r"chi2/dof = \d"):
-        bad = fit_plant(resp, delay=None, order=(0, 2))
+    # a forced wrong order: a 'failed' verdict warns, then raises unless accepted
+    with pytest.warns(FitQualityWarning, match=r"failed: systematic \|dH/H\| up to"):
+        with pytest.raises(FitError, match="accept_failed"):
+            fit_plant(resp, delay=None, order=(0, 2))
+    with pytest.warns(FitQualityWarning, match=r"chi2/dof \d"):
+        bad = fit_plant(resp, delay=None, order=(0, 2), accept_failed=True)
     assert bad.stats.chi2_dof > 10 and not bad.stats.reached_noise_floor
+    assert bad.stats.verdict == "failed" and bad.stats.worst_band_hz is not None
+    assert m.stats.verdict == "good" and "consistent with the noise" in m.stats.verdict_detail
 
 
 def test_fixed_integrator_and_relative_degree():
@@ -91,7 +97,7 @@ def test_stable_true_never_returns_rhp_poles_on_unstable_data():
     resp, _ = synthetic([], poles, 1e5, F, seed=6)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FitQualityWarning)
-        m = fit_plant(resp, delay=None, order=(0, 2))
+        m = fit_plant(resp, delay=None, order=(0, 2), accept_failed=True)
     assert np.all(m.poles.real <= 0) and m.is_stable
     free = fit_plant(resp, delay=None, order=(0, 2), stable=False)
     assert np.sum(free.poles.real > 0) == 1

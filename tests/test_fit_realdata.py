@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 
@@ -11,7 +12,9 @@ import pytest
 from nestdesign import FitQualityWarning
 from nestdesign.fit import fit_plant
 
-REAL = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / "sr785"
+# ../shared/realdata beside the repository; NESTDESIGN_REALDATA overrides it (git worktrees)
+REAL = Path(os.environ.get("NESTDESIGN_REALDATA",
+                           Path(__file__).resolve().parents[1].parent / "shared" / "realdata")) / "sr785"
 pytestmark = pytest.mark.skipif(not REAL.is_dir(), reason="real SR785 files not present")
 
 
@@ -53,7 +56,9 @@ def test_cm_open_loop_fits_within_a_few_percent_and_is_stable():
 def test_pdh_box_open_loop_has_an_integrator_and_resonance_above_30khz():
     # below ~700 Hz the file is mains lines and noise; above 60 kHz the phase is noise
     resp = _read("gautamvenugopalan_labutils_pdhBoxOLTF.dat").band(700.0, 6e4)
-    m, _ = _fit(resp)
+    m, _ = _fit(resp, accept_failed=True)
+    # the data's own scatter is far above what the estimated floor says: not 'good'
+    assert m.stats.verdict in ("usable", "failed")
     assert m.is_stable
     f_p = np.abs(m.poles) / (2 * np.pi)
     assert np.any(f_p < 700.0)  # integrating below the band (-20 dB/decade, +90 deg)

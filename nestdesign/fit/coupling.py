@@ -113,7 +113,7 @@ def fit_coupling_matrix(
         bands.append(rb.band_hz)
         h = rb.h
         if rb.relative_sigma() is not None:
-            sq = data_weights(rb).sigma  # per-quadrature relative sigma
+            sq = data_weights(rb, floor=0.0, outliers=False).sigma  # per-quadrature relative
             w = 1.0 / np.maximum(sq * np.abs(h), 1e-300) ** 2
             est = float(np.sum(w * h.real) / np.sum(w))
             chi2 = float(np.sum(w * np.abs(h - est) ** 2))

@@ -1,0 +1,192 @@
+"""From the chosen candidate to a :class:`~nestdesign.plant.PlantModel`: covariance, root
+uncertainties, the verdict, flags for degenerate roots, statistics and provenance."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nestdesign.errors import FitError, FitQualityWarning
+from nestdesign.fit.nls import NlsResult, log_residual
+from nestdesign.fit.order import Candidate
+from nestdesign.fit.problem import Problem
+from nestdesign.fit.verdict import judge
+from nestdesign.fit.weights import Weights
+from nestdesign.lti.zpk import root_to_hz_q
+from nestdesign.plant import FitCovariance, FitStats, PlantModel
+from nestdesign.provenance import provenance_record
+
+__all__ = ["build_model", "root_flags", "best_per_order"]
+
+#: Roots closer than this (relative) are duplicates.
+DUPLICATE_TOL = 1e-2
+#: Roots this far outside the band (factor) are named as such.
+OUTSIDE = 10.0
+
+
+def best_per_order(cands: list[Candidate]) -> list[Candidate]:
+    """One candidate per (nz, np): the lowest chi2, in the order first tried."""
+    best: dict[tuple[int, int], Candidate] = {}
+    for c in cands:
+        key = (c.nz, c.np_)
+        if key not in best or c.chi2 < best[key].chi2:
+            best[key] = c
+    return list(best.values())
+
+
+def root_flags(zeros: NDArray, poles: NDArray, band_hz, q_max: float,
+               n_fixed: tuple[int, int] = (0, 0)) -> list[str]:
+    """Name degenerate roots that survived pruning: duplicates, Q at the cap, roots far outside
+    the band, right-half-plane poles (roots in rad/s; fixed roots, listed last, are skipped)."""
+    out: list[str] = []
+    f_lo, f_hi = band_hz
+    for label, roots, nfix in (("zero", zeros, n_fixed[0]), ("pole", poles, n_fixed[1])):
+        free = np.asarray(roots)[: len(roots) - nfix]
+        up = [r for r in free if r.imag >= 0]
+        for i, r in enumerate(up):
+            f, q = root_to_hz_q(r)
+            name = f"{label} at {f:.4g} Hz" + (f" (Q {q:.3g})" if r.imag > 0 else "")
+            if any(abs(r - o) <= DUPLICATE_TOL * max(abs(r), 1e-300) for o in up[:i]):
+                out.append(f"duplicate {name}")
+            if r.imag > 0 and np.isfinite(q_max) and q >= 0.98 * q_max:
+                out.append(f"{name} at the Q cap {q_max:.3g}")
+            if f > OUTSIDE * f_hi or (0 < f < f_lo / OUTSIDE):
+                out.append(f"{name} far outside the band {f_lo:.4g}-{f_hi:.4g} Hz")
+            if label == "pole" and r.real > 0:
+                out.append(f"right-half-plane {name}")
+    return out
+
+
+def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float, float | None]:
+    """1-sigma of roots (re + 1j*im), gain and delay in normalised units."""
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    st = res.structure
+    i = 0
+    zs: list[complex] = []
+    for _ in range(st.n_real_zeros):
+        zs.append(complex(sd[i], 0.0))
+        i += 1
+    pair_z = res.zeros[st.n_real_zeros :: 2]
+    for z in pair_z:
+        v = complex(sd[i], abs(z.imag) * sd[i + 1])
+        zs += [v, v]
+        i += 2
+    ps: list[complex] = []
+    for p in res.poles[: st.n_real_poles]:
+        ps.append(complex((abs(p.real) if st.stable else 1.0) * sd[i], 0.0))
+        i += 1
+    c = 0.5 / st.q_max
+    for p in res.poles[st.n_real_poles :: 2]:
+        if st.stable:  # re = -(e^a + c im), im = e^b
+            g = np.array([-(abs(p.real) - c * abs(p.imag)), -c * abs(p.imag)])
+            s_re = float(np.sqrt(max(g @ cov[i : i + 2, i : i + 2] @ g, 0.0)))
+        else:
+            s_re = sd[i]
+        v = complex(s_re, abs(p.imag) * sd[i + 1])
+        ps += [v, v]
+        i += 2
+    k_sig = abs(res.k) * sd[i]
+    tau_sig = sd[i + 1] if st.fit_delay else None
+    return np.array(zs, complex), np.array(ps, complex), float(k_sig), tau_sig
+
+
+def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wts: Weights,
+                fz, fp, settings: dict[str, Any], seed: int, accept_failed: bool,
+                hint: str = "", extra_flags: list[str] = ()) -> PlantModel:
+    """Assemble the :class:`PlantModel` (rad/s, covariance, statistics, verdict).
+
+    A ``failed`` verdict warns (:class:`FitQualityWarning`) and then raises :class:`FitError`
+    unless ``accept_failed``; a chi2/dof far below 1 with file weights warns that the weights
+    are too large.
+    """
+    res: NlsResult = chosen.result
+    w0 = prob.w0
+    J = res.jac
+    scale = max(1.0, chosen.chi2_dof) if wts.absolute else chosen.chi2_dof
+    try:
+        cov = np.linalg.pinv(J.T @ J) * scale
+    except np.linalg.LinAlgError:
+        cov = np.full((J.shape[1], J.shape[1]), np.nan)
+    zsig, psig, ksig, tsig = _root_sigmas(res, cov)
+    nz_tot, np_tot = res.zeros.size + fz.size, res.poles.size + fp.size
+    gain_scale = w0 ** (np_tot - nz_tot)
+    zeros = np.concatenate([res.zeros * w0, fz])
+    poles = np.concatenate([res.poles * w0, fp])
+    zs = np.concatenate([zsig * w0, np.zeros(fz.size, complex)])
+    ps = np.concatenate([psig * w0, np.zeros(fp.size, complex)])
+    r = log_residual(prob.s, np.log(prob.h), res.zeros, res.poles, res.k, res.tau)
+    rel = np.abs(np.exp(r) - 1.0)
+    rms, mx = float(np.sqrt(np.mean(rel**2))), float(np.max(rel))
+    label = resp._label()
+    meaningful = wts.kind != "uniform"
+    stat = wts.stat_sigma if wts.stat_sigma is not None else wts.sigma
+    verdict = judge(resp.f_hz, r, res.sigma, chi2_dof=chosen.chi2_dof,
+                    passes=reached and chosen.passes, weights_kind=wts.kind,
+                    meaningful=meaningful,
+                    stat_dominates=bool(np.median(stat) > wts.floor),
+                    whiteness_z=chosen.white_z)
+    flags = list(extra_flags) + root_flags(zeros, poles, resp.band_hz, prob.q_max,
+                                           n_fixed=(fz.size, fp.size))
+    where = f"{label}: {chosen.nz} zeros / {chosen.np_} poles"
+    if verdict.weights_too_large_by is not None:
+        warnings.warn(
+            f"{where}: chi2/dof = {chosen.chi2_dof:.3g} is far below 1: the {wts.kind} weights "
+            f"are too large by ~{verdict.weights_too_large_by:.2g}x (sigma overstated)",
+            FitQualityWarning, stacklevel=3)
+    if verdict.verdict == "failed":
+        msg = f"{where}: {verdict.detail}" + (f"; {hint}" if hint else "")
+        warnings.warn(msg, FitQualityWarning, stacklevel=3)
+        if not accept_failed:
+            raise FitError(msg + " (pass accept_failed=True to get the model anyway)")
+    elif verdict.verdict == "usable":
+        warnings.warn(f"{where}: {verdict.detail}", FitQualityWarning, stacklevel=3)
+    stats = FitStats(
+        n_points=resp.n_points,
+        n_params=chosen.n_params,
+        chi2=chosen.chi2,
+        dof=chosen.dof,
+        chi2_dof=chosen.chi2_dof,
+        weights=wts.kind,
+        absolute=wts.absolute,
+        reached_noise_floor=reached,
+        whiteness_z=chosen.white_z,
+        rms_rel_error=rms,
+        max_rel_error=mx,
+        orders_tried=tuple(
+            {"nz": c.nz, "np": c.np_, "chi2_dof": round(float(c.chi2_dof), 6),
+             "whiteness_z": round(float(c.white_z), 3), "bic": round(float(c.bic()), 3),
+             "passes": bool(c.passes)}
+            for c in best_per_order(cands)
+        ),
+        verdict=verdict.verdict,
+        verdict_detail=verdict.detail,
+        worst_band_hz=verdict.worst_band_hz,
+        flags=tuple(flags),
+        deweighted=wts.deweighted,
+        systematic_floor=wts.floor,
+        f_hz=resp.f_hz.copy(),
+        residual=r,
+        sigma=res.sigma.copy(),
+    )
+    return PlantModel(
+        zeros=zeros,
+        poles=poles,
+        k=res.k * gain_scale,
+        delay_s=res.tau / w0,
+        band_hz=resp.band_hz,
+        stats=stats,
+        zeros_sigma=zs,
+        poles_sigma=ps,
+        k_sigma=ksig * gain_scale,
+        delay_sigma_s=None if tsig is None else tsig / w0,
+        fit_covariance=FitCovariance(
+            names=tuple(res.structure.names()), x=res.x, matrix=cov, w0_rad_s=w0,
+            structure={k: getattr(res.structure, k) for k in (
+                "n_real_zeros", "n_pair_zeros", "n_real_poles", "n_pair_poles", "fit_delay", "stable", "q_max")},
+            fixed_zeros_rad_s=fz, fixed_poles_rad_s=fp),
+        provenance=provenance_record(resp.source, settings, seed),
+        name=resp.name,
+    )
