@@ -19,7 +19,8 @@ import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from nestdesign.atomic import atomic_write_text
-from nestdesign.errors import SpecError
+from nestdesign.errors import NestDesignWarning, SpecError
+from nestdesign.lti.stability import pade_order_for, pade_zpk
 from nestdesign.lti.zpk import Zpk, format_roots_hz, pair_conjugates, root_to_hz_q, zpk_response
 from nestdesign.provenance import plain
 from nestdesign.units import TWO_PI
@@ -383,10 +384,60 @@ class PlantModel:
         """The model as a :class:`nestdesign.zpk.Zpk` (delay kept)."""
         return Zpk(self.zeros, self.poles, self.k, self.delay_s)
 
-    def to_control(self, pade_order: int | None = None):
-        """python-control TransferFunction; the delay is dropped (see ``delay_s``) unless
-        ``pade_order`` asks for a Padé approximant of that order."""
-        return self.to_zpk().to_control(pade_order=pade_order)
+    def to_control(self, delay: str | None = None, *, pade_order: int | None = None) -> Any:
+        """python-control ``TransferFunction`` of the plant.
+
+        Parameters
+        ----------
+        delay : {"pade", "drop", "error"}, optional
+            What to do with ``delay_s > 0``: a [n/n] Padé approximant (order ``pade_order``, else
+            the smallest keeping the phase error below 0.5 deg up to 10x the largest root
+            magnitude, see :func:`nestdesign.lti.stability.pade_order_for`), drop it, or raise.
+            Default: drop it with a warning that names the delay (python-control has no pure
+            delay in a rational model).
+        pade_order : int, optional
+            Padé order for ``delay="pade"`` (given alone it implies ``"pade"``).
+
+        Raises
+        ------
+        SpecError
+            ``delay="error"`` with a delay, or an unknown ``delay``.
+        """
+        if delay is None and pade_order is not None:
+            delay = "pade"
+        if delay not in (None, "pade", "drop", "error"):
+            raise SpecError(f"PlantModel.to_control: delay={delay!r}; expected 'pade', 'drop' or 'error'")
+        z = Zpk(self.zeros, self.poles, self.k)
+        if self.delay_s > 0:
+            if delay == "error":
+                raise SpecError(f"PlantModel {self.name or ''}: delay_s = {self.delay_s!r} s has no exact "
+                                "python-control form; use delay='pade' or 'drop'")
+            if delay == "pade":
+                n = pade_order
+                if n is None:
+                    mags = np.abs(np.concatenate([self.zeros, self.poles]))
+                    w_max = 10.0 * float(mags.max()) if mags.size and mags.max() > 0 else 1.0 / self.delay_s
+                    n = pade_order_for(self.delay_s, w_max)
+                z = z * pade_zpk(self.delay_s, int(n))
+            elif delay is None:
+                warnings.warn(f"PlantModel.to_control: delay_s = {self.delay_s!r} s dropped (python-control "
+                              "has no pure delay); pass delay='pade' for a Padé approximant or "
+                              "delay='drop' to silence this", NestDesignWarning, stacklevel=2)
+        return z.to_control()
+
+    @classmethod
+    def from_control(cls, sys: Any, *, delay_s: float = 0.0, name: str = "") -> "PlantModel":
+        """A plant from a continuous SISO python-control system, plus an optional pure delay.
+
+        The roots and gain come from :meth:`nestdesign.lti.zpk.Zpk.from_control`; the provenance
+        records the source.
+        """
+        try:
+            z = Zpk.from_control(sys)
+        except ValueError as exc:
+            raise SpecError(str(exc)) from None
+        return cls(z.zeros, z.poles, z.k, float(delay_s), name=name,
+                   provenance={"source": f"python-control {type(sys).__name__}"})
 
     @property
     def is_stable(self) -> bool:

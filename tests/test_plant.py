@@ -29,7 +29,7 @@ def test_response_matches_scipy_freqs_zpk():
 
 def test_to_control_keeps_delay_separate_or_as_pade():
     m = _model()
-    tf = m.to_control()
+    tf = m.to_control(delay="drop")
     h_tf = np.array([complex(tf(1j * TWO_PI * f)) for f in F[:20]])
     np.testing.assert_allclose(h_tf * np.exp(-1j * TWO_PI * F[:20] * m.delay_s), m.response(F[:20]),
                                rtol=1e-9)

@@ -64,6 +64,7 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nestdesign.analysis.lti_input import open_loop_input
 from nestdesign.analysis.stability_verdict import check_rational, stability_verdict
 from nestdesign.errors import AnalysisError, MarginWarning
 from nestdesign.lti.grid import ResponseFunc, check_grid, densify, refine_crossings, refine_extrema
@@ -379,8 +380,8 @@ def _peaks(lp: _Loop) -> tuple[tuple[float, float], tuple[float, float], float]:
 
 
 def compute_margins(
-    f_hz: ArrayLike,
-    L: ArrayLike,
+    f_hz: ArrayLike | Any,
+    L: ArrayLike | None = None,
     *,
     L_func: ResponseFunc | None = None,
     ugf_hint_hz: float | None = None,
@@ -394,11 +395,15 @@ def compute_margins(
 
     Parameters
     ----------
-    f_hz : array_like
+    f_hz : array_like, or a python-control FRD / TransferFunction / StateSpace
         Strictly increasing frequencies (Hz, > 0).  A discrete loop's grid must reach its Nyquist
-        frequency within 0.1 % (and not pass it).
+        frequency within 0.1 % (and not pass it).  A python-control object stands for both
+        arguments (see :mod:`nestdesign.analysis.lti_input`: an LTI system is sampled on its own
+        grid and also gives ``L_func``, ``rational``, ``discrete_fs_hz``, ``integrators`` and
+        ``open_loop_rhp_poles`` unless they are given).
     L : array_like of complex
-        Open loop on ``f_hz`` (measured or computed), finite and non-zero.
+        Open loop on ``f_hz`` (measured or computed), finite and non-zero; ``None`` with a
+        python-control object.
     L_func : callable, optional
         ``L_func(f_hz_array) -> complex array``: the same open loop as a model.  The grid is then
         densified where the Nyquist curve moves fast (:func:`nestdesign.grid.densify`),
@@ -445,6 +450,15 @@ def compute_margins(
         encirclement count; a grid that does not start in the integrator region; integrators
         seen but not declared; model/grid stability disagreement.
     """
+    given = open_loop_input(f_hz, L)
+    f_hz, L = given.f_hz, given.L
+    L_func = L_func if L_func is not None else given.L_func
+    rational = rational if rational is not None else given.rational
+    discrete_fs_hz = discrete_fs_hz if discrete_fs_hz is not None else given.discrete_fs_hz
+    if given.integrators is not None and integrators == 0:
+        integrators = given.integrators
+    if given.open_loop_rhp_poles is not None and open_loop_rhp_poles is None:
+        open_loop_rhp_poles = given.open_loop_rhp_poles
     rational = check_rational(rational, discrete_fs_hz)
     discrete = discrete_fs_hz is not None
     if L_func is None and isinstance(rational, DiscreteZpk if discrete else Zpk):

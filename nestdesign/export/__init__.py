@@ -8,6 +8,8 @@ their checks).
 
 from __future__ import annotations
 
+from nestdesign.export.bridge import *  # noqa: F401,F403
+from nestdesign.export.bridge import __all__ as _bridge_all
 from nestdesign.export.coefficient_set import *  # noqa: F401,F403
 from nestdesign.export.coefficient_set import __all__ as _set_all
 from nestdesign.export.coefficients import *  # noqa: F401,F403
@@ -22,4 +24,4 @@ from nestdesign.export.quantisation import *  # noqa: F401,F403
 from nestdesign.export.quantisation import __all__ as _quantisation_all
 
 __all__ = list(dict.fromkeys([*_design_all, *_set_all, *_coefficients_all, *_formats_all,
-                             *_fixedpoint_all, *_quantisation_all]))
+                             *_fixedpoint_all, *_quantisation_all, *_bridge_all]))

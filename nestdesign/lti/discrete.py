@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nestdesign.errors import AnalysisError, ExportError
 from nestdesign.lti.sos import sos_response, sos_to_zpk, zpk_to_sos
-from nestdesign.lti.zpk import Zpk, zpk_response_z
+from nestdesign.lti.zpk import Zpk, gain_from_response, lti_roots, zpk_response_z
 from nestdesign.units import TWO_PI
 
 __all__ = ["DiscreteController"]
@@ -195,25 +195,22 @@ class DiscreteController:
 
     @classmethod
     def from_control(cls, sys: Any, *, name: str | None = None) -> "DiscreteController":
-        """From a discrete python-control LTI system (``dt > 0``; zeros, poles and gain)."""
-        dt = getattr(sys, "dt", None)
-        if dt is None or dt is True or not dt or dt <= 0:
-            raise AnalysisError(
-                f"DiscreteController.from_control: expected a discrete system with dt > 0, got "
-                f"dt={dt!r} (use Zpk.from_control for a continuous one)"
-            )
-        if getattr(sys, "ninputs", 1) != 1 or getattr(sys, "noutputs", 1) != 1:
-            raise AnalysisError("DiscreteController.from_control: expected a SISO system")
-        import control  # deferred: python-control costs ~1 s at import, only the bridge needs it
+        """From a discrete SISO python-control system (``dt > 0``): roots, gain and delays.
 
-        tf = control.tf(sys)
-        num = np.trim_zeros(np.atleast_1d(np.squeeze(tf.num[0][0])), "f")
-        den = np.trim_zeros(np.atleast_1d(np.squeeze(tf.den[0][0])), "f")
-        z, p = np.roots(num), np.roots(den)
-        k = float(num[0] / den[0])
-        # poles at z = 0 (beyond zeros at z = 0, which cancel them) are whole-sample delays
-        common = min(int(np.sum(p == 0)), int(np.sum(z == 0)))
-        z = np.concatenate([z[z != 0], np.zeros(int(np.sum(z == 0)) - common)])
-        d = int(np.sum(p == 0)) - common
-        p = p[p != 0]
-        return cls(z, p, k, 1.0 / float(dt), d, method="zpk", name=name)
+        Poles at ``z = 0`` beyond zeros at ``z = 0`` become ``delay_samples``; the gain comes from
+        the response at three points on the unit circle.
+        """
+        try:
+            z, p = lti_roots(sys, "DiscreteController.from_control", discrete=True)
+        except ValueError as exc:
+            raise AnalysisError(str(exc)) from None
+        fs = 1.0 / float(sys.dt)
+        z_on = np.exp(1j * np.pi * np.array([0.137, 0.291, 0.533]))
+        k = gain_from_response(sys, z, p, z_on)
+        small = 1e-12
+        n_z0, n_p0 = int(np.sum(np.abs(z) < small)), int(np.sum(np.abs(p) < small))
+        common = min(n_z0, n_p0)
+        z = np.concatenate([z[np.abs(z) >= small], np.zeros(n_z0 - common, complex)])
+        p_rest = p[np.abs(p) >= small]
+        d = n_p0 - common
+        return cls(z, p_rest, k, fs, d, method="zpk", name=name)

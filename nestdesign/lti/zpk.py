@@ -8,13 +8,15 @@ accurate.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nestdesign.units import TWO_PI
 
-__all__ = ["Zpk", "zpk_response", "zpk_response_z", "pair_conjugates", "root_to_hz_q", "format_roots_hz"]
+__all__ = ["Zpk", "zpk_response", "zpk_response_z", "pair_conjugates", "root_to_hz_q", "format_roots_hz",
+           "lti_roots", "gain_from_response"]
 
 
 def zpk_response(
@@ -104,6 +106,70 @@ def format_roots_hz(roots: ArrayLike) -> list[str]:
     return out
 
 
+def lti_roots(sys: Any, where: str, *, discrete: bool) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """Zeros and poles of a SISO python-control LTI system, checked for its time base.
+
+    Parameters
+    ----------
+    sys : python-control TransferFunction or StateSpace
+    where : str
+        Prefix of error messages.
+    discrete : bool
+        Whether a discrete system (``dt > 0``) is expected.
+
+    Raises
+    ------
+    ValueError
+        MIMO, FRD or the wrong time base (callers wrap it in their own error).
+    """
+    if not (hasattr(sys, "poles") and hasattr(sys, "zeros") and callable(sys)):
+        raise ValueError(f"{where}: expected a python-control TransferFunction or StateSpace, got "
+                         f"{type(sys).__name__}")
+    if getattr(sys, "ninputs", 1) != 1 or getattr(sys, "noutputs", 1) != 1:
+        raise ValueError(f"{where}: expected a SISO system, got {sys.noutputs}x{sys.ninputs}")
+    dt = getattr(sys, "dt", 0)
+    is_discrete = dt is not None and dt is not False and dt != 0
+    if is_discrete != discrete:
+        kind = "discrete" if is_discrete else "continuous"
+        raise ValueError(f"{where}: got a {kind} system (dt={dt!r}); expected "
+                         f"{'a discrete one with dt > 0' if discrete else 'a continuous one (dt=0)'}")
+    if discrete and (dt is True or dt <= 0):
+        raise ValueError(f"{where}: dt={dt!r}; expected the sample time in seconds (> 0)")
+    try:
+        z = pair_conjugates(np.asarray(sys.zeros(), complex), tol=1e-7)
+        p = pair_conjugates(np.asarray(sys.poles(), complex), tol=1e-7)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+    return z, p
+
+
+def _test_points(zeros: NDArray, poles: NDArray) -> NDArray[np.float64]:
+    """Three frequencies (rad/s) away from the roots, at their geometric middle."""
+    mags = np.abs(np.concatenate([zeros, poles]))
+    mags = mags[mags > 0]
+    w0 = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
+    return w0 * np.array([0.371, 1.13, 3.07])
+
+
+def gain_from_response(sys: Any, zeros: NDArray, poles: NDArray, points: NDArray) -> float:
+    """The ``k`` of ``k prod(x - z) / prod(x - p)`` that reproduces ``sys(x)`` at ``points``.
+
+    Parameters
+    ----------
+    sys : callable
+        ``sys(x)``: the response at a complex point (``s`` or ``z``).
+    zeros, poles : ndarray of complex
+    points : ndarray of complex
+        Evaluation points away from the roots; the median of the real gains is returned.
+    """
+    ks = []
+    for x in points:
+        h = complex(np.squeeze(sys(x)))
+        ks.append(h * np.prod(x - poles) / np.prod(x - zeros))
+    ks = np.array(ks)
+    return float(np.median(ks.real))
+
+
 @dataclass(frozen=True)
 class Zpk:
     """A continuous-time zpk model (rad/s) with an optional pure delay.
@@ -150,6 +216,18 @@ class Zpk:
             num, den = control.pade(self.delay_s, pade_order)
             tf = tf * control.tf(num, den)
         return tf
+
+    @classmethod
+    def from_control(cls, sys: Any, *, delay_s: float = 0.0) -> "Zpk":
+        """From a continuous SISO python-control system (``TransferFunction``, ``StateSpace``).
+
+        Roots from ``sys.zeros()`` / ``sys.poles()`` (paired into exact conjugates); the gain of
+        the ``k prod(s - z) / prod(s - p)`` form from the response at three test points (no
+        polynomial of the whole system is formed here).
+        """
+        zeros, poles = lti_roots(sys, "Zpk.from_control", discrete=False)
+        k = gain_from_response(sys, zeros, poles, 1j * _test_points(zeros, poles))
+        return cls(zeros, poles, k, float(delay_s))
 
     def to_dict(self) -> dict:
         """JSON-friendly form: roots as [re, im] pairs in rad/s."""
