@@ -57,6 +57,10 @@ def _loop(plant, comp, goals, fs=None, delay_samples=0.5, **extra):
 def generated_specs() -> dict[str, dict]:
     """Single-loop problems: different plants, delays and structures."""
     T = lambda v, lo, hi: {"value": v, "min": lo, "max": hi}  # noqa: E731
+    resonant = (  # plant and compensator of G7/G8
+        [{"type": "zpk", "poles_hz": [{"f_hz": 1600.0, "q": 17.0}], "k": 101064749.06715503, "delay_s": 1e-4}],
+        [{"type": "gain", "k": T(500.0, 10.0, 5000.0)}, {"type": "integrator"},
+         {"type": "lead_lag", "f_zero_hz": T(60.0, 10.0, 500.0), "f_pole_hz": T(400.0, 100.0, 5000.0)}])
     probs = {
         "G1 integrator x 1 ms delay (continuous, k)": _loop(
             [{"type": "delay", "delay_s": 1e-3}],
@@ -88,15 +92,10 @@ def generated_specs() -> dict[str, dict]:
              {"type": "lowpass", "f_hz": T(1500.0, 400.0, 4500.0)}],
             {"ugf_hz": [30.0, 60.0], "pm_min_deg": 40, "gm_min_db": 6, "modulus_margin_min": 0.5}, fs=10000.0),
         "G7 resonant FSM: Q=17 mode at 1.6 kHz + 100 us, 19.5 kHz (k, lead/lag); every crossover in range": _loop(
-            [{"type": "zpk", "poles_hz": [{"f_hz": 1600.0, "q": 17.0}], "k": 101064749.06715503, "delay_s": 1e-4}],
-            [{"type": "gain", "k": T(500.0, 10.0, 5000.0)}, {"type": "integrator"},
-             {"type": "lead_lag", "f_zero_hz": T(60.0, 10.0, 500.0), "f_pole_hz": T(400.0, 100.0, 5000.0)}],
-            {"ugf_hz": [80.0, 150.0], "pm_min_deg": 45, "gm_min_db": 6}, fs=FS_DWS),
+            *resonant, {"ugf_hz": [80.0, 150.0], "pm_min_deg": 45, "gm_min_db": 6}, fs=FS_DWS),
         "G8 resonant FSM as G7, gain-stabilised by 6 dB (gain_stabilised_min_db: 6)": _loop(
-            [{"type": "zpk", "poles_hz": [{"f_hz": 1600.0, "q": 17.0}], "k": 101064749.06715503, "delay_s": 1e-4}],
-            [{"type": "gain", "k": T(500.0, 10.0, 5000.0)}, {"type": "integrator"},
-             {"type": "lead_lag", "f_zero_hz": T(60.0, 10.0, 500.0), "f_pole_hz": T(400.0, 100.0, 5000.0)}],
-            {"ugf_hz": [80.0, 150.0], "pm_min_deg": 45, "gm_min_db": 6, "gain_stabilised_min_db": 6}, fs=FS_DWS),
+            *resonant, {"ugf_hz": [80.0, 150.0], "pm_min_deg": 45, "gm_min_db": 6, "gain_stabilised_min_db": 6},
+            fs=FS_DWS),
         "G9 AOCS chain as G4, objective max_gain_at 5 mHz (k, PI zero, lead)": _loop(
             [{"type": "decimator", "kind": "cic", "order": 4, "fs_hz": FS_AOCS}, {"type": "delay", "delay_s": 0.1},
              {"type": "lowpass", "params": {"f_hz": 0.2056}}],
