@@ -65,3 +65,36 @@ def test_pdh_box_open_loop_has_an_integrator_and_resonance_above_30khz():
     assert np.any((f_p > 25e3) & (f_p < 50e3))
     r = np.log(m.response(resp.f_hz) / resp.h)
     assert np.median(np.abs(r)) < 0.3
+
+
+DARM = REAL.parent / "dtt" / "mccullerlp_dttxml_2020-01-03_H1_DARM_OLGTF_LF_SS_5to1100Hz_15min.xml"
+
+
+@pytest.mark.skipif(not DARM.is_file(), reason="real DTT file not present")
+def test_darm_dtt_xml_reads_natively_and_never_exits_0_with_a_wrong_model(tmp_path, capsys):
+    from nestdesign.cli import main
+    from nestdesign.plant import load_plant
+
+    # stable models cannot follow this open-loop gain (its low-frequency part needs RHP poles):
+    # exit 1, the reason and the remedy said, no model file
+    out = tmp_path / "darm.yaml"
+    assert main(["fit", str(DARM), "-o", str(out)]) == 1
+    text = capsys.readouterr()
+    assert "verdict failed" in text.out and "--unstable" in text.err and not out.exists()
+    # allowing RHP poles (as IIRrational does by default) the fit is usable with its level
+    assert main(["fit", str(DARM), "--unstable", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "verdict usable: max systematic |dH/H|" in text or "verdict good" in text
+    assert "de-weighted 1 point(s): 410.3 Hz" in text  # the notch no point resolves
+    m = load_plant(out)
+    r = _read_any(DARM)
+    rel = np.abs(m.response(r.f_hz) / r.h - 1)
+    assert np.median(rel) <= 0.068  # IIRrational 2.9.5 on the same data: 0.068 (BENCHMARKS.md)
+
+
+def _read_any(path):
+    from nestdesign.io import read_response
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_response(path)

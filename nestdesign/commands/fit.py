@@ -10,6 +10,7 @@ from nestdesign.atomic import atomic_write_bytes
 from nestdesign.commands._common import figure_format
 from nestdesign.errors import FitError
 from nestdesign.fit import fit_plant
+from nestdesign.fit.weights import SYSTEMATIC_FLOOR
 from nestdesign.io import read_response
 from nestdesign.report.plots.fit import plot_fit
 
@@ -19,7 +20,9 @@ DESCRIPTION = (
     "Fit k*prod(s-z)/prod(s-p)*exp(-s*tau) to a measurement (SR785, DTT XML/ASCII, Moku or CSV): order chosen "
     "automatically as the smallest model that reaches the noise floor, delay estimated jointly, "
     "weights from the file's quality figures. Prints poles/zeros in Hz with Q, delay, gain, fit "
-    "statistics and warnings; writes the model as plants/NAME.yaml with -o."
+    "statistics, the verdict (good / usable with its systematic level / failed) and warnings; "
+    "writes the model as plants/NAME.yaml with -o. Exit status 1 when the fit failed (no model "
+    "file is written then; the plot is, as a diagnosis)."
 )
 
 
@@ -34,6 +37,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--weights", default="auto",
                    choices=["auto", "coherence", "variance", "normalized_variance", "estimated",
                             "uniform"], help="per-point weights (default: from the file)")
+    p.add_argument("--floor", type=float, default=SYSTEMATIC_FLOOR, metavar="FRACTION",
+                   help="systematic-error floor as a fraction of |H| combined with every sigma "
+                        f"(default {SYSTEMATIC_FLOOR:g})")
     p.add_argument("--integrator", action="store_true", help="fix a pole at s = 0")
     p.add_argument("--relative-degree", type=int, default=None, help="force poles - zeros")
     p.add_argument("--unstable", action="store_true", help="allow right-half-plane poles")
@@ -92,13 +98,18 @@ def run(args: argparse.Namespace) -> int:
         stable=not args.unstable,
         relative_degree=args.relative_degree,
         fixed_poles=(0.0,) if args.integrator else (),
+        floor=args.floor,
+        accept_failed=True,
         seed=args.seed,
     )
     print(model)
+    failed = model.stats.verdict == "failed"
     st = model.stats
     print(f"  points  {st.n_points}, parameters {st.n_params}, chi2 {st.chi2:.4g} / dof {st.dof}, "
           f"whiteness z {st.whiteness_z:.2f}")
-    if args.output:
+    if args.output and failed:
+        print(f"not written: {args.output} (the fit failed; see the verdict)")
+    elif args.output:
         print(f"wrote {model.save(args.output)}")
     if args.plot:
         import matplotlib.pyplot as plt
@@ -110,4 +121,4 @@ def run(args: argparse.Namespace) -> int:
         plt.close(fig)
         atomic_write_bytes(args.plot, buf.getvalue())
         print(f"plot: {args.plot}")
-    return 0
+    return 1 if failed else 0

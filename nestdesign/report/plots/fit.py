@@ -1,5 +1,10 @@
 """Fit figure: data and model (magnitude, phase), normalised residuals with the expected noise
-band, and the per-point quality column (the sigma the fit used)."""
+band, and the per-point quality column (the sigma the fit used).
+
+The data's phase is drawn *relative to the model*: model phase plus the data-model phase
+difference wrapped to +-180 deg, so noisy dips cannot slip whole cycles and make a small error
+look like 1500 deg.  Points the fit de-weighted are drawn as open red markers; the verdict and
+the worst band are in the title."""
 
 from __future__ import annotations
 
@@ -42,24 +47,33 @@ def plot_fit(resp: FrequencyResponse, model: PlantModel, *, fig=None, title: str
     f = resp.f_hz
     fm = np.geomspace(f[0], f[-1], 2000)
     hm = model.response(fm)
+    st = model.stats
+    dw = np.zeros(f.size, bool)
+    if st is not None and st.deweighted:
+        for d in st.deweighted:
+            dw |= np.isclose(f, d["f_hz"], rtol=1e-9)
     ax = axes[0]
-    ax.semilogx(f, mag_to_db(resp.h), ".", ms=3, label="data")
+    ax.semilogx(f[~dw], mag_to_db(resp.h[~dw]), ".", ms=3, label="data")
+    if dw.any():
+        ax.semilogx(f[dw], mag_to_db(resp.h[dw]), "o", ms=5, mfc="none", mec="tab:red",
+                    label="de-weighted")
     ax.semilogx(fm, mag_to_db(hm), "-", lw=1.2, label="model")
     ax.set_ylabel("|H| [dB]")
     ax.legend(loc="best", fontsize=8)
-    ph_d = rad_to_deg(unwrap_rad(np.angle(resp.h)))
     ph_m = rad_to_deg(unwrap_rad(np.angle(hm)))
-    ph_m_at = np.interp(np.log(f[0]), np.log(fm), ph_m)
-    ph_m = ph_m - 360.0 * np.round((ph_m_at - ph_d[0]) / 360.0)
-    axes[1].semilogx(f, ph_d, ".", ms=3)
+    ph_m_at = np.interp(np.log(f), np.log(fm), ph_m)
+    h_at = model.response(f)
+    ph_d = ph_m_at + rad_to_deg(np.angle(resp.h / h_at))  # data relative to the model
+    axes[1].semilogx(f[~dw], ph_d[~dw], ".", ms=3)
+    if dw.any():
+        axes[1].semilogx(f[dw], ph_d[dw], "o", ms=5, mfc="none", mec="tab:red")
     axes[1].semilogx(fm, ph_m, "-", lw=1.2)
-    axes[1].set_ylabel("phase [deg]")
-    st = model.stats
+    axes[1].set_ylabel("phase [deg]\n(data rel. to model)")
     ax = axes[2]
     if st is not None and st.residual is not None and st.f_hz is not None:
         r = st.residual / st.sigma
         ax.semilogx(st.f_hz, r.real, ".", ms=3, label="log-magnitude")
-        ax.semilogx(st.f_hz, r.imag, ".", ms=3, label="phase")
+        ax.semilogx(st.f_hz, r.imag, ".", ms=3, label="phase (wrapped)")
         for k, a in ((1, 0.25), (3, 0.1)):
             ax.fill_between(st.f_hz, -k, k, color="grey", alpha=a, lw=0)
         ax.legend(loc="best", fontsize=8)
@@ -68,10 +82,16 @@ def plot_fit(resp: FrequencyResponse, model: PlantModel, *, fig=None, title: str
         label = (f"chi2/dof = {st.chi2_dof:.3g}, whiteness z = {st.whiteness_z:.2f}, "
                  f"noise floor {'reached' if st.reached_noise_floor else 'NOT reached'}")
         ax.set_title(label, fontsize=9)
+        if st.worst_band_hz is not None:
+            for a in axes[:3]:
+                a.axvspan(*st.worst_band_hz, color="tab:red", alpha=0.08, lw=0)
     ax.set_ylabel("residual / sigma")
     axes[3].set_xlabel("frequency [Hz]")
     if title is None:
         title = model.name or (resp.source.path if resp.source else "fit")
+        if st is not None and st.verdict_detail:
+            detail = st.verdict_detail.split(" (chi2/dof")[0]
+            title = f"{title}\n{detail.upper() if st.verdict == 'failed' else detail}"
     fig.suptitle(title, fontsize=10)
     for a in axes:
         a.grid(True, which="both", alpha=0.3)
