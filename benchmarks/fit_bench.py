@@ -8,6 +8,10 @@ per-point weights).  Model error = rms over the band of |H_fit / H_true - 1| aga
 noise-free truth.  Run::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/fit_bench.py [--seeds 3] [--md benchmarks/fit_bench.md]
+        [--real ../shared/realdata --iir-cache DIR [--iir-python /work/iirvenv/bin/python]]
+
+``--real`` adds the real-data table (:mod:`fit_bench_real`): every file in ``../shared/realdata``
+fitted by nestdesign and by IIRrational side by side.
 
 (single-threaded BLAS: the problems are small, and on a shared 2-core machine threaded BLAS
 only adds contention; the setting applies to every method in the run alike.)
@@ -22,6 +26,7 @@ import sys
 import time
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -219,13 +224,26 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--md", default=None, help="write the markdown table here")
+    ap.add_argument("--real", default=None, help="realdata folder: add the real-data table")
+    ap.add_argument("--iir-cache", default=None, help="folder of cached IIRrational results")
+    ap.add_argument("--iir-python", default=None,
+                    help="python of the IIRrational venv (runs files missing from the cache)")
+    ap.add_argument("--no-synthetic", action="store_true", help="only the real-data table")
     a = ap.parse_args(argv)
-    rows = run(a.seeds)
+    rows = [] if a.no_synthetic else run(a.seeds)
+    real = None
+    if a.real:
+        from fit_bench_real import markdown_real, run_real
+
+        real = run_real(Path(a.real), Path(a.iir_cache) if a.iir_cache else None, a.iir_python)
     if a.md:
         cmd = "OPENBLAS_NUM_THREADS=1 python benchmarks/fit_bench.py " + " ".join(argv or sys.argv[1:])
         from nestdesign.atomic import atomic_write_text
 
-        atomic_write_text(a.md, markdown(rows, cmd.strip()))
+        text = markdown(rows, cmd.strip()) if rows else f"# fit_plant benchmark\n\nCommand: `{cmd.strip()}`\n"
+        if real is not None:
+            text += "\n" + markdown_real(real)
+        atomic_write_text(a.md, text)
     return 0
 
 

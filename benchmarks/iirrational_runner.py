@@ -58,10 +58,17 @@ def main() -> int:
     with contextlib.redirect_stdout(log):
         res = v2.data2filter(data=h, F_Hz=f, **kw)
         fitter = res.fitter
-        hf = np.asarray(fitter.xfer_fit, complex)
+        f_used = np.asarray(fitter.F_Hz, float)
+        try:  # the model at every input frequency (IIRrational may drop points it distrusts)
+            hf = np.asarray(fitter.ZPKrep.xfer_eval(f), complex)
+        except Exception:  # older representations: only the points it kept
+            hf = np.full(f.size, np.nan, complex)
+            idx = np.searchsorted(f, f_used)
+            hf[idx] = np.asarray(fitter.xfer_fit, complex)
     dt = time.perf_counter() - t0
     out = {
         "re": hf.real.tolist(), "im": hf.imag.tolist(), "seconds": dt,
+        "f_used": f_used.tolist(),
         "n_zeros": int(len(fitter.zeros) + len(fitter.zeros_overlay)),
         "n_poles": int(len(fitter.poles) + len(fitter.poles_overlay)),
         "delay_s": float(getattr(fitter, "delay_s", 0.0) or 0.0),
