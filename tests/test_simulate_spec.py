@@ -175,3 +175,21 @@ def test_analyze_json_has_the_fsm_only_budget_beside_the_nested_one():
         assert fo.rms_rad == pytest.approx(band_limited_rms(fo.f_hz, fo.total, *fo.rms_band_hz), rel=1e-12)
         gain = 20 * np.log10(fo.rms_rad / res.pointing[ax].rms_rad)
         assert d[ax]["nested_vs_fsm_only_db"] == pytest.approx(gain, rel=1e-9)
+
+
+def test_lab_spec_sets_the_measurement_chain_per_axis():
+    from nestdesign.sim.from_spec import configs_from_spec
+
+    cfgs = configs_from_spec(Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested-lab.yaml")
+    assert cfgs["h"].dws_offset_coupling == 1.5e-3 and cfgs["v"].dws_offset_coupling == 1.1e-3
+    f = np.array([3e-3, 0.1])
+    np.testing.assert_allclose(cfgs["h"].environment_asd(f), 6e-8 * np.sqrt(1 + (3e-3 / f) ** 2), rtol=1e-12)
+    assert cfgs["v"].qpr2_gain_error == 0.01 and not cfgs["v"].jitter_hexapod.is_linear
+    with pytest.raises(Exception, match="dws_offset_coupling"):
+        load_spec_dict({**_minimal_two_axis_dict(), "simulation": {"dws_offset_coupling": {"h": -1.0}}})
+
+
+def _minimal_two_axis_dict():
+    import yaml
+
+    return yaml.safe_load((Path(__file__).resolve().parents[1] / "specs" / "single-loop.yaml").read_text())

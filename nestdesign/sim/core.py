@@ -648,7 +648,7 @@ def simulate(
         for c in configs:
             lps[c] = runs[c][ttl.alpha_axis].lps_part_m + runs[c][ttl.beta_axis].lps_part_m
             spectra[c]["lps"] = _spectrum(lps[c], runs[c][ttl.alpha_axis].fs_hz)
-        if config == "both":
+        if "fsm-only" in configs and "nested" in configs:
             ttl_total = {
                 "ttl_suppression_below_6mhz": _min_ratio(spectra["fsm-only"]["lps"], spectra["nested"]["lps"], 6e-3),
                 "ttl_suppression_below_0p45mhz": _min_ratio(spectra["fsm-only"]["lps"], spectra["nested"]["lps"], 0.45e-3),

@@ -191,8 +191,17 @@ class Simulation(SpecModel):
     jitter_hexapod: Hexapod = Hexapod(enabled=False)
     """Nonlinearity of the jitter simulator (HXP2), same options as the AOCS hexapod; off by default."""
     readout: Readout = Readout()
-    dws_offset_coupling: float = Field(default=0.0, ge=0, le=1e6)
+    dws_offset_coupling: float | dict[str, float] = 0.0
     """Pointing error (rad) per rad of spacecraft attitude from the SAA-dependent DWS offset
-    (the paper: "the DWS offset ... varies with the SAA"); 0 disables it."""
+    (the paper: "the DWS offset ... varies with the SAA"); one value, or one per axis
+    (``{h: ..., v: ...}``); 0 disables it."""
+
+    @field_validator("dws_offset_coupling")
+    @classmethod
+    def _coupling(cls, v: float | dict[str, float]) -> float | dict[str, float]:
+        vals = v.values() if isinstance(v, dict) else [v]
+        if not all(0 <= float(x) <= 1e6 for x in vals):
+            raise spec_error(f"found {v!r}, expected a number in [0, 1e6] or a mapping axis -> such a number")
+        return v
 
 
