@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nestdesign.analysis import analyze, band_limited_rms
+from nestdesign.analysis import analyze
+from nestdesign.lti.spectra import band_limited_rms
 from nestdesign.cli import main
 from nestdesign.spec import load_spec_dict
 
@@ -68,10 +69,10 @@ def test_unstable_loop_flagged():
 
 def test_band_limited_rms_exact_for_power_laws():
     f = np.geomspace(1e-4, 1.0, 50)
-    assert band_limited_rms(f, np.full(f.size, 3e-7), 1e-3, 0.1) == pytest.approx(3e-7 * np.sqrt(0.099), rel=1e-12)
+    assert band_limited_rms(f, np.full(f.size, 3e-7), 1e-3, 0.1, method="powerlaw") == pytest.approx(3e-7 * np.sqrt(0.099), rel=1e-12)
     a = 1e-6 * (1e-3 / f)  # ASD ~ 1/f -> PSD ~ f^-2, integral = A^2 f0^2 (1/fa - 1/fb)
     expected = 1e-6 * 1e-3 * np.sqrt(1 / 2e-3 - 1 / 0.05)
-    assert band_limited_rms(f, a, 2e-3, 0.05) == pytest.approx(expected, rel=1e-10)
+    assert band_limited_rms(f, a, 2e-3, 0.05, method="powerlaw") == pytest.approx(expected, rel=1e-10)
 
 
 def test_pointing_budget_propagates_sources_and_mask():

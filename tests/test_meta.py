@@ -14,7 +14,6 @@ import pkgutil
 import re
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import nestdesign
@@ -59,8 +58,7 @@ FUNCTIONS = {k: v for k, v in PUBLIC.items() if inspect.isfunction(v)}
 #: shrink: a name that becomes documented, or goes away, fails ``test_todo_list_is_current``)
 PARAMETERS_TODO = frozenset(
     """
-    nestdesign.analysis.core.analyze_loop nestdesign.analysis.core.band_limited_rms
-    nestdesign.analysis.core.margins nestdesign.analysis.core.pointing_budget
+    nestdesign.analysis.core.analyze_loop nestdesign.analysis.core.pointing_budget
     nestdesign.analysis.loops.loops_of_axis nestdesign.analysis.loops.param_key
     nestdesign.analysis.loops.tunable_parameters nestdesign.analysis.margins.disk_margin_ranges
     nestdesign.analysis.requirements.asd_function nestdesign.analysis.requirements.gain_peaks_above
@@ -174,13 +172,6 @@ def test_todo_list_is_current():
     assert not done, f"documented now, remove from PARAMETERS_TODO: {done}"
 
 
-def _margins_call():
-    from nestdesign.analysis.core import margins
-
-    f = np.geomspace(0.1, 100.0, 200)
-    return margins(f, 10.0 / (1j * f), ugf_hint=1.0)  # the keyword is ugf_hint_hz
-
-
 def _plant_model_call():
     from nestdesign.plant import PlantModel
 
@@ -208,7 +199,6 @@ def _robust_tune_call():
 
 #: every public callable with ``**kwargs`` and a call with a misspelt keyword that must raise
 KWARGS_CHECKS = {
-    "nestdesign.analysis.core.margins": _margins_call,
     "nestdesign.plant.PlantModel": _plant_model_call,
     "nestdesign.spec.blocks.CompBlock": _comp_block_call,
     "nestdesign.spec.blocks.PlantBlock": _plant_block_call,
@@ -239,7 +229,7 @@ def test_var_keyword_callables_reject_unknown_keywords(qualname):
     # TypeError as Python raises for a plain signature; ValueError from pydantic's validation
     with pytest.raises((TypeError, ValueError)) as info:
         KWARGS_CHECKS[qualname]()
-    assert any(w in str(info.value) for w in ("ugf_hint", "colour", "kk", "strats")), str(info.value)
+    assert any(w in str(info.value) for w in ("colour", "kk", "strats")), str(info.value)
 
 
 def test_public_functions_reject_unknown_keywords():

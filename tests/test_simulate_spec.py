@@ -156,7 +156,8 @@ def test_analyze_json_has_the_fsm_only_budget_beside_the_nested_one():
     """Issue 15.7: pointing.<axis>.fsm_only.rms_rad; FSM-only means the AOCS factors are open."""
     import warnings
 
-    from nestdesign.analysis.core import analyze, band_limited_rms
+    from nestdesign.analysis.core import analyze
+    from nestdesign.lti.spectra import band_limited_rms
     from nestdesign.analysis.requirements import asd_function
     from nestdesign.spec import load_spec
 
@@ -172,7 +173,7 @@ def test_analyze_json_has_the_fsm_only_budget_beside_the_nested_one():
         src = spec.requirements.pointing.sources["dws_offset"]
         np.testing.assert_allclose(fo.contributions["dws_offset"], asd_function(src.asd, spec.base_dir())(fo.f_hz),
                                    rtol=1e-12)
-        assert fo.rms_rad == pytest.approx(band_limited_rms(fo.f_hz, fo.total, *fo.rms_band_hz), rel=1e-12)
+        assert fo.rms_rad == pytest.approx(band_limited_rms(fo.f_hz, fo.total, *fo.rms_band_hz, method="powerlaw"), rel=1e-12)
         gain = 20 * np.log10(fo.rms_rad / res.pointing[ax].rms_rad)
         assert d[ax]["nested_vs_fsm_only_db"] == pytest.approx(gain, rel=1e-9)
 

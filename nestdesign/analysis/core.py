@@ -41,17 +41,14 @@ from nestdesign.analysis.sampled import margin_deltas
 from nestdesign.analysis.stability_verdict import count_start_hz
 from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
 from nestdesign.lti.grid import loop_grid
-from nestdesign.lti.spectra import band_limited_rms as _blrms
+from nestdesign.lti.spectra import band_limited_rms
 from nestdesign.spec.schema import Spec
 
 __all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
            "fsm_only_budgets",
-           "margins", "Margins", "band_limited_rms"]
+           "Margins"]
 
 
-def band_limited_rms(f_hz: NDArray, asd: NDArray, f0_hz: float, f1_hz: float) -> float:
-    """Paper eq. (3) on a budget grid: exact for piecewise power-law ASDs (see :mod:`nestdesign.spectra`)."""
-    return _blrms(f_hz, asd, f0_hz, f1_hz, method="powerlaw")
 
 ANALYSIS_SCHEMA = "nestdesign-analysis"
 ANALYSIS_SCHEMA_VERSION = 1
@@ -59,11 +56,6 @@ ANALYSIS_SCHEMA_VERSION = 1
 #: model and raw-data margins that differ by more than this warn
 RAW_MODEL_UGF_REL_TOL = 0.05
 RAW_MODEL_PM_TOL_DEG = 5.0
-
-
-def margins(f_hz: NDArray, L: NDArray, **kwargs: Any) -> Margins:
-    """Margins of an open loop sampled on ``f_hz`` (see :func:`nestdesign.margins.compute_margins`)."""
-    return compute_margins(f_hz, L, **kwargs)
 
 
 @dataclass
@@ -156,7 +148,7 @@ class PointingBudget:
             "rms_rad": self.rms_rad,
             "rms_band_hz": None if self.rms_band_hz is None else list(self.rms_band_hz),
             "contributions_rms_rad": {
-                k: band_limited_rms(self.f_hz, v, *self.rms_band_hz) if self.rms_band_hz else None
+                k: band_limited_rms(self.f_hz, v, *self.rms_band_hz, method="powerlaw") if self.rms_band_hz else None
                 for k, v in self.contributions.items()
             },
         }
@@ -389,7 +381,7 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
     k = int(np.argmin(margin_db))
     rms = None
     if req.rms_band_hz:
-        rms = band_limited_rms(f, total, *req.rms_band_hz)
+        rms = band_limited_rms(f, total, *req.rms_band_hz, method="powerlaw")  # exact for power laws
     return PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
                           rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz))
 
