@@ -9,8 +9,6 @@ process-pool engines (same numbers for any worker count); a worker killed mid-ru
 from __future__ import annotations
 
 import os
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -186,26 +184,30 @@ def test_same_numbers_on_any_engine_and_worker_count(small, cluster):
     _same(serial, procs)
 
 
-def test_a_killed_worker_loses_no_draw(small, cluster):
+def test_a_killed_worker_loses_no_draw(small, cluster, monkeypatch):
     from distributed import Client
+
+    import nestdesign.robust.engine as engine
 
     job = _job(small, seed=5)
     n = 24
     with Client(cluster) as client:
         pids = list(client.run(os.getpid).values())
-    done = threading.Event()
+    seen = []
+    collect = engine._collect
 
-    def killer():
-        time.sleep(1.5)  # the run is under way (24 tasks of ~0.1-0.5 s on 2 workers)
-        os.kill(pids[0], 9)
-        done.set()
+    def collect_and_kill(results, batch_out):
+        if not seen:  # the first batch is back, 23 are still queued or running: kill a worker
+            os.kill(pids[0], 9)
+        seen.append(len(batch_out))
+        return collect(results, batch_out)
 
-    t = threading.Thread(target=killer)
-    t.start()
+    monkeypatch.setattr(engine, "_collect", collect_and_kill)
     res, info = run_draws(job, range(n), engine="dask", scheduler=cluster.scheduler_address, batch_size=1,
                           progress=False)
-    t.join()
-    assert done.is_set() and sorted(res) == list(range(n))
+    assert sum(seen) == n and sorted(res) == list(range(n))
+    with Client(cluster) as client:  # the nanny restarted the killed worker
+        assert pids[0] not in client.run(os.getpid).values()
     ref, _ = run_draws(job, range(n), engine="serial", progress=False)
     _same(ref, res)
 

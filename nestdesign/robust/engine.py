@@ -21,6 +21,7 @@ import logging
 import math
 import os
 import uuid
+import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -85,9 +86,14 @@ def _distributed():
 
 
 def _local_cluster(workers: int, memory_limit: str):
-    """A LocalCluster of ``workers`` one-thread processes, every socket on 127.0.0.1, no dashboard."""
-    return _distributed().LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                       dashboard_address=None, memory_limit=memory_limit, silence_logs=logging.ERROR)
+    """A LocalCluster of ``workers`` one-thread processes, every socket on 127.0.0.1, no dashboard
+    (the scheduler's small HTTP endpoint, health and metrics, listens on 127.0.0.1 too)."""
+    distributed = _distributed()
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port .* is already in use")  # it takes another port
+        return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                        dashboard_address=None, memory_limit=memory_limit,
+                                        silence_logs=logging.ERROR)
 
 
 @contextmanager
