@@ -99,6 +99,10 @@ _LAZY = {
     "check_quantised": "nestdesign.export",
     "write_coefficients": "nestdesign.export",
     "read_coefficients": "nestdesign.export",
+    "Design": "nestdesign.export",
+    "controllers": "nestdesign.export",
+    "compensator_block": "nestdesign.export",
+    "import_foton": "nestdesign.export",
     "simulate": "nestdesign.sim",
     "AxisSimConfig": "nestdesign.sim",
     "SimulationResult": "nestdesign.sim",
@@ -133,7 +137,16 @@ if TYPE_CHECKING:  # editors and type checkers resolve the lazy names from here
         sampled_loop_response,
         sensitivity,
     )
-    from nestdesign.export import check_quantised, quantise, read_coefficients, write_coefficients
+    from nestdesign.export import (
+        Design,
+        check_quantised,
+        compensator_block,
+        controllers,
+        import_foton,
+        quantise,
+        read_coefficients,
+        write_coefficients,
+    )
     from nestdesign.fit import fit_coupling_matrix, fit_plant
     from nestdesign.fit.loopmeas import open_loop_from_injection, plant_from_open_loop
     from nestdesign.io import (

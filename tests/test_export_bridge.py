@@ -183,3 +183,25 @@ def test_design_controllers_leave_as_scipy_and_python_control():
         f = np.geomspace(fs * 1e-4, fs * 0.4, 30)
         np.testing.assert_allclose(sg.sosfreqz(sos, worN=f, fs=fs)[1], dc.response(f), rtol=1e-9)
         assert dc.to_control().dt == 1 / fs
+
+
+def test_readme_round_trip_block_runs_and_is_exact():
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## python-control round trip", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    lines = [ln for ln in block.strip().splitlines() if ln.strip()]
+    assert len(lines) == 5
+    ns: dict = {}
+    import os
+
+    cwd = os.getcwd()
+    try:
+        os.chdir(ROOT)
+        exec(block, ns)  # noqa: S102 - the README's own code
+    finally:
+        os.chdir(cwd)
+    f = np.geomspace(1, 5000, 100)
+    np.testing.assert_allclose(ns["P2"].response(f), ns["P"].response(f), rtol=1e-10)
+    assert isinstance(ns["C"], DiscreteController) and ns["P_ct"].dt == 0

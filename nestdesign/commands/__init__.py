@@ -4,5 +4,5 @@ A command module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run
 ``ORDER`` fixes the order in ``nestdesign --help``.
 """
 
-ORDER = ["run", "inspect", "fit", "fit-matrix", "show", "schema", "analyze", "tune", "export",
+ORDER = ["run", "inspect", "fit", "fit-matrix", "show", "schema", "analyze", "tune", "export", "import-foton",
          "simulate", "montecarlo", "report"]

@@ -16,6 +16,8 @@ from nestdesign.export.coefficients import *  # noqa: F401,F403
 from nestdesign.export.coefficients import __all__ as _coefficients_all
 from nestdesign.export.design import *  # noqa: F401,F403
 from nestdesign.export.design import __all__ as _design_all
+from nestdesign.export.foton_import import *  # noqa: F401,F403
+from nestdesign.export.foton_import import __all__ as _import_all
 from nestdesign.export.fixedpoint import *  # noqa: F401,F403
 from nestdesign.export.fixedpoint import __all__ as _fixedpoint_all
 from nestdesign.export.formats import *  # noqa: F401,F403
@@ -24,4 +26,4 @@ from nestdesign.export.quantisation import *  # noqa: F401,F403
 from nestdesign.export.quantisation import __all__ as _quantisation_all
 
 __all__ = list(dict.fromkeys([*_design_all, *_set_all, *_coefficients_all, *_formats_all,
-                             *_fixedpoint_all, *_quantisation_all, *_bridge_all]))
+                             *_fixedpoint_all, *_quantisation_all, *_bridge_all, *_import_all]))

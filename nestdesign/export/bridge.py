@@ -23,6 +23,7 @@ from nestdesign.export.coefficient_set import coefficients_from_design
 from nestdesign.export.design import Design
 from nestdesign.lti.discrete import DiscreteController
 from nestdesign.lti.zpk import Zpk, pair_conjugates
+from nestdesign.spec.params import LIMITS
 from nestdesign.units import TWO_PI
 
 __all__ = ["compensator_block", "controllers"]
@@ -40,10 +41,13 @@ def _roots_hz(roots: Any, what: str) -> list[Any]:
                 out.append(float(-r.real / TWO_PI))  # a real root at s = -2 pi f
             continue
         w = abs(r)
-        if r.real >= 0:
+        q_max = LIMITS["q"][1]
+        if r.real > 1e-9 * w:  # beyond rounding of a root on the imaginary axis
             raise SpecError(f"compensator_block: {what} {r} rad/s is a complex pair in the right "
-                            "half-plane (or on the axis), which a {f_hz, q} entry cannot hold")
-        out.append({"f_hz": float(w / TWO_PI), "q": float(w / (-2.0 * r.real))})
+                            "half-plane, which a {f_hz, q} entry cannot hold")
+        # a pair on the imaginary axis (an ideal notch zero) takes the largest Q a spec accepts
+        q = q_max if -2.0 * r.real * q_max <= w else w / (-2.0 * r.real)  # (real <= 0 here)
+        out.append({"f_hz": float(w / TWO_PI), "q": float(q)})
     return out
 
 
@@ -60,7 +64,9 @@ def compensator_block(system: Any) -> dict[str, Any]:
     dict
         ``{"type": "zpk", "zeros_hz": [...], "poles_hz": [...], "k": k}``: real roots as numbers
         ``f`` (root at ``s = -2 pi f``), complex pairs as ``{f_hz, q}``; ``k`` of the
-        ``k prod(s - z) / prod(s - p)`` form (rad/s roots), as the block defines it.
+        ``k prod(s - z) / prod(s - p)`` form (rad/s roots), as the block defines it.  A complex
+        pair with Q above the spec's limit (1e6, e.g. a zero on the imaginary axis) is written
+        with Q = 1e6.
     """
     if isinstance(system, Zpk):
         z = system

@@ -37,10 +37,10 @@ from nestdesign.lti.plant_c2d import discretize_plant
 from nestdesign.lti.c2d_lsq import lsq_refine
 from nestdesign.lti.discrete import DiscreteController
 from nestdesign.lti.sos import zpk_to_sos
-from nestdesign.lti.zpk import Zpk
+from nestdesign.lti.zpk import Zpk, pair_conjugates
 from nestdesign.units import TWO_PI
 
-__all__ = ["METHODS", "discretize"]
+__all__ = ["METHODS", "discretize", "inverse_tustin"]
 
 METHODS = ("tustin_prewarp", "tustin", "matched", "zoh", "lsq")
 
@@ -173,3 +173,50 @@ def discretize(
         np.asarray(zz, complex), np.asarray(pz, complex), float(k), fs, method=method,
         prewarp_hz=None if prewarp_hz is None else float(prewarp_hz), sos=sos, continuous=zpk,
     )
+
+
+def inverse_tustin(controller: DiscreteController, *, tol: float = 1e-9) -> Zpk:
+    """The continuous zpk whose plain Tustin map (``s = 2 fs (z - 1)/(z + 1)``) is ``controller``.
+
+    Each root ``r`` maps to ``s_r = c (r - 1)/(r + 1)`` (``c = 2 fs``; ``z = 1`` to ``s = 0``
+    exactly); zeros at ``z = -1`` (within ``tol``) are the ones Tustin adds for a strictly proper
+    filter and go to infinity; the gain follows from ``z - r = (1 + r)(s - s_r)/(c - s)``, and
+    unequal numbers of zeros and poles leave ``(c - s)`` factors (roots at ``s = c``).
+    ``discretize(inverse_tustin(d), d.fs_hz, "tustin")`` is ``d`` again.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        Its whole-sample delays count as poles at ``z = 0``.
+    tol : float
+        Distance from ``z = -1`` below which a zero is taken to be at ``z = -1``.
+
+    Raises
+    ------
+    ExportError
+        A pole at ``z = -1`` (no finite continuous equivalent).
+    """
+    c = 2.0 * controller.fs_hz
+    zeros = np.asarray(controller.zeros_z, complex)
+    poles = np.concatenate([np.asarray(controller.poles_z, complex),
+                            np.zeros(controller.delay_samples, complex)])
+    if np.any(np.abs(poles + 1.0) <= tol):
+        raise ExportError("inverse_tustin: a pole at z = -1 has no continuous equivalent")
+    at_m1 = np.abs(zeros + 1.0) <= tol
+    m = int(np.sum(at_m1))
+    zr = zeros[~at_m1]
+
+    def s_of(r: NDArray) -> NDArray:
+        out = c * (r - 1.0) / (r + 1.0)
+        out[r == 1.0] = 0.0
+        return out
+
+    k = controller.k * np.prod(1.0 + zr) * (2.0 * c) ** m / np.prod(1.0 + poles)
+    n = len(poles) - len(zeros)  # (c - s)^n = (-1)^n (s - c)^n
+    zs, ps = s_of(zr), s_of(poles)
+    if n > 0:
+        zs = np.concatenate([zs, np.full(n, c, complex)])
+    elif n < 0:
+        ps = np.concatenate([ps, np.full(-n, c, complex)])
+    k = k * (-1.0) ** abs(n)
+    return Zpk(pair_conjugates(zs, tol=1e-7), pair_conjugates(ps, tol=1e-7), float(np.real(k)))
