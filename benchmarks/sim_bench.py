@@ -62,7 +62,11 @@ def full_chain(hours: float, spec: str) -> None:
     t = _timeit(lambda: simulate(spec, duration_s=dur, config="all", seed=0))
     cfgs = configs_for(spec)
     n_inner = sum(c.fs_dws_hz for c in cfgs.values()) * dur * 3  # 2 axes x 3 configurations
-    cfg = cfgs["h"].with_noise(lambda f: np.full(np.shape(f), 3e-9), lambda f: np.full(np.shape(f), 3e-9))
+    from dataclasses import replace
+
+    # the reference needs white noise (full-rate mode): same loop, environment off
+    cfg = replace(cfgs["h"], environment_asd=None).with_noise(lambda f: np.full(np.shape(f), 3e-9),
+                                                             lambda f: np.full(np.shape(f), 3e-9))
     d_ref = 60.0
     jit = synthesize_jitter(JitterModel(), d_ref + 10, np.random.default_rng(1))
     t_ref = _timeit(lambda: simulate_axis(cfg, jit, d_ref, engine="fullrate", noise="fullrate",

@@ -86,8 +86,8 @@ PARAMETERS_TODO = frozenset(
     nestdesign.lti.stability.winding nestdesign.lti.zpk.format_roots_hz
     nestdesign.lti.zpk.pair_conjugates nestdesign.lti.zpk.root_to_hz_q
     nestdesign.lti.zpk.zpk_response nestdesign.lti.zpk.zpk_response_z
-    nestdesign.sim.core.aocs_loop_response nestdesign.sim.core.parse_duration
-    nestdesign.sim.core.simulate_axis nestdesign.sim.discrete.build_closed_dws_loop
+   
+    nestdesign.sim.discrete.build_closed_dws_loop
     nestdesign.sim.discrete.cic_decimate nestdesign.sim.discrete.cic_kernel
     nestdesign.sim.noise.fullrate_noise_outputs nestdesign.sim.engines.run_events
     nestdesign.sim.engines.run_fullrate nestdesign.sim.noise.synth_noise_outputs

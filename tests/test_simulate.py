@@ -288,7 +288,7 @@ def test_streamed_fullrate_noise_equals_one_shot_filtering():
 @pytest.mark.parametrize("engine,noise", [("events", "synth"), ("events", "fullrate"), ("fullrate", "fullrate")])
 def test_both_configurations_see_the_identical_noise_sample_path(monkeypatch, engine, noise):
     """Issue 15.2: FSM-only and nested runs of one simulate() call get the same noise draw."""
-    import nestdesign.sim.core as core
+    import nestdesign.sim.runs as core  # where the axis runner calls the engines
 
     seen: list[tuple] = []
     real_events, real_full = core.run_events, core.run_fullrate
