@@ -59,6 +59,8 @@ BAD = [
     ("axes.h.dws.plant=[]", "axes.h.dws.plant: found an empty plant chain"),
     ("axes={}", "axes: found no axis, expected at least one"),
     ("axes.h.dws.compensator.0=5", "compensator.0: found 5, expected a mapping"),
+    ("axes.h.dws.compensator.0.uncertainty=fit",
+     "compensator.0.uncertainty: found key 'uncertainty', which compensator block 'gain' does not use"),
 ]
 
 

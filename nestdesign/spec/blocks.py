@@ -131,10 +131,6 @@ class CompBlock(SpecModel):
     model_config = ConfigDict(extra="allow", frozen=True)
     type: str
     name: str | None = None
-    # what the data do not pin down (Monte-Carlo, robust tuning): not part of the block's response,
-    # so declared here for every type and accepted on `model` blocks only (nestdesign.spec.uncertainty)
-    uncertainty: PlantUncertainty | None = None
-    measurements: tuple[str, ...] | None = None
 
     @model_validator(mode="after")
     def _check_params(self) -> "CompBlock":
