@@ -60,7 +60,7 @@ def rational_chain(system: NestedSystem, lname: str):
             delay += b.delay_s or 0.0
         elif b.type == "model":
             pm = system.plant_model(b.path)
-            g = g * _zpk_sys(pm.zeros, pm.poles, pm.gain)
+            g = g * _zpk_sys(pm.zeros, pm.poles, pm.k)
             delay += pm.delay_s
         elif b.type == "gain":
             g = g * b.k
