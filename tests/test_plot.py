@@ -278,6 +278,7 @@ def test_analyze_cli_plot(tmp_path):
     rc = main(["analyze", str(ROOT / "specs" / "single-loop.yaml"), "--plot", str(tmp_path / "p")])
     assert rc == 0
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == [
+        ".nestdesign-output",  # the marker of a folder nestdesign wrote (nestdesign.atomic)
         "h.dws.bode.png",
         "h.dws.nyquist.png",
         "h.dws.sensitivity.png",
