@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from nestdesign._version import __version__
-from nestdesign.analysis.loops import tunable_parameters
+from nestdesign.analysis.params import tunable_parameters
 from nestdesign.atomic import atomic_directory, atomic_write_text
 from nestdesign.export.coefficients import write_coefficients
 from nestdesign.export.design import Design, build_design

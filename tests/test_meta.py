@@ -59,8 +59,7 @@ FUNCTIONS = {k: v for k, v in PUBLIC.items() if inspect.isfunction(v)}
 PARAMETERS_TODO = frozenset(
     """
     nestdesign.analysis.core.analyze_loop nestdesign.analysis.core.pointing_budget
-    nestdesign.analysis.loops.loops_of_axis nestdesign.analysis.loops.param_key
-    nestdesign.analysis.loops.tunable_parameters nestdesign.analysis.margins.disk_margin_ranges
+    nestdesign.analysis.loops.loops_of_axis nestdesign.analysis.margins.disk_margin_ranges
     nestdesign.analysis.requirements.asd_function nestdesign.analysis.requirements.gain_peaks_above
     nestdesign.analysis.requirements.goal_names nestdesign.analysis.requirements.mask_asd
     nestdesign.analysis.sampled.margin_deltas nestdesign.analysis.sampled.nyquist_grid

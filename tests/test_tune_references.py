@@ -17,7 +17,8 @@ import yaml
 from scipy import integrate, optimize, signal
 
 from nestdesign.analysis import analyze
-from nestdesign.analysis.loops import NestedSystem, hold_and_delay
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.lti.hold import hold_and_delay
 from nestdesign.analysis.requirements import GoalId
 from nestdesign.spec import load_spec
 from nestdesign.tuning import tune

@@ -30,12 +30,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Iterable, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nestdesign.analysis.open_loop_poles import rational_open_loop
+from nestdesign.analysis.params import (
+    block_labels,
+    param_key,
+    param_value,
+    tunable_parameters,
+)
 from nestdesign.errors import AnalysisError, SpecError
 from nestdesign.io import read_response
 from nestdesign.lti.c2d import discretize
@@ -43,84 +49,11 @@ from nestdesign.lti.grid import loop_grid, refine_crossings
 from nestdesign.lti.hold import hold_and_delay
 from nestdesign.lti.zpk import Zpk
 from nestdesign.plant import load_coupling_matrix, load_plant
-from nestdesign.spec.compensators import REGISTRY, block_zpk
-from nestdesign.spec.schema import LOOP_ORDER, CompBlock, PlantBlock, Spec, Tunable
+from nestdesign.spec.compensators import block_zpk
+from nestdesign.spec.schema import LOOP_ORDER, PlantBlock, Spec
 from nestdesign.units import TWO_PI
 
-__all__ = [
-    "NestedSystem",
-    "LoopResponse",
-    "param_key",
-    "tunable_parameters",
-    "TunableParam",
-    "loops_of_axis",
-]
-
-
-# ------------------------------------------------------------------------------------ params
-def _block_labels(blocks: Iterable[CompBlock]) -> list[str]:
-    blocks = list(blocks)
-    counts: dict[str, int] = {}
-    for b in blocks:
-        counts[b.type] = counts.get(b.type, 0) + 1
-    seen: dict[str, int] = {}
-    labels = []
-    for b in blocks:
-        if b.name:
-            labels.append(b.name)
-        elif counts[b.type] == 1:
-            labels.append(b.type)
-        else:
-            seen[b.type] = seen.get(b.type, 0) + 1
-            labels.append(f"{b.type}{seen[b.type]}")
-    return labels
-
-
-def param_key(loop: str, block_label: str, param: str) -> str:
-    """Dotted name of a compensator parameter, e.g. ``h.dws.gain.k``."""
-    return f"{loop}.{block_label}.{param}"
-
-
-@dataclass(frozen=True)
-class TunableParam:
-    """A tunable compensator parameter with its bounds (physical units, Hz for frequencies)."""
-
-    key: str
-    loop: str
-    block: str
-    param: str
-    kind: str
-    value: float
-    lower: float
-    upper: float
-
-
-def tunable_parameters(spec: Spec) -> list[TunableParam]:
-    """Every tunable parameter of every loop, with bounds (registry defaults where not given)."""
-    out = []
-    for lname in spec.loop_names():
-        loop = spec.loop(lname)
-        for label, b in zip(_block_labels(loop.compensator), loop.compensator):
-            bt = REGISTRY[b.type]
-            for pname, v in b.params.items():
-                if isinstance(v, Tunable) and v.tune:
-                    ps = bt.param(pname)
-                    lo_d, hi_d = ps.default_bounds(v.value)
-                    lo = v.min if v.min is not None else lo_d
-                    hi = v.max if v.max is not None else hi_d
-                    if lo <= 0 and ps.kind in ("gain", "frequency", "q", "ratio"):
-                        raise SpecError(
-                            f"{spec.source_path or 'spec'}: axes.{lname.replace('.', '.')}: {label}.{pname}: "
-                            f"tuning bounds must be > 0 for log scaling, found min {lo}"
-                        )
-                    out.append(
-                        TunableParam(param_key(lname, label, pname), lname, label, pname, ps.kind, v.value, lo, hi)
-                    )
-    return out
-
-
-def _value(v: Any) -> Any:
-    return v.value if isinstance(v, Tunable) else v
+__all__ = ["NestedSystem", "LoopResponse", "loops_of_axis"]
 
 
 # ------------------------------------------------------------------------------------ blocks
@@ -238,11 +171,11 @@ class NestedSystem:
         """(label, type, values) of each block of a loop's compensator with current parameters."""
         loop = self.spec.loop(lname)
         out = []
-        for label, b in zip(_block_labels(loop.compensator), loop.compensator):
+        for label, b in zip(block_labels(loop.compensator), loop.compensator):
             vals = {}
             for pname, v in b.params.items():
                 key = param_key(lname, label, pname)
-                vals[pname] = self.params.get(key, _value(v))
+                vals[pname] = self.params.get(key, param_value(v))
             out.append((label, b.type, vals))
         return out
 

@@ -27,7 +27,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.params import tunable_parameters
 from nestdesign.analysis.requirements import gain_peaks_above
 from nestdesign.errors import TuningError
 from nestdesign.spec.load import load_spec

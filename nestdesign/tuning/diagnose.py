@@ -23,7 +23,8 @@ from typing import Mapping
 
 import numpy as np
 
-from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.params import tunable_parameters
 from nestdesign.spec.compensators import REGISTRY, block_zpk
 from nestdesign.spec.schema import Spec
 from nestdesign.tuning.problem import _ctrl_w

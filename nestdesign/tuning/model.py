@@ -20,7 +20,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from nestdesign.analysis.loops import NestedSystem, TunableParam
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.params import TunableParam
 from nestdesign.spec.schema import Spec
 from nestdesign.tuning.blocks import CX, abs2, compensator_response
 

@@ -21,7 +21,7 @@ from typing import Any, Iterable, Mapping
 import yaml
 
 from nestdesign._version import __version__
-from nestdesign.analysis.loops import _block_labels
+from nestdesign.analysis.params import block_labels
 from nestdesign.atomic import atomic_directory, atomic_write_text
 from nestdesign.export.coefficients import write_coefficients
 from nestdesign.export.design import DESIGN_SCHEMA, Design, build_design
@@ -37,7 +37,7 @@ def tuned_spec_dict(spec: Spec, params: Mapping[str, float]) -> dict[str, Any]:
         a, _, n = lname.partition(".")
         loop = spec.loop(lname)
         blocks = data["axes"][a][n].get("compensator", [])
-        for label, b, bd in zip(_block_labels(loop.compensator), loop.compensator, blocks):
+        for label, b, bd in zip(block_labels(loop.compensator), loop.compensator, blocks):
             for pname, v in b.params.items():
                 key = f"{lname}.{label}.{pname}"
                 if key in params:

@@ -32,16 +32,12 @@ from typing import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from nestdesign.analysis.loops import (
-    NestedSystem,
-    TunableParam,
-    hold_and_delay,
-    loops_of_axis,
-    tunable_parameters,
-)
+from nestdesign.analysis.loops import NestedSystem, loops_of_axis
+from nestdesign.analysis.params import TunableParam, tunable_parameters
 from nestdesign.analysis.requirements import asd_function, mask_asd
 from nestdesign.errors import TuningError
 from nestdesign.lti.grid import loop_grid
+from nestdesign.lti.hold import hold_and_delay
 from nestdesign.spec.schema import Spec
 from nestdesign.tuning.model import CrossoverFit, FreqSet, LoopPlan, PointingData, TuningProblem
 from nestdesign.tuning.verify import cached_system

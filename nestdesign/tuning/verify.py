@@ -17,7 +17,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from nestdesign.analysis.core import LoopAnalysis, PointingBudget, analyze_loop, pointing_budget
-from nestdesign.analysis.loops import NestedSystem, tunable_parameters
+from nestdesign.analysis.loops import NestedSystem
+from nestdesign.analysis.params import tunable_parameters
 from nestdesign.analysis.requirements import GoalCheck, GoalId, check_goals
 from nestdesign.errors import AnalysisError
 from nestdesign.spec.schema import Spec
