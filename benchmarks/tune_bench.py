@@ -217,7 +217,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small brute-force budget (smoke test)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "tune_bench.md"))
-    ap.add_argument("--only", default=None, help="substring of problem names to run")
+    ap.add_argument("--only", default=None, help="comma-separated problem-name prefixes to run (e.g. G2,G4,G7)")
+    ap.add_argument("--repeats", type=int, default=3, help="cold runs of the 4-loop design per starts setting")
     ap.add_argument("--maxiter", type=int, default=None, help="DE generations (default 300, --quick 20)")
     ap.add_argument("--popsize", type=int, default=None, help="DE population factor (default 20, --quick 8)")
     args = ap.parse_args(argv)
@@ -232,7 +233,7 @@ def main(argv=None) -> int:
             p.write_text(yaml.safe_dump(doc, sort_keys=False))
             problems[name] = load_spec(p)
         for name, spec in problems.items():
-            if args.only and args.only not in name:
+            if args.only and not any(name.startswith(x) for x in args.only.split(",")):
                 continue
             row = run_problem(name, spec, maxiter=maxiter, popsize=popsize)
             rows.append(row)
@@ -245,7 +246,7 @@ def main(argv=None) -> int:
         timing = {}
         for starts in (1, spec.tuning.starts):
             ws, cs = [], []
-            for _ in range(3):
+            for _ in range(args.repeats):
                 clear_cache()  # cold: no verification memoised from an earlier run
                 t0, c0 = time.perf_counter(), _cpu()
                 r = tune(spec, starts=starts)
@@ -253,6 +254,7 @@ def main(argv=None) -> int:
                 cs.append(_cpu() - c0)
             timing[starts] = (min(ws), float(np.median(ws)), r.status, min(cs))
     cmd = "python benchmarks/tune_bench.py" + (" --quick" if args.quick else "") + (
+        f" --only {args.only}" if args.only else "") + (f" --repeats {args.repeats}" if args.repeats != 3 else "") + (
         f" --maxiter {args.maxiter}" if args.maxiter else "") + (f" --popsize {args.popsize}" if args.popsize else "")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [
@@ -279,7 +281,7 @@ def main(argv=None) -> int:
                      f"{r['de_evals']} | {r['ratio']:.4f} | {r['vs_de_db']:+.3f} | {r['vs_best_db']:+.3f} | "
                      f"{r['speedup']:.0f}x |")
     lines += ["", "Full nested two-axis design (4 tuned loops, `tune(specs/grace-fo-nested-tune.yaml)`), "
-              "3 runs each:", ""]
+              f"{args.repeats} run(s) each:", ""]
     for starts, (best, med, st, cpu) in timing.items():
         lines.append(f"- starts = {starts}: best {best:.2f} s, median {med:.2f} s, cpu {cpu:.2f} s (status {st}; "
                      "each run cold, the tuner's memoised analyses cleared first; imports excluded)")
