@@ -210,7 +210,8 @@ def markdown(rows, cmd):
         lines.append(
             f"| {r['case']} | {r['seed']} | {r['n']} | {r['order']} | {r['true']} | "
             f"{r['delay']:.4g} / {r['true_delay']:.4g} | {r['err']:.2e} | {r['err_oracle']:.2e} | "
-            f"{r['ratio']:.2f} | {r['t']:.2f} | {r['err_vf']:.2e} | {r['t_vf']:.3f} |")
+            f"{r['ratio']:.2f} | {r['t']:.2f} | {r['err_vf']:.2e} | "
+            f"{float('nan') if r['t_vf'] is None else r['t_vf']:.3f} |")
     worst = max(r["ratio"] for r in rows)
     tmax = max(r["t"] for r in rows)
     lines += ["", f"Worst error ratio to the oracle: **{worst:.2f}** (target <= 1.5). "
