@@ -153,3 +153,18 @@ def test_densify_finds_sharp_resonance():
     true = np.max(np.abs(L(dense)))
     assert np.max(np.abs(hd)) == pytest.approx(true, rel=0.02)
     assert np.max(np.abs(L(f))) < 0.5 * true  # the base grid alone misses the peak
+
+
+def test_interp_response_is_exact_for_power_laws_and_pure_delays():
+    """Log-magnitude and unwrapped phase linear in log f: exact for k f^n with phase linear in log f,
+    and it follows a delay's phase through many turns (a real/imag interpolation would not)."""
+    from nestdesign.lti.interp import interp_response
+
+    f = np.geomspace(1.0, 1000.0, 31)
+    fn = np.geomspace(1.5, 900.0, 17)
+    h = 3.0 * f**-2 * np.exp(1j * 0.4 * np.log(f))
+    np.testing.assert_allclose(interp_response(f, h, fn), 3.0 * fn**-2 * np.exp(1j * 0.4 * np.log(fn)), rtol=1e-12)
+    fd = np.linspace(1.0, 100.0, 2000)  # dense enough that the phase steps stay below pi
+    d = np.exp(-2j * np.pi * fd * 0.05)  # 5 turns over the band
+    got = interp_response(fd, d, np.array([50.25]))
+    assert abs(got[0] - np.exp(-2j * np.pi * 50.25 * 0.05)) < 1e-3

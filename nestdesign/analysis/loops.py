@@ -47,6 +47,7 @@ from nestdesign.io import read_response
 from nestdesign.lti.c2d import discretize
 from nestdesign.lti.grid import loop_grid, refine_crossings
 from nestdesign.lti.hold import hold_and_delay
+from nestdesign.lti.interp import interp_response
 from nestdesign.lti.zpk import Zpk
 from nestdesign.plant import load_coupling_matrix, load_plant
 from nestdesign.spec.compensators import block_zpk
@@ -291,10 +292,7 @@ class NestedSystem:
                 f"{self._where(lname, i)}: measurement {path} covers {m.f_hz[0]:.6g}-{m.f_hz[-1]:.6g} Hz, "
                 f"the raw view needs {f[0]:.6g}-{f[-1]:.6g} Hz"
             )
-        lf = np.log(m.f_hz)
-        mag = np.interp(np.log(f), lf, np.log(np.abs(m.h)))
-        ph = np.interp(np.log(f), lf, np.unwrap(np.angle(m.h)))
-        return np.exp(mag + 1j * ph)
+        return interp_response(m.f_hz, m.h, f)
 
     def has_model_view(self, lname: str) -> bool:
         """False when the loop (or an inner loop it closes) needs a measurement-only block."""

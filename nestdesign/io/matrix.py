@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from nestdesign.errors import MeasurementFormatError
 from nestdesign.io.registry import read_response
 from nestdesign.response import FrequencyResponse, Source
-from nestdesign.units import unwrap_rad
+from nestdesign.lti.interp import interp_response
 
 __all__ = ["ResponseMatrix", "read_response_matrix"]
 
@@ -85,10 +85,7 @@ def _label(r: FrequencyResponse) -> str:
 def _interp(r: FrequencyResponse, f_new: NDArray[np.float64]) -> FrequencyResponse:
     """Interpolate in log f: log-magnitude and unwrapped phase linearly; quality linearly."""
     x, xn = np.log(r.f_hz), np.log(f_new)
-    with np.errstate(divide="ignore"):
-        logmag = np.log(np.maximum(np.abs(r.h), 1e-300))
-    ph = unwrap_rad(np.angle(r.h))
-    h = np.exp(np.interp(xn, x, logmag) + 1j * np.interp(xn, x, ph))
+    h = interp_response(r.f_hz, r.h, f_new)
 
     def q(a):
         return None if a is None else np.interp(xn, x, a)

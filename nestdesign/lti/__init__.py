@@ -10,6 +10,8 @@ from nestdesign.lti.discrete import __all__ as _discrete_all
 from nestdesign.lti.grid import *  # noqa: F401,F403
 from nestdesign.lti.grid import __all__ as _grid_all
 from nestdesign.lti.hold import *  # noqa: F401,F403
+from nestdesign.lti.interp import *  # noqa: F401,F403
+from nestdesign.lti.interp import __all__ as _interp_all
 from nestdesign.lti.plant_c2d import *  # noqa: F401,F403
 from nestdesign.lti.plant_c2d import __all__ as _plant_c2d_all
 from nestdesign.lti.hold import __all__ as _hold_all
@@ -23,4 +25,4 @@ from nestdesign.lti.zpk import *  # noqa: F401,F403
 from nestdesign.lti.zpk import __all__ as _zpk_all
 
 __all__ = [*_zpk_all, *_sos_all, *_discrete_all, *_c2d_all, *_hold_all, *_plant_c2d_all, *_stability_all,
-           *_grid_all, *_spectra_all]
+           *_grid_all, *_interp_all, *_spectra_all]

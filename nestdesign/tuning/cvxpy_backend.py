@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from nestdesign.analysis.loops import NestedSystem
 from nestdesign.errors import TuningError
+from nestdesign.lti.interp import interp_response
 from nestdesign.lti.zpk import Zpk
 from nestdesign.tuning.problem import compile_problem
 from nestdesign.tuning.result import SolverStats, StartRecord
@@ -413,8 +414,7 @@ def tune_groups_cvxpy(spec: Any, groups: Sequence[Sequence[str]], params: dict[s
                 C = p.controller(lname, fs_s.s(lname, False), pv, False)
                 G = L / C
                 if fs_s.f_hz.shape != fs.f_hz.shape or not np.allclose(fs_s.f_hz, fs.f_hz):
-                    G = np.exp(np.interp(np.log(fs.f_hz), np.log(fs_s.f_hz), np.log(np.abs(G)))
-                               + 1j * np.interp(np.log(fs.f_hz), np.log(fs_s.f_hz), np.unwrap(np.angle(G))))
+                    G = interp_response(fs_s.f_hz, G, fs.f_hz)
                 plants.append(G)
             for G in (extra_plants or {}).get(lname, ()):
                 plants.append(np.asarray(G, complex))
