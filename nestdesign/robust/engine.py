@@ -93,7 +93,7 @@ def _local_cluster(workers: int, memory_limit: str):
         warnings.filterwarnings("ignore", message="Port .* is already in use")  # it takes another port
         return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                         dashboard_address=None, memory_limit=memory_limit,
-                                        silence_logs=logging.ERROR)
+                                        silence_logs=logging.CRITICAL)  # a worker's heartbeat at shutdown is no error
 
 
 @contextmanager
