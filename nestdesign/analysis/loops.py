@@ -35,6 +35,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from nestdesign.analysis.coupling import coupled_open_loop
 from nestdesign.analysis.open_loop_poles import rational_open_loop
 from nestdesign.analysis.params import (
     block_labels,
@@ -405,8 +406,7 @@ class NestedSystem:
         return p
 
     def _stage_open_loop(self, loop_name: str, f: NDArray, view: str, source: str) -> NDArray:
-        """(n_f, n, n) open-loop matrix of a coupled stage, L = P_k ... P_1 C, signal order."""
-        n = len(self.axis_names)
+        """(n_f, n, n) open-loop matrix of a coupled stage (:func:`~.coupling.coupled_open_loop`)."""
         chains = []
         for a in self.axis_names:
             lp = getattr(self.spec.axes[a], loop_name)
@@ -417,39 +417,8 @@ class NestedSystem:
         for m in mats[1:]:
             if len(m) != len(mats[0]) or any(not np.array_equal(x, y) for x, y in zip(m, mats[0])):
                 raise AnalysisError(f"stage {loop_name!r}: the axes' plant chains use different matrices")
-        # controllers (diagonal)
-        L = np.zeros((f.size, n, n), complex)
-        for k, a in enumerate(self.axis_names):
-            L[:, k, k] = self.controller_response(f"{a}.{loop_name}", f, view)
-        # walk the chains segment by segment: scalar blocks between matrices are diagonal
-        seg = [np.ones(f.size, complex) for _ in range(n)]
-        pos = [0] * n
-
-        def flush() -> None:
-            nonlocal L
-            D = np.zeros((f.size, n, n), complex)
-            for k in range(n):
-                D[:, k, k] = seg[k]
-                seg[k] = np.ones(f.size, complex)
-            L = D @ L
-
-        while True:
-            done = True
-            for k in range(n):
-                while pos[k] < len(chains[k]) and not isinstance(chains[k][pos[k]], tuple):
-                    seg[k] = seg[k] * chains[k][pos[k]]
-                    pos[k] += 1
-                if pos[k] < len(chains[k]):
-                    done = False
-            flush()
-            if done:
-                break
-            M = chains[0][pos[0]][1]
-            if M.shape != (n, n):
-                raise AnalysisError(f"a matrix of stage {loop_name!r} is {M.shape}; the stage has {n} axes")
-            L = M[None, :, :] @ L
-            pos = [p + 1 for p in pos]
-        return L
+        controllers = [self.controller_response(f"{a}.{loop_name}", f, view) for a in self.axis_names]
+        return coupled_open_loop(chains, controllers, loop_name)
 
     def loop_response(
         self, lname: str, f_hz: NDArray, *, view: str = "sampled", source: str = "model"
