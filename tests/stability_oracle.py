@@ -50,6 +50,8 @@ def _zpk_sys(zeros, poles, k):
 def rational_chain(system: NestedSystem, lname: str):
     """(continuous python-control plant, total plant delay s), or None for non-rational chains."""
     loop = system.spec.loop(lname)
+    if system._stage_is_coupled(lname.partition(".")[2]):
+        return None  # a coupled stage is MIMO: no SISO model to check independently
     i = system.axis_names.index(lname.partition(".")[0])
     g = control.tf([1.0], [1.0])
     delay = 0.0
