@@ -3,7 +3,9 @@
     PYTHONPATH=. python benchmarks/spec_fuzz.py --n 2000 --seed 17 --out benchmarks/spec_fuzz.json
 
 Counts (ok / refused at load / refused at analysis / escapes / hangs over the time limit / runs
-over 10 s) are written to ``--out`` after every spec, so a partial run is still a record.  The same
+over 10 s), the unmutated spec's time in the same run (``base_s``) and the specs that escaped or
+hung (``cases``, to replay) are written to ``--out`` after every spec, so a partial run is still a
+record.  The same
 code runs as ``pytest -m slow tests/test_spec_fuzz.py`` (2,000 specs).
 """
 
@@ -34,12 +36,12 @@ def main() -> None:
     def progress(state: dict) -> None:
         state = {**state, "n": args.n, "seed": args.seed, "analyse": not args.load_only,
                  "limit_s": args.limit_s, "elapsed_s": round(time.time() - t0, 1)}
-        args.out.write_text(json.dumps(state, indent=1) + "\n")
+        args.out.write_text(json.dumps(state, indent=1, default=str) + "\n")
 
     with tempfile.TemporaryDirectory() as tmp:
         res = campaign(args.n, args.seed, Path(tmp), analyse=not args.load_only, limit_s=args.limit_s,
                        progress=progress)
-    print(json.dumps({k: v for k, v in res.items() if k != "escapes"}, indent=1))
+    print(json.dumps({k: v for k, v in res.items() if k not in ("escapes", "cases")}, indent=1))
     for e in res["escapes"]:
         print("ESCAPE", e)
 

@@ -213,8 +213,11 @@ def campaign(n: int, seed: int, tmp: Path, *, analyse: bool = True, limit_s: flo
 
     rnd = random.Random(seed)
     base = kitchen_sink()
+    # the unmutated spec's time in the same run: the reference for "slow" on a loaded machine
+    base_s = run_one(base, tmp, analyse=analyse, limit_s=limit_s)[2]
     counts: Counter = Counter()
     escapes: list[str] = []
+    cases: list[Any] = []  # the specs that escaped or hung, to replay
     slow: list[float] = []
     t_max = 0.0
     for _ in range(n):
@@ -226,8 +229,9 @@ def campaign(n: int, seed: int, tmp: Path, *, analyse: bool = True, limit_s: flo
             slow.append(dt)
         if outcome in ("escape", "hang"):
             escapes.append(detail)
+            cases.append(data)
         if progress is not None:
             progress({"done": sum(counts.values()), "counts": dict(counts), "escapes": escapes,
-                      "over_10s": len(slow), "max_s": t_max})
+                      "over_10s": len(slow), "max_s": t_max, "base_s": base_s, "cases": cases})
     return {"n": n, "seed": seed, "counts": dict(counts), "escapes": escapes, "over_10s": len(slow),
-            "max_s": t_max if math.isfinite(t_max) else None}
+            "max_s": t_max if math.isfinite(t_max) else None, "base_s": base_s, "cases": cases}
