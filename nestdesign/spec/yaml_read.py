@@ -146,6 +146,10 @@ def load_yaml_text(text: str, where: str) -> Any:
     """
     if "\x00" in text:
         raise SpecError(f"{where}: a NUL byte at character {text.index(chr(0))}; expected YAML text")
+    if text.count("[") + text.count("{") > MAX_DEPTH:
+        depth, at = _flow_depth(text)
+        if depth > MAX_DEPTH:
+            raise SpecError(f"{where}: line {at[0]}, column {at[1]}: nesting deeper than {MAX_DEPTH} levels")
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
@@ -162,6 +166,42 @@ def load_yaml_text(text: str, where: str) -> Any:
         raise SpecError(f"{where}: nesting too deep") from None
     finally:
         loader.dispose()
+
+
+def _flow_depth(text: str) -> tuple[int, tuple[int, int]]:
+    """Deepest ``[``/``{`` nesting outside quotes and comments, and where it is first exceeded.
+
+    PyYAML's scanner is quadratic in flow depth, so very deep flow collections are refused by
+    this linear pre-scan before parsing.
+    """
+    depth = best = 0
+    line, col, at = 1, 0, (1, 1)
+    quote = ""
+    comment = False
+    prev = " "
+    for ch in text:
+        col += 1
+        if ch == "\n":
+            line, col, comment = line + 1, 0, False
+        elif comment:
+            pass
+        elif quote:
+            if ch == quote and not (quote == '"' and prev == "\\"):
+                quote = ""
+        elif ch in "'\"" and prev in " \t[{,:\n":
+            quote = ch
+        elif ch == "#" and prev in " \t\n":
+            comment = True
+        elif ch in "[{":
+            depth += 1
+            if depth > best:
+                best = depth
+                if depth == MAX_DEPTH + 1:
+                    at = (line, col)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+        prev = ch
+    return best, at
 
 
 def _at(mark: Any) -> str:
