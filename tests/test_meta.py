@@ -71,8 +71,7 @@ PARAMETERS_TODO = frozenset(
     nestdesign.export.fixedpoint.validate_sos nestdesign.export.formats.c.parse_c_header
     nestdesign.export.formats.c.render_c_header nestdesign.export.formats.csv.parse_csv
     nestdesign.export.formats.csv.render_csv nestdesign.export.formats.fixed.parse_fixed
-    nestdesign.export.formats.fixed.render_fixed nestdesign.export.formats.foton.parse_foton
-    nestdesign.export.formats.foton.render_foton nestdesign.export.formats.json.compact_json
+    nestdesign.export.formats.fixed.render_fixed nestdesign.export.formats.json.compact_json
     nestdesign.export.formats.json.parse_json nestdesign.export.formats.json.render_json
     nestdesign.io.registry.measurement_path nestdesign.io.registry.read_raw
     nestdesign.lti.grid.check_grid nestdesign.lti.grid.densify nestdesign.lti.grid.refine_extrema
