@@ -159,11 +159,11 @@ class PlantBlockType:
         object.__setattr__(self, "field_names", tuple(f.name for f in self.fields))
 
     def param(self, name: str) -> ParamSpec:
-        """The :class:`ParamSpec` of one field."""
-        for f in self.fields:
-            if f.name == name:
-                return f
-        raise KeyError(name)
+        """The :class:`ParamSpec` of one field (KeyError if none)."""
+        try:
+            return self.fields[self.field_names.index(name)]
+        except ValueError:
+            raise KeyError(name) from None
 
     # -- behaviour, with defaults derived from the zpk -----------------------------------
     def rational(self, block: Any, env: Any = None) -> Zpk | None:
