@@ -226,7 +226,7 @@ def test_noise_synthesis_matches_budget_and_fullrate_noise():
 def test_simulate_both_reproduces_the_papers_qualitative_results():
     r = simulate("paper", duration_s="6h", config="both", seed=3, inner_rate_hz=FS_LOW)
     js = r.to_json_dict()
-    assert set(js["axes"]) == {"h", "v"} and js["seed"] == 3 and js["schema"] == "nestdesign.simulation"
+    assert set(js["axes"]) == {"h", "v"} and js["seed"] == 3 and js["schema"] == "nestdesign-simulation"
     for ax in ("h", "v"):
         m = js["axes"][ax]
         assert m["pointing_std_nested_rad"] < m["pointing_std_fsm_only_rad"]

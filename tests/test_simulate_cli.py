@@ -12,7 +12,7 @@ def test_cli_writes_simulation_json_and_figures(tmp_path, capsys):
     rc = main(["simulate", "paper", "--duration", "1h", "--inner-rate", "2441.40625", "--seed", "7", "-o", str(out)])
     assert rc == 0
     doc = json.loads((out / "simulation.json").read_text())
-    assert doc["seed"] == 7 and doc["schema"] == "nestdesign.simulation" and doc["duration_s"] == 3600
+    assert doc["seed"] == 7 and doc["schema"] == "nestdesign-simulation" and doc["duration_s"] == 3600
     keys = {"pointing_std_fsm_only_rad", "pointing_std_nested_rad", "pointing_improvement_db",
             "ttl_suppression_below_6mhz", "ttl_suppression_below_0p45mhz", "saa_peak_rad"}
     for ax in ("h", "v"):

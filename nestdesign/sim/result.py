@@ -16,7 +16,7 @@ from nestdesign.lti.spectra import Spectrum
 __all__ = ["AxisRun", "AxisMetrics", "SimulationResult", "parse_duration", "with_seed_stats",
            "SCHEMA", "SCHEMA_VERSION", "CONFIGS"]
 
-SCHEMA = "nestdesign.simulation"
+SCHEMA = "nestdesign-simulation"  # schema ids are nestdesign-<thing> (issue 11.5)
 #: ``config=`` choices: single runs, ``both`` (FSM-only + nested), ``all`` (+ zero-jitter: HXP2 static).
 CONFIGS = ("nested", "fsm-only", "zero-jitter", "both", "all")
 SCHEMA_VERSION = 1
