@@ -127,19 +127,20 @@ def _update_backoff(spec: Spec, backoff: dict[str, dict[str, Any]], outcomes: li
                 lo, hi = limit.bounds()
                 cur_lo, cur_hi = b.get(key, (lo, hi))
                 up, down = max(vals) / hi, min(vals) / lo
+                if up <= 1 and down >= 1:
+                    continue
                 if up > 1:
                     cur_hi = cur_hi / up ** BACKOFF_FACTOR
-                    changed = True
                 if down < 1:
                     cur_lo = cur_lo / down ** BACKOFF_FACTOR
-                    changed = True
+                changed = True
                 if cur_lo >= cur_hi:
                     raise TuningError(f"{lname}: the UGF range {lo:g}-{hi:g} Hz is narrower than the UGF spread "
                                       f"over the scenarios ({min(vals):g}-{max(vals):g} Hz): no robust design "
                                       "meets it")
                 b[key] = (cur_lo, cur_hi)
-            if not b:
-                backoff.pop(lname)
+        if not backoff.get(lname):
+            backoff.pop(lname, None)
     return changed
 
 
