@@ -173,7 +173,7 @@ class NestedSystem:
         """(label, type, values) of each block of a loop's compensator with current parameters."""
         loop = self.spec.loop(lname)
         out = []
-        for label, b in zip(block_labels(loop.compensator), loop.compensator):
+        for label, b in zip(block_labels(loop.compensator), loop.compensator, strict=True):
             vals = {}
             for pname, v in b.params.items():
                 key = param_key(lname, label, pname)
@@ -415,7 +415,7 @@ class NestedSystem:
             chains.append(self._chain(f"{a}.{loop_name}", f, view, source))
         mats = [[x[1] for x in c if isinstance(x, tuple)] for c in chains]
         for m in mats[1:]:
-            if len(m) != len(mats[0]) or any(not np.array_equal(x, y) for x, y in zip(m, mats[0])):
+            if len(m) != len(mats[0]) or any(not np.array_equal(x, y) for x, y in zip(m, mats[0], strict=True)):
                 raise AnalysisError(f"stage {loop_name!r}: the axes' plant chains use different matrices")
         controllers = [self.controller_response(f"{a}.{loop_name}", f, view) for a in self.axis_names]
         return coupled_open_loop(chains, controllers, loop_name)

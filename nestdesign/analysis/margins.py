@@ -495,7 +495,7 @@ def compute_margins(
     elif not stable:
         dm = None
     else:
-        dm = min((math.radians(p) % TWO_PI) / (TWO_PI * fc) for (fc, _), p in zip(crossings, pms))
+        dm = min((math.radians(p) % TWO_PI) / (TWO_PI * fc) for (fc, _), p in zip(crossings, pms, strict=True))
 
     return Margins(
         ugf_hz=ugf,

@@ -95,7 +95,7 @@ def tunable_parameters(spec: Spec) -> list[TunableParam]:
     out = []
     for lname in spec.loop_names():
         loop = spec.loop(lname)
-        for label, b in zip(block_labels(loop.compensator), loop.compensator):
+        for label, b in zip(block_labels(loop.compensator), loop.compensator, strict=True):
             bt = REGISTRY[b.type]
             for pname, v in b.params.items():
                 if isinstance(v, Tunable) and v.tune:

@@ -230,7 +230,7 @@ def stability_verdict(
         p_model = _model_unstable_poles(rational)
         if P is None:
             P = p_model
-        elif P < p_model:
+        elif p_model > P:
             notes.append(f"open_loop_rhp_poles = {P} but the model has {p_model} unstable poles: "
                          f"counting {p_model}")
             P = p_model

@@ -27,7 +27,7 @@ def run_robust(spec: Any, args: Any, kw: dict[str, Any], print_result: Any) -> i
     for label, y in (("nominal", yn), ("robust", yr)):
         out.write(f"  {label:<8} design: Monte-Carlo yield {y['value']:.3f} [{y['ci_low']:.3f}, {y['ci_high']:.3f}] "
                   f"on {y['n']} fresh draws (target {res.target_yield:.3g})\n")
-    for name, path in files.items():
+    for path in files.values():
         print(f"wrote {path}")
     print(f"wrote {Path(args.out) / ROBUST_FILE}")
     return 0 if res.status == "met" else 1

@@ -75,7 +75,7 @@ def export_responses(result, directory: str | Path) -> list[Path]:
         for suffix, f, L in ((".csv", la.f_hz, la.L), (".raw.csv", la.raw_f_hz, la.raw_L)):
             if f is None:
                 continue
-            rows = "\n".join(f"{a:.17e},{b.real:.17e},{b.imag:.17e}" for a, b in zip(f, np.asarray(L)))
+            rows = "\n".join(f"{a:.17e},{b.real:.17e},{b.imag:.17e}" for a, b in zip(f, np.asarray(L), strict=True))
             header = f"# open loop L = C*P of {name} ({la.view if suffix == '.csv' else 'raw'} view)\nf_hz,re,im\n"
             out.append(atomic_write_text(d / f"{name}{suffix}", header + rows + "\n"))
     return out

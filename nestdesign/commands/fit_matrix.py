@@ -29,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
 
     keys = [(0, 0), (0, 1), (1, 0), (1, 1)]
-    rm = read_response_matrix(dict(zip(keys, args.files)), interpolate=args.interpolate)
+    rm = read_response_matrix(dict(zip(keys, args.files, strict=True)), interpolate=args.interpolate)
     cm = fit_coupling_matrix(rm, None if args.band is None else tuple(args.band), name=args.name)
     print(cm)
     if args.output:

@@ -90,6 +90,6 @@ def run(args) -> int:
     formats = None if args.formats.strip().lower() == "none" else [f for f in args.formats.split(",") if f]
     files = write_outputs(spec, result, args.out, formats=formats)
     print_result(result)
-    for name, path in files.items():
+    for path in files.values():
         print(f"wrote {path}")
     return 0 if result.status == "met" else 1

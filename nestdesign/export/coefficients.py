@@ -121,8 +121,8 @@ def _normalise_formats(formats: str | Iterable[str]) -> list[str]:
     items = [formats] if isinstance(formats, str) else list(formats)
     out: list[str] = []
     for it in items:
-        for f in str(it).split(","):
-            f = f.strip()
+        for part in str(it).split(","):
+            f = part.strip()
             if f == "all":
                 out.extend(x for x in FORMATS if x not in out)
             elif f in FORMATS:

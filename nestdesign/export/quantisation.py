@@ -190,11 +190,9 @@ def check_quantised(
         q_int = np.array([t[2] == 0.0 for t in q.table])
     poles = section_poles(q.table, form).reshape(-1, 2)
     others = []
-    for i, pp in enumerate(poles):
-        if ref_int[i] and q_int[i]:
-            # one pole is z = 1 exactly; the other is free
-            pp = pp[np.argsort(np.abs(pp - 1.0))][1:]
-        others.extend(pp)
+    for i, pair in enumerate(poles):
+        # where one pole is z = 1 exactly, only the other is free
+        others.extend(pair[np.argsort(np.abs(pair - 1.0))][1:] if ref_int[i] and q_int[i] else pair)
     radius = np.max(np.abs(others)) if others else 0.0
     margin = float(1.0 - radius) if others else float("inf")
     integ_ok = bool(np.all(q_int[ref_int])) and margin > 0

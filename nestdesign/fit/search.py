@@ -6,6 +6,7 @@ All functions work on a :class:`~nestdesign.fit.problem.Problem` (normalised uni
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import replace
 
 import numpy as np
@@ -218,15 +219,13 @@ def forward_search(prob: Problem, order, nfz: int, nfp: int, relative_degree,
         linear, warm = [], []
         prev = sorted(cands[first:], key=lambda c: c.chi2)[:2]
         for nz, np_ in groups[m]:
-            try:
+            with contextlib.suppress(FitError, np.linalg.LinAlgError, ValueError):  # no linear start
                 linear.append((init.initial(nz, np_), nz, np_))
-            except (FitError, np.linalg.LinAlgError, ValueError):
-                pass
             warm += [(w, nz, np_) for w in _warm_starts(init, prev, nz, np_)]
         # refine the most promising linear starts of this size and the best grown model
         linear.sort(key=lambda t: t[0][0])
         warm.sort(key=lambda t: t[0][0])
-        for start, nz, np_ in linear[:N_REFINE] + warm[:1]:
+        for start, _nz, _np in linear[:N_REFINE] + warm[:1]:
             try:
                 res = _fit_order(prob, start)
             except (np.linalg.LinAlgError, FloatingPointError, ValueError):

@@ -63,7 +63,7 @@ def aaa_candidates(prob: Problem, nfz: int, nfp: int, relative_degree: int | Non
             if np.isfinite(chi2) and (key not in starts or chi2 < starts[key][0]):
                 starts[key] = (chi2, m, tau)
     out: list[Candidate] = []
-    for chi2, m, tau in sorted(starts.values(), key=lambda t: t[0])[:n_refine]:
+    for _chi2, m, tau in sorted(starts.values(), key=lambda t: t[0])[:n_refine]:
         try:
             res = refine(prob.s, prob.h, prob.sigma, m.zeros, m.poles, m.k, tau=tau,
                          tau_bounds=tau_bounds(prob), stable=prob.stable, tol=SEARCH_TOL,

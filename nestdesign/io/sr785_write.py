@@ -76,6 +76,6 @@ def format_srmeasure(
     ]
     lines += [
         f"{format_sr785_number(a)}    {format_sr785_number(b)}    {format_sr785_number(c)}"
-        for a, b, c in zip(f, db, deg)
+        for a, b, c in zip(f, db, deg, strict=True)
     ]
     return "\n".join(lines) + "\n"

@@ -11,6 +11,7 @@ part (rows ``[b0, b1, b2, 1, a1, a2]``, scipy's layout), the delay is not in it.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -90,10 +91,8 @@ class DiscreteController:
         if self.sos is None:
             # an open loop for the stability analysis may be improper in its rational part (the
             # delay makes it causal) or have k = 0: it has no SOS, and to_scipy() says so
-            try:
+            with contextlib.suppress(ExportError):
                 set_(self, "sos", zpk_to_sos(self.zeros_z, self.poles_z, self.k, fs_hz=self.fs_hz))
-            except ExportError:
-                pass
         else:
             set_(self, "sos", np.atleast_2d(np.asarray(self.sos, dtype=float)))
 

@@ -155,7 +155,7 @@ def _sections(zpk: Zpk) -> list[tuple[list[complex], list[complex]]]:
     except ValueError as exc:
         raise ExportError(f"discretize_plant: {exc}; expected complete conjugate pairs") from None
     p_pairs = [[p, np.conj(p)] for p in ps if p.imag > 0]
-    p_real = sorted([p for p in ps if p.imag == 0], key=lambda x: abs(x))
+    p_real = sorted([p for p in ps if p.imag == 0], key=abs)
     z_pairs = [[z, np.conj(z)] for z in zs if z.imag > 0]
     z_real = [z for z in zs if z.imag == 0]
     secs: list[tuple[list[complex], list[complex]]] = [([], pp) for pp in p_pairs]

@@ -24,6 +24,7 @@ Closed-loop poles of a rational model
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -225,10 +226,8 @@ def _feedback_eigs(zeros: ArrayLike, poles: ArrayLike, k: float) -> NDArray[np.c
     if abs(1.0 + D) < 1e-14:
         raise AnalysisError(f"closed loop is ill-posed: 1 + L(inf) = {1 + D:.3g}")
     ev = np.linalg.eigvals(A - (B @ C) / (1.0 + D))
-    try:
+    with contextlib.suppress(ValueError):  # a pair split beyond 1e-6: report raw eigenvalues
         ev = pair_conjugates(ev, tol=1e-8)
-    except ValueError:  # pragma: no cover - a pair split beyond 1e-6: report raw eigenvalues
-        pass
     return ev
 
 

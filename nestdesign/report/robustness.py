@@ -128,7 +128,7 @@ def plot_pointing_band(doc: Mapping[str, Any], ax: Any = None):
     """Pointing-error ASD per axis over the draws with the mask."""
     bands = doc.get("pointing_bands") or {}
     fig, axs = _axes(ax, max(len(bands), 1), (7, 3.0 * max(len(bands), 1)))
-    for a, (axis, b) in zip(axs, bands.items()):
+    for a, (axis, b) in zip(axs, bands.items(), strict=False):  # a caller may pass more axes
         f = _arr(b["f_hz"])
         a.fill_between(f, _arr(b["q05"]), _arr(b["q95"]), color="tab:green", alpha=0.35, label="draws 5-95 %")
         a.loglog(f, _arr(b["max"]), color="tab:green", lw=0.6, ls=":", label="draws max")

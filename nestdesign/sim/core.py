@@ -225,7 +225,7 @@ def simulate(
     configs = {"both": ("fsm-only", "nested"), "all": ("fsm-only", "nested", "zero-jitter")}.get(config, (config,))
     cache = SimCache()
     ss = np.random.SeedSequence(seed)
-    axis_seeds = dict(zip(sorted(cfgs), ss.spawn(len(cfgs))))
+    axis_seeds = dict(zip(sorted(cfgs), ss.spawn(len(cfgs)), strict=True))
     runs: dict[str, dict[str, AxisRun]] = {c: {} for c in configs}
     spectra: dict[str, dict[str, Spectrum]] = {c: {} for c in configs}
     metrics: dict[str, AxisMetrics] = {}

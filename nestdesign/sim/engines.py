@@ -141,7 +141,7 @@ class SosStepper:
         self.z = [[0.0, 0.0] for _ in self.rows]
 
     def step(self, x: float) -> float:
-        for (b0, b1, b2, _a0, a1, a2), z in zip(self.rows, self.z):
+        for (b0, b1, b2, _a0, a1, a2), z in zip(self.rows, self.z, strict=True):
             y = b0 * x + z[0]
             z[0] = b1 * x - a1 * y + z[1]
             z[1] = b2 * x - a2 * y

@@ -122,7 +122,7 @@ def synthesize_jitter(model: JitterModel, duration_s: float, rng: np.random.Gene
         r = rng.uniform(lo, hi, n_ev) * rng.choice([-1.0, 1.0], n_ev)
         tau = model.thruster_damping_s
         span = int(np.ceil(40.0 * tau / dt))
-        for t_e, r_e in zip(t0, r):
+        for t_e, r_e in zip(t0, r, strict=True):
             i0 = int(np.ceil(t_e / dt))
             sl = slice(i0, min(n, i0 + span))
             u = t[sl] - t_e

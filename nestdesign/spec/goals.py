@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -101,10 +102,8 @@ class Goals(SpecModel):
     @classmethod
     def _ugf(cls, v: Any) -> Any:
         if isinstance(v, str):
-            try:
+            with contextlib.suppress(ValueError):
                 v = float(v)  # '1e2': PyYAML 1.1 reads it as a string
-            except ValueError:
-                pass
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             return {"target": v}
         if isinstance(v, (list, tuple)):

@@ -70,7 +70,8 @@ class Source(SpecModel):
         if not isinstance(v, (list, tuple)):
             raise spec_error(f"found {v!r}, expected a list of factors S.<loop>, T.<loop> or numbers")
         out: list[Any] = []
-        for i, item in enumerate(v):
+        for i, given in enumerate(v):
+            item = given
             if isinstance(item, str):
                 fn, _, loop = item.partition(".")
                 if fn in ("S", "T") and loop in LOOP_ORDER:

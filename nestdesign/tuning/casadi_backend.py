@@ -229,7 +229,7 @@ class CasadiSolver:
             lnL2 = _ln_abs2(L)
             ln1L2 = _ln_abs2(1.0 + L)
 
-            def rows(mask: np.ndarray) -> tuple[list[int], np.ndarray]:
+            def rows(mask: np.ndarray, gidx: np.ndarray = gidx) -> tuple[list[int], np.ndarray]:
                 loc = np.flatnonzero(mask)
                 return loc.tolist(), gidx[loc]
 

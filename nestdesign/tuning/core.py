@@ -138,14 +138,10 @@ class _Stage:
             feasible = [r for r in results if r.max_violation is not None and r.max_violation < 1e-5]
             order = sorted(feasible, key=lambda r: r.objective) + sorted(
                 [r for r in results if r not in feasible], key=lambda r: (r.max_violation or np.inf))
-            tried = 0
             verdicts: dict[int, tuple[bool | None, float | None]] = {}
             winner = None
-            for r in order:
-                if tried >= 3:
-                    break
+            for r in order[:3]:  # verify the three best local solves at most
                 cand = self._candidate(prob, params, r.z)
-                tried += 1
                 ver = verify_design(self.spec, cand, self.loops, raw=self.raw)
                 verdicts[r.start] = (ver.hard_met, ver.worst_violation())
                 if ver.hard_met:

@@ -199,7 +199,7 @@ def datadriven_tune(
     for m, G in enumerate(plants):
         parts = _affine_parts(st, G, n_x, n_y, n_int)
 
-        def sub(key: str, sel: NDArray) -> tuple[NDArray, NDArray]:
+        def sub(key: str, sel: NDArray, parts: dict = parts) -> tuple[NDArray, NDArray]:
             A, b = parts[key]
             return A[sel], b[sel]
 

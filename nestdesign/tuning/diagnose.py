@@ -82,7 +82,7 @@ def phase_limit(system: NestedSystem, lname: str, f_hz: np.ndarray) -> np.ndarra
         best = np.full_like(w, -np.inf)
         for combo in itertools.product(*axes):
             v = dict(vals)
-            v.update(zip(keys, combo))
+            v.update(zip(keys, combo, strict=True))
             try:
                 best = np.maximum(best, _block_phase(btype, v, w))
             except (ValueError, ZeroDivisionError):

@@ -178,7 +178,7 @@ class TuningProblem:
         """Named parameters (physical units) from a decision vector."""
         z = np.clip(np.asarray(z, float), 0.0, 1.0)
         out = dict(self.fixed_params)
-        for v, zi in zip(self.variables, z):
+        for v, zi in zip(self.variables, z, strict=False):
             out[v.key] = float(v.lower * (v.upper / v.lower) ** zi)
         return out
 

@@ -37,8 +37,8 @@ def tuned_spec_dict(spec: Spec, params: Mapping[str, float]) -> dict[str, Any]:
         a, _, n = lname.partition(".")
         loop = spec.loop(lname)
         blocks = data["axes"][a][n].get("compensator", [])
-        for label, b, bd in zip(block_labels(loop.compensator), loop.compensator, blocks):
-            for pname, v in b.params.items():
+        for label, b, bd in zip(block_labels(loop.compensator), loop.compensator, blocks, strict=True):
+            for pname in b.params:
                 key = f"{lname}.{label}.{pname}"
                 if key in params:
                     bd[pname] = float(params[key])

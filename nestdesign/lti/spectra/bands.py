@@ -64,7 +64,7 @@ def band_limited_rms(
         return float(np.sqrt(np.sum(0.5 * (pb[1:] + pb[:-1]) * np.diff(fb))))
     fa, fbb, pa, pbb = fb[:-1], fb[1:], pb[:-1], pb[1:]
     total = 0.0
-    for f_a, f_b, p_a, p_b in zip(fa, fbb, pa, pbb):
+    for f_a, f_b, p_a, p_b in zip(fa, fbb, pa, pbb, strict=True):
         if p_a <= 0 or p_b <= 0:
             total += 0.5 * (p_a + p_b) * (f_b - f_a)
             continue

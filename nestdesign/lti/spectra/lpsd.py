@@ -250,7 +250,7 @@ def lpsd(
         B = _moment_block(L, f[i] * L / fs_hz) if (accelerate and even and window == "hann") else 0
         if B:
             L = 2 * B * max(1, int(round(L / (2.0 * B))))
-            while L > n:
+            while n < L:
                 L -= 2 * B
             m = f[i] * L / fs_hz
             while B >= 32 and (2.0 * np.pi * (m + 1.0) / L) * B > 1.0:

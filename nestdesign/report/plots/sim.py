@@ -47,7 +47,7 @@ def plot_attitude(result: Any, ax: Any = None):
     """
     axes = sorted(next(iter(result.runs.values())))
     fig, axs = _fig(ax, len(axes), (8, 2.6 * len(axes)))
-    for a, axis in zip(axs, axes):
+    for a, axis in zip(axs, axes, strict=False):  # a caller may pass more axes
         for c, runs in result.runs.items():
             r = runs[axis]
             a.plot(r.t_s / 3600, r.saa_rad * 1e6, lw=0.6, color=_COLORS.get(c), label=f"{axis} {c}")
@@ -79,7 +79,7 @@ def plot_pointing_asd(result: Any, ax: Any = None, *, mask_level_rad_rthz: float
     """
     axes = sorted(result.metrics)
     fig, axs = _fig(ax, len(axes), (7, 3.2 * len(axes)))
-    for a, axis in zip(axs, axes):
+    for a, axis in zip(axs, axes, strict=False):  # a caller may pass more axes
         bands = getattr(result, "spectra_bands", None) or {}
         for c in result.configs:
             s = result.spectra[c][f"pointing.{axis}"]
