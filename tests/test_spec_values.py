@@ -84,6 +84,16 @@ def test_bad_value_is_one_clean_line_and_exit_2(capsys, assignment, expected):
     assert len(err.splitlines()) == 1 and expected in err and "Traceback" not in err, err
 
 
+def test_empty_path_is_refused_not_read_as_the_spec_folder(tmp_path):
+    # found by the spec fuzzer: path '' became the spec's folder, then IsADirectoryError in analyze
+    d = yaml.safe_load((ROOT / "specs" / "grace-fo-nested.yaml").read_text())
+    d["axes"]["h"]["dws"]["plant"][0]["path"] = ""
+    p = tmp_path / "e.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(SpecError, match=r"axes\.h\.dws\.plant\.0\.path: found '', expected a file path"):
+        load_spec(p)
+
+
 def test_exponent_numbers_are_numbers():
     # PyYAML (YAML 1.1) reads 1e2 as a string; the spec reads it as 100
     spec = load_spec(SINGLE, overrides=["axes.h.dws.goals.ugf_hz=1e2", "axes.h.dws.compensator.0.k=7E2",

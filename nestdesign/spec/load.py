@@ -55,7 +55,8 @@ def _absolutize(data: Any, base_dir: Path, key: str | None = None) -> Any:
         return {k: _absolutize(v, base_dir, k) for k, v in data.items()}
     if isinstance(data, list):
         return [_absolutize(v, base_dir, key) for v in data]
-    if key in ("path", "measurement", "measurements", "file") and isinstance(data, str) and not Path(data).is_absolute():
+    if key in ("path", "measurement", "measurements", "file") and isinstance(data, str) and data.strip() \
+            and "\x00" not in data and not Path(data).is_absolute():  # '' stays '' (refused), not the folder
         return str((base_dir / data).resolve())
     return data
 
