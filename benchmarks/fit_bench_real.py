@@ -130,6 +130,7 @@ def markdown_real(rows: list[dict]) -> str:
             r["iir_order"], r["iir_median"], r["iir_p90"], r["iir_chi2_dof"], r["iir_t"])
             if "iir_median" in r else f"| {r.get('iir_error', 'not run')} | | | | |")
         lines.append(f"| {r['file']} | {r['setting']} | {r['n']} | {r['order']} | "
-                     f"{r['median']:.3g} | {r['p90']:.3g} | {r['chi2_dof']:.3g} | {r['verdict']} | "
+                     f"{r['median']:.3g} | {r['p90']:.3g} | {r['chi2_dof']:.3g} | "
+                     f"{r['verdict'].replace('|', chr(92) + '|')} | "
                      f"{r['t']:.2f} " + iir)
     return "\n".join(lines) + "\n"
