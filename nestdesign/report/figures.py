@@ -45,7 +45,9 @@ def with_residuals(model, measurement):
         return model
     resp = measurement.band(*model.band_hz) if model.band_hz else measurement
     try:
-        sigma = data_weights(resp, st.weights).sigma
+        # the floor and outlier handling the fit recorded (none in files older than issue 12)
+        sigma = data_weights(resp, st.weights, floor=st.systematic_floor,
+                             outliers=bool(st.deweighted)).sigma
     except NestDesignError:
         return model
     residual = np.log(model.response(resp.f_hz) / resp.h)
