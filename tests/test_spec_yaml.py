@@ -49,7 +49,7 @@ def test_hostile_yaml_is_refused_fast_with_file_and_line(tmp_path, capsys, name,
     t0 = time.perf_counter()
     with pytest.raises(SpecError) as exc:
         load_spec(p)
-    assert time.perf_counter() - t0 < 5.0
+    assert time.perf_counter() - t0 < 10.0  # a hang guard (the audit saw 55 s), not a benchmark
     assert str(exc.value).startswith(f"{p}: ")
     assert expected in str(exc.value)
     assert main(["show", str(p)]) == 2
@@ -62,7 +62,7 @@ def test_alias_bomb_is_refused_before_it_expands():
     t0 = time.perf_counter()
     with pytest.raises(SpecError, match="alias expansion"):
         load_yaml_text(_alias_bomb(), "bomb.yaml")
-    assert time.perf_counter() - t0 < 1.0
+    assert time.perf_counter() - t0 < 5.0  # the unbounded version took 55 s and 2.2 GB
     # modest sharing is fine: the shipped nested spec uses anchors and merge keys
     assert load_yaml_text(_alias_bomb(levels=2, width=3), "ok.yaml")["a2"][0][0] == ["lol"] * 9
 

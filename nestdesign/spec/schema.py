@@ -57,8 +57,9 @@ __all__ = [
 
 MAX_DELAY_SAMPLES = 100.0
 """Largest computation delay (samples) a loop may declare; real controllers have 0-2."""
-MAX_DELAY_TURNS = 1000.0
-"""Largest delay x top analysis frequency (phase turns): 1e3 analyses in seconds, 1e5 took minutes."""
+MAX_DELAY_TURNS = 2.0e4
+"""Largest delay x top analysis frequency (phase turns): 2e4 (a 0.2 s delay on the default continuous
+band to 100 kHz) analyses in ~1 s; 1e5 took minutes on a loaded machine."""
 DEFAULT_CONTINUOUS_F_MAX_HZ = 1e5
 """Top of the analysis band of a continuous loop without f_max_hz (as ``NestedSystem.loop_band``)."""
 
