@@ -197,7 +197,7 @@ def _robust_tune_call():
 
 #: every public callable with ``**kwargs`` and a call with a misspelt keyword that must raise
 KWARGS_CHECKS = {
-    "nestdesign.plant.PlantModel": _plant_model_call,
+    "nestdesign.plant.model.PlantModel": _plant_model_call,
     "nestdesign.spec.blocks.CompBlock": _comp_block_call,
     "nestdesign.spec.blocks.PlantBlock": _plant_block_call,
     "nestdesign.robust.tuning.robust_tune": _robust_tune_call,
