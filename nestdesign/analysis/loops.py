@@ -35,31 +35,23 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from nestdesign.analysis.controllers import LoopControllers
 from nestdesign.analysis.coupling import coupled_open_loop
 from nestdesign.analysis.open_loop_poles import rational_open_loop
-from nestdesign.analysis.params import (
-    block_labels,
-    param_key,
-    param_value,
-    tunable_parameters,
-)
+from nestdesign.analysis.params import tunable_parameters
 from nestdesign.errors import AnalysisError, SpecError
 from nestdesign.io import read_response
-from nestdesign.lti.c2d import discretize
+from nestdesign.lti.discrete import DiscreteController
 from nestdesign.lti.grid import loop_grid, refine_crossings
-from nestdesign.lti.hold import hold_and_delay
 from nestdesign.lti.interp import interp_response
 from nestdesign.lti.zpk import Zpk
 from nestdesign.plant import load_coupling_matrix, load_plant
-from nestdesign.spec.compensators import block_zpk
 from nestdesign.spec.schema import LOOP_ORDER, PlantBlock, Spec
 from nestdesign.units import TWO_PI
 
 __all__ = ["NestedSystem", "LoopResponse", "loops_of_axis"]
 
 
-# ------------------------------------------------------------------------------------ blocks
-# ------------------------------------------------------------------------------------ system
 @dataclass
 class LoopResponse:
     """Responses of one loop on one grid (all complex arrays on ``f_hz``)."""
@@ -112,9 +104,6 @@ class NestedSystem:
     _plants: dict = field(default_factory=dict, init=False, repr=False)
     _meas: dict = field(default_factory=dict, init=False, repr=False)
     _mats: dict = field(default_factory=dict, init=False, repr=False)
-    _prewarp: dict = field(default_factory=dict, init=False, repr=False)
-    _comp: dict = field(default_factory=dict, init=False, repr=False)
-    _dcomp: dict = field(default_factory=dict, init=False, repr=False)
     _coupled: dict = field(default_factory=dict, init=False, repr=False)
     _matinv: dict = field(default_factory=dict, init=False, repr=False)
     #: closed-loop unstable pole counts of analysed loops, by (loop, view): see analysis.core
@@ -169,53 +158,38 @@ class NestedSystem:
         return list(self.spec.axes)
 
     # ---------------------------------------------------------------- compensators
+    @cached_property
+    def controllers(self) -> LoopControllers:
+        """The loops' controllers at this system's parameter values (:mod:`.controllers`)."""
+        return LoopControllers(self.spec, self.params, self._continuous_ugf)
+
     def compensator_values(self, lname: str) -> list[tuple[str, str, dict[str, Any]]]:
-        """(label, type, values) of each block of a loop's compensator with current parameters."""
-        loop = self.spec.loop(lname)
-        out = []
-        for label, b in zip(block_labels(loop.compensator), loop.compensator, strict=True):
-            vals = {}
-            for pname, v in b.params.items():
-                key = param_key(lname, label, pname)
-                vals[pname] = self.params.get(key, param_value(v))
-            out.append((label, b.type, vals))
-        return out
+        """See :meth:`LoopControllers.compensator_values <.controllers.LoopControllers.compensator_values>`."""
+        return self.controllers.compensator_values(lname)
 
     def compensator(self, lname: str) -> Zpk:
-        """Continuous compensator of a loop as zpk (rad/s); cached (parameters are fixed per system)."""
-        if lname not in self._comp:
-            z = Zpk([], [], 1.0)
-            for _, btype, vals in self.compensator_values(lname):
-                z = z * block_zpk(btype, vals)
-            self._comp[lname] = z
-        return self._comp[lname]
+        """See :meth:`LoopControllers.compensator <.controllers.LoopControllers.compensator>`."""
+        return self.controllers.compensator(lname)
 
     def ugf_goal_centre_hz(self, lname: str) -> float | None:
-        """Geometric centre of a loop's UGF goal (its target), or None."""
-        ugf = self.spec.loop(lname).goals.ugf_hz
-        if ugf is None:
-            return None
-        lo, hi = ugf.bounds()
-        return float(np.sqrt(lo * hi)) if np.isfinite(hi) and lo > 0 else (lo or None)
+        """See :meth:`LoopControllers.ugf_goal_centre_hz <.controllers.LoopControllers.ugf_goal_centre_hz>`."""
+        return self.controllers.ugf_goal_centre_hz(lname)
 
     def prewarp_hz(self, lname: str) -> float | None:
-        """Tustin prewarp frequency of a loop's controller.
+        """See :meth:`LoopControllers.prewarp_hz <.controllers.LoopControllers.prewarp_hz>`."""
+        return self.controllers.prewarp_hz(lname)
 
-        The spec's ``discretization.prewarp_hz`` when given; otherwise the centre of the loop's
-        UGF goal (geometric centre of a range, or the target), which does not depend on the
-        compensator parameters, so the tuner optimises exactly the discrete controller that
-        verification and export use; a loop without a UGF goal prewarps at the crossover of its
-        continuous view (None when it has none below Nyquist).
-        """
-        loop = self.spec.loop(lname)
-        if loop.discretization.prewarp_hz:
-            return loop.discretization.prewarp_hz
-        goal = self.ugf_goal_centre_hz(lname)
-        if goal is not None and (loop.fs_hz is None or goal < 0.5 * loop.fs_hz):
-            return goal
-        if lname not in self._prewarp:
-            self._prewarp[lname] = self._continuous_ugf(lname)
-        return self._prewarp[lname]
+    def discretization(self, lname: str) -> tuple[str, float | None]:
+        """See :meth:`LoopControllers.discretization <.controllers.LoopControllers.discretization>`."""
+        return self.controllers.discretization(lname)
+
+    def discrete_compensator(self, lname: str) -> DiscreteController:
+        """See :meth:`LoopControllers.discrete_compensator <.controllers.LoopControllers.discrete_compensator>`."""
+        return self.controllers.discrete_compensator(lname)
+
+    def controller_response(self, lname: str, f_hz: NDArray, view: str = "sampled") -> NDArray:
+        """See :meth:`LoopControllers.controller_response <.controllers.LoopControllers.controller_response>`."""
+        return self.controllers.controller_response(lname, f_hz, view)
 
     def _continuous_ugf(self, lname: str) -> float | None:
         """Gain crossover of the continuous view nearest the UGF goal (highest one without a goal)."""
@@ -240,33 +214,6 @@ class NestedSystem:
         if goal is None:
             return float(crossings[-1])
         return float(min(crossings, key=lambda c: abs(np.log(c / goal))))
-
-    def discrete_compensator(self, lname: str):
-        """The loop's compensator discretised at its ``fs_hz`` (a ``DiscreteController``); cached."""
-        if lname not in self._dcomp:
-            self._dcomp[lname] = self._discretize(lname)
-        return self._dcomp[lname]
-
-    def _discretize(self, lname: str):
-
-        loop = self.spec.loop(lname)
-        if loop.fs_hz is None:
-            raise AnalysisError(f"loop {lname} has no fs_hz: it has no discrete controller")
-        method = loop.discretization.method
-        pw = self.prewarp_hz(lname) if method == "tustin_prewarp" else None
-        if method == "tustin_prewarp" and pw is None:
-            method = "tustin"
-        return discretize(self.compensator(lname), loop.fs_hz, method, prewarp_hz=pw)
-
-    def controller_response(self, lname: str, f_hz: NDArray, view: str = "sampled") -> NDArray:
-        """Controller response incl. hold and computation delay, in the given view."""
-        loop = self.spec.loop(lname)
-        f = np.asarray(f_hz, dtype=float)
-        if view == "sampled" and loop.fs_hz is not None:
-            c = self.discrete_compensator(lname).response(f)
-        else:
-            c = self.compensator(lname).response(f)
-        return c * hold_and_delay(f, loop.fs_hz, loop.computation_delay_samples, loop.hold)
 
     # ---------------------------------------------------------------- plant chains
     def _scalar_block(self, lname: str, i: int, b: PlantBlock, f: NDArray, view: str, source: str) -> NDArray | None:

@@ -59,15 +59,26 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from nestdesign.analysis.crossings import (
+    GridLoop,
+    check_count,
+    complementary,
+    designate_ugf,
+    gain_crossovers,
+    loop_peaks,
+    phase_crossovers,
+    sensitivity,
+    validate_open_loop,
+)
 from nestdesign.analysis.lti_input import open_loop_input
 from nestdesign.analysis.stability_verdict import check_rational, stability_verdict
 from nestdesign.errors import AnalysisError, MarginWarning
-from nestdesign.lti.grid import ResponseFunc, check_grid, densify, refine_crossings, refine_extrema
+from nestdesign.lti.grid import ResponseFunc, densify
 from nestdesign.lti.sampled_poles import SampledLoopModel
 from nestdesign.lti.stability import (
     DiscreteZpk,
@@ -79,7 +90,7 @@ from nestdesign.lti.stability import (
     pade_zpk,
 )
 from nestdesign.lti.zpk import Zpk
-from nestdesign.units import TWO_PI, mag_to_db, wrap_deg
+from nestdesign.units import TWO_PI, mag_to_db
 
 __all__ = [
     "Margins",
@@ -88,7 +99,7 @@ __all__ = [
     "complementary",
     "disk_margin_ranges",
     "MARGIN_KEYS",
-    # re-exported from nestdesign.stability
+    # re-exported from nestdesign.lti.stability
     "DiscreteZpk",
     "nyquist_encirclements",
     "nyquist_contour",
@@ -107,11 +118,6 @@ MARGIN_KEYS = (
     "encirclements", "open_loop_rhp_poles", "open_loop_poles_known", "stability_detail",
     "f_min_hz", "f_max_hz",
 )
-
-#: relative tolerance on "the discrete grid reaches Nyquist"
-NYQUIST_RTOL = 1e-3
-#: |Im L| / |L| at Nyquist below which L counts as real there
-NYQUIST_REAL_TOL = 0.01
 
 
 def _json_float(x: float | None) -> float | None:
@@ -183,37 +189,6 @@ class Margins:
         return out
 
 
-def sensitivity(L: ArrayLike) -> NDArray[np.complex128]:
-    """Sensitivity ``S = 1 / (1 + L)`` (negative feedback).
-
-    Parameters
-    ----------
-    L : array_like of complex
-        Open-loop response ``L = C P``.
-
-    Returns
-    -------
-    ndarray of complex
-    """
-    return 1.0 / (1.0 + np.asarray(L, dtype=complex))
-
-
-def complementary(L: ArrayLike) -> NDArray[np.complex128]:
-    """Complementary sensitivity ``T = L / (1 + L)`` (negative feedback).
-
-    Parameters
-    ----------
-    L : array_like of complex
-        Open-loop response ``L = C P``.
-
-    Returns
-    -------
-    ndarray of complex
-    """
-    h = np.asarray(L, dtype=complex)
-    return h / (1.0 + h)
-
-
 def disk_margin_ranges(alpha: float) -> tuple[tuple[float, float], float]:
     """Disk gain margin (dB, low/high) and disk phase margin (deg) of a balanced disk margin.
 
@@ -227,153 +202,6 @@ def disk_margin_ranges(alpha: float) -> tuple[tuple[float, float], float]:
         hi = 20.0 * math.log10((2.0 + a) / (2.0 - a))
         gm = (-hi, hi)
     return gm, math.degrees(2.0 * math.atan(a / 2.0))
-
-
-# --------------------------------------------------------------------------- input checks
-
-
-def _check_int(name: str, v: Any, allow_auto: bool = False) -> None:
-    if allow_auto and v == "auto":
-        return
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-        extra = " or 'auto'" if allow_auto else ""
-        raise AnalysisError(f"{name} = {v!r}: expected an integer >= 0{extra}")
-
-
-def _check_discrete_grid(f: NDArray, fs_hz: float) -> float:
-    fs = float(fs_hz)
-    if not (math.isfinite(fs) and fs > 0):
-        raise AnalysisError(f"discrete_fs_hz = {fs_hz!r}: expected a sample rate > 0 Hz")
-    nyq = fs / 2.0
-    if f[-1] > nyq * (1 + 1e-9):
-        raise AnalysisError(
-            f"f_hz[-1] = {f[-1]:.9g} Hz exceeds the Nyquist frequency {nyq:.9g} Hz of "
-            f"fs = {fs:.9g} Hz"
-        )
-    if f[-1] < nyq * (1 - NYQUIST_RTOL):
-        raise AnalysisError(
-            f"f_hz[-1] = {f[-1]:.9g} Hz: a discrete loop's grid must reach Nyquist ({nyq:.9g} Hz)"
-            f" within {NYQUIST_RTOL:g} (use loop_grid(..., nyquist_hz=fs/2))"
-        )
-    return nyq
-
-
-def _eval1(L_func: ResponseFunc, fq: float) -> complex:
-    return complex(np.ravel(np.asarray(L_func(np.array([fq])), dtype=complex))[0])
-
-
-def _validate(f_hz, L, L_func, discrete_fs_hz):
-    """Checked grid and response; a zero at exactly Nyquist is moved to fs/2 (1 - 1e-6)."""
-    f = check_grid(f_hz)
-    h = np.asarray(L, dtype=complex)
-    if h.shape != f.shape:
-        raise AnalysisError(f"L: shape {h.shape} does not match f_hz shape {f.shape}")
-    if discrete_fs_hz is not None:
-        nyq = _check_discrete_grid(f, discrete_fs_hz)
-        if h[-1] == 0 and f[-1] >= nyq * (1 - 1e-9):
-            f = f.copy()
-            h = h.copy()
-            f[-1] = nyq * (1 - 1e-6)
-            h[-1] = _eval1(L_func, f[-1]) if L_func is not None else h[-2]
-            check_grid(f)
-    bad = np.flatnonzero(~np.isfinite(h) | (h == 0))
-    if bad.size:
-        i = int(bad[0])
-        raise AnalysisError(
-            f"L[{i}] = {complex(h[i])!r} at {f[i]:.6g} Hz: expected a finite, non-zero response"
-        )
-    return f, h
-
-
-# --------------------------------------------------------------------------- grid evaluation
-
-
-class _Loop:
-    """The analysed loop on its (densified) grid; point values from the model or interpolated."""
-
-    def __init__(self, f: NDArray, h: NDArray, L_func: ResponseFunc | None):
-        self.f, self.h, self.model = f, h, L_func
-        self._u = np.log(f)
-        self._logmag = np.log(np.abs(h))
-        self._phase = np.unwrap(np.angle(h))
-
-    def at(self, fq: float) -> complex:
-        """L at one frequency: the model, or ln|L| and unwrapped phase linear in ln f."""
-        if self.model is not None:
-            return _eval1(self.model, fq)
-        uq = math.log(fq)
-        return complex(np.exp(np.interp(uq, self._u, self._logmag)
-                              + 1j * np.interp(uq, self._u, self._phase)))
-
-    def scalar(self, g: Callable[[complex], float]) -> Callable[[float], float] | None:
-        """``f -> g(L(f))`` on the model, or None without a model (grid values only)."""
-        return (lambda fq: g(_eval1(self.model, fq))) if self.model is not None else None
-
-
-def _direction(f: NDArray, v: NDArray, fc: float) -> int:
-    """+1 if ``v`` rises through the crossing at ``fc``, -1 if it falls (grid neighbours)."""
-    i0 = max(int(np.searchsorted(f, fc, side="left")) - 1, 0)
-    i1 = min(int(np.searchsorted(f, fc, side="right")), f.size - 1)
-    return 1 if v[i1] > v[i0] else -1
-
-
-def _gain_crossovers(lp: _Loop) -> tuple[list[tuple[float, int]], list[float]]:
-    """Gain crossovers (f, direction) and the phase margin (deg) at each."""
-    fcs = refine_crossings(lp.scalar(lambda x: math.log(abs(x))), lp.f, lp._logmag)
-    crossings = [(float(fc), _direction(lp.f, lp._logmag, fc)) for fc in fcs]
-    pms = [float(wrap_deg(math.degrees(np.angle(lp.at(fc))) + 180.0)) for fc, _ in crossings]
-    return crossings, pms
-
-
-def _phase_crossovers(lp: _Loop, nyq: float | None) -> tuple[list[float], list[float]]:
-    """Phase crossovers (Im L = 0, Re L < 0) and the gain margin (dB) at each.
-
-    A discrete loop is real at Nyquist, where its contour crosses the real axis: a negative value
-    there (the model's, else the last grid value, within 0.01 rad of the axis) is a phase
-    crossover at ``fs/2``.
-    """
-    fpcs = list(refine_crossings(lp.scalar(lambda x: x.imag / abs(x)), lp.f,
-                                 lp.h.imag / np.abs(lp.h), accept=lambda fq: lp.at(fq).real < 0))
-    gms = [float(-mag_to_db(abs(lp.at(fp)))) for fp in fpcs]
-    if nyq is not None:
-        Ln = complex(lp.h[-1])
-        if lp.model is not None:
-            with np.errstate(all="ignore"):
-                v = _eval1(lp.model, nyq)
-            if np.isfinite(v) and v != 0:
-                Ln = v
-        on_axis = abs(Ln.imag) <= NYQUIST_REAL_TOL * abs(Ln)  # not e.g. a Tustin zero at z = -1
-        if on_axis and Ln.real < 0 and not any(abs(fp - nyq) <= 1e-9 * nyq for fp in fpcs):
-            fpcs.append(nyq)
-            gms.append(float(-mag_to_db(abs(Ln))))
-    return fpcs, gms
-
-
-def _designate(crossings: list[tuple[float, int]], hint: float | None) -> float | None:
-    """The UGF: nearest to the hint (log f), else the highest downward, else the highest."""
-    if not crossings:
-        return None
-    if hint is not None:
-        return min(crossings, key=lambda c: abs(math.log(c[0] / hint)))[0]
-    down = [fc for fc, d in crossings if d < 0]
-    return max(down) if down else max(fc for fc, _ in crossings)
-
-
-def _peaks(lp: _Loop) -> tuple[tuple[float, float], tuple[float, float], float]:
-    """(f, min |1+L|), (f, max |T|), max |S - 1/2| -- refined on the model when there is one."""
-    def one_plus(x: complex) -> float:
-        return abs(1.0 + x)
-
-    def t_mag(x: complex) -> float:
-        return abs(x / (1.0 + x))
-
-    def s_half(x: complex) -> float:
-        return abs(1.0 / (1.0 + x) - 0.5)
-
-    mm = refine_extrema(lp.scalar(one_plus), lp.f, np.abs(1.0 + lp.h), kind="min")
-    tp = refine_extrema(lp.scalar(t_mag), lp.f, np.abs(complementary(lp.h)), kind="max")
-    _, dmax = refine_extrema(lp.scalar(s_half), lp.f, np.abs(sensitivity(lp.h) - 0.5), kind="max")
-    return mm, tp, dmax
 
 
 # --------------------------------------------------------------------------- main entry
@@ -463,19 +291,19 @@ def compute_margins(
     discrete = discrete_fs_hz is not None
     if L_func is None and isinstance(rational, DiscreteZpk if discrete else Zpk):
         L_func = rational.response
-    f, h = _validate(f_hz, L, L_func, discrete_fs_hz)
+    f, h = validate_open_loop(f_hz, L, L_func, discrete_fs_hz)
     if open_loop_rhp_poles is not None:
-        _check_int("open_loop_rhp_poles", open_loop_rhp_poles)
-    _check_int("integrators", integrators, allow_auto=True)
+        check_count("open_loop_rhp_poles", open_loop_rhp_poles)
+    check_count("integrators", integrators, allow_auto=True)
     n_int = detect_integrators(f, h) if integrators == "auto" else int(integrators)
     P = None if open_loop_rhp_poles is None else int(open_loop_rhp_poles)
-    lp = _Loop(*(densify(L_func, f, h) if L_func is not None else (f, h)), L_func)
+    lp = GridLoop(*(densify(L_func, f, h) if L_func is not None else (f, h)), L_func)
 
-    crossings, pms = _gain_crossovers(lp)
-    ugf = _designate(crossings, ugf_hint_hz)
+    crossings, pms = gain_crossovers(lp)
+    ugf = designate_ugf(crossings, ugf_hint_hz)
     pm = pms[[c[0] for c in crossings].index(ugf)] if ugf is not None else None
-    fpcs, gms = _phase_crossovers(lp, float(discrete_fs_hz) / 2.0 if discrete else None)
-    (f_mm, mm), (f_t, tpk), dmax = _peaks(lp)
+    fpcs, gms = phase_crossovers(lp, float(discrete_fs_hz) / 2.0 if discrete else None)
+    (f_mm, mm), (f_t, tpk), dmax = loop_peaks(lp)
     if mm <= 1e-12:
         raise AnalysisError(
             f"min |1 + L| = {mm:.3g} at {f_mm:.6g} Hz: the Nyquist curve passes through -1"

@@ -295,10 +295,7 @@ def build_design(
         la = None if analysis is None else analysis.loops.get(lname)
         blocks = [{"label": label, "type": btype, "values": dict(vals)}
                   for label, btype, vals in system.compensator_values(lname)]
-        method = loop.discretization.method
-        pw = system.prewarp_hz(lname) if method == "tustin_prewarp" else None
-        if method == "tustin_prewarp" and pw is None:
-            method = "tustin"  # what NestedSystem discretises with when no prewarp frequency exists
+        method, pw = system.discretization(lname)
         comps[lname] = CompensatorDesign(
             lname, system.compensator(lname),
             None if loop.fs_hz is None else float(loop.fs_hz),

@@ -163,9 +163,8 @@ def _controller_sos(ns: Any, spec: Any, lname: str, fs_hz: float) -> np.ndarray:
     loop = spec.loop(lname)
     if loop.fs_hz is not None and abs(loop.fs_hz - fs_hz) <= 1e-9 * fs_hz:
         return ns.discrete_compensator(lname).sos
-    method = loop.discretization.method
-    pw = ns.prewarp_hz(lname) if method == "tustin_prewarp" else None
-    if method == "tustin_prewarp" and (pw is None or pw >= fs_hz / 2):
+    method, pw = ns.discretization(lname)
+    if pw is not None and pw >= fs_hz / 2:
         method, pw = "tustin", None
     return discretize(ns.compensator(lname), fs_hz, method, prewarp_hz=pw).sos
 

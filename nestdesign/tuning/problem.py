@@ -64,12 +64,11 @@ def _warp(system: NestedSystem, lname: str) -> tuple[float | None, float | None]
     if loop.fs_hz is None:
         return None, None
     T = 1.0 / loop.fs_hz
-    method = loop.discretization.method
-    pw = system.prewarp_hz(lname) if method == "tustin_prewarp" else None
-    if method == "tustin_prewarp" and pw is not None:
+    method, pw = system.discretization(lname)
+    if pw is not None:
         w0 = TWO_PI * pw
         return w0 / np.tan(0.5 * w0 * T), T
-    if method in ("tustin", "tustin_prewarp"):
+    if method == "tustin":
         return 2.0 / T, T
     return None, None  # matched / zoh: continuous approximation, verification decides
 
