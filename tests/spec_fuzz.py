@@ -6,9 +6,12 @@ benchmarks/spec_fuzz.py."""
 
 from __future__ import annotations
 
+import atexit
 import copy
 import math
+import shutil
 import signal
+import tempfile
 import time
 import warnings
 from collections import Counter
@@ -166,20 +169,30 @@ class _Timeout(Exception):
 
 
 def _alarm(signum: int, frame: Any) -> None:
-    raise _Timeout()
+    raise _Timeout(signal.Signals(signum).name)
+
+
+#: wall-clock backstop of a spec, as a multiple of its CPU limit (work blocked without CPU)
+WALL_FACTOR = 10.0
 
 
 def run_one(data: dict[str, Any], tmp: Path, *, analyse: bool = True, limit_s: float = 60.0) -> tuple[str, str, float]:
-    """Write ``data`` as YAML, load it and (if valid) analyse it; returns (outcome, detail, seconds)."""
+    """Write ``data`` as YAML, load it and (if valid) analyse it; returns (outcome, detail, CPU seconds).
+
+    A hang is judged in CPU seconds of this process (``ITIMER_PROF``: user + system time), so a
+    loaded machine does not turn slow specs into hangs; a wall-clock backstop of
+    ``WALL_FACTOR * limit_s`` catches work that blocks without using the CPU.
+    """
     p = tmp / "fuzz.yaml"
     try:
         text = yaml.safe_dump(data, allow_unicode=True)
     except Exception as exc:  # noqa: BLE001 - the fuzzer built something PyYAML cannot write
         return "skipped", repr(exc), 0.0
     p.write_text(text, encoding="utf-8")
-    t0 = time.perf_counter()
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, limit_s)
+    c0 = time.process_time()
+    old = {sig: signal.signal(sig, _alarm) for sig in (signal.SIGPROF, signal.SIGALRM)}
+    signal.setitimer(signal.ITIMER_PROF, limit_s)
+    signal.setitimer(signal.ITIMER_REAL, WALL_FACTOR * limit_s)
     stage = "load"
     try:
         with warnings.catch_warnings():
@@ -189,8 +202,8 @@ def run_one(data: dict[str, Any], tmp: Path, *, analyse: bool = True, limit_s: f
                 stage = "analyze"
                 analyze(spec, raw=False, continuous=False)
         outcome, detail = "ok", ""
-    except _Timeout:
-        outcome, detail = "hang", stage
+    except _Timeout as exc:
+        outcome, detail = "hang", f"{stage} ({'CPU' if str(exc) == 'SIGPROF' else 'wall'} limit)"
     except NestDesignError as exc:
         msg = str(exc)
         bad = [w for w in PYDANTIC_WORDS if w in msg]
@@ -201,37 +214,74 @@ def run_one(data: dict[str, Any], tmp: Path, *, analyse: bool = True, limit_s: f
     except Exception as exc:  # noqa: BLE001 - this is what the fuzzer looks for
         outcome, detail = "escape", f"{stage}: {type(exc).__name__}: {str(exc)[:300]}"
     finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-    return outcome, detail, time.perf_counter() - t0
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    return outcome, detail, time.process_time() - c0
 
 
-def campaign(n: int, seed: int, tmp: Path, *, analyse: bool = True, limit_s: float = 60.0,
-             progress: Any = None) -> dict[str, Any]:
-    """``n`` mutated kitchen-sink specs from ``seed``; counts of each outcome and the escapes."""
+def mutated_specs(n: int, seed: int) -> list[dict[str, Any]]:
+    """The ``n`` mutated kitchen-sink specs of ``seed`` (1-3 mutations each), in order."""
     import random
 
     rnd = random.Random(seed)
     base = kitchen_sink()
+    return [mutate(base, rnd, rnd.randint(1, 3)) for _ in range(n)]
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_init(analyse: bool, limit_s: float) -> None:
+    _WORKER.update(tmp=Path(tempfile.mkdtemp(prefix="specfuzz-")), analyse=analyse, limit_s=limit_s)
+    atexit.register(shutil.rmtree, _WORKER["tmp"], True)
+
+
+def _worker_run(item: tuple[int, dict[str, Any]]) -> tuple[int, str, str, float]:
+    i, data = item
+    return (i, *run_one(data, _WORKER["tmp"], analyse=_WORKER["analyse"], limit_s=_WORKER["limit_s"]))
+
+
+def campaign(n: int, seed: int, tmp: Path, *, analyse: bool = True, limit_s: float = 60.0,
+             progress: Any = None, workers: int = 1) -> dict[str, Any]:
+    """``n`` mutated kitchen-sink specs from ``seed``; counts of each outcome and the escapes.
+
+    ``workers > 1`` runs the specs in that many processes (the same specs and outcomes as one:
+    they are drawn up front, and each is judged by its own CPU time).  Times are CPU seconds.
+    """
+    specs = mutated_specs(n, seed)
     # the unmutated spec's time in the same run: the reference for "slow" on a loaded machine
-    base_s = run_one(base, tmp, analyse=analyse, limit_s=limit_s)[2]
+    base_s = run_one(kitchen_sink(), tmp, analyse=analyse, limit_s=limit_s)[2]
     counts: Counter = Counter()
     escapes: list[str] = []
     cases: list[Any] = []  # the specs that escaped or hung, to replay
     slow: list[float] = []
     t_max = 0.0
-    for _ in range(n):
-        data = mutate(base, rnd, rnd.randint(1, 3))
-        outcome, detail, dt = run_one(data, tmp, analyse=analyse, limit_s=limit_s)
-        counts[outcome] += 1
-        t_max = max(t_max, dt)
-        if dt > 10.0:
-            slow.append(dt)
-        if outcome in ("escape", "hang"):
-            escapes.append(detail)
-            cases.append(data)
-        if progress is not None:
-            progress({"done": sum(counts.values()), "counts": dict(counts), "escapes": escapes,
-                      "over_10s": len(slow), "max_s": t_max, "base_s": base_s, "cases": cases})
+    if workers > 1:
+        import multiprocessing
+
+        pool = multiprocessing.get_context("fork").Pool(workers, _worker_init, (analyse, limit_s),
+                                                        maxtasksperchild=200)
+        results = pool.imap(_worker_run, enumerate(specs), chunksize=1)
+    else:
+        pool = None
+        results = ((i, *run_one(d, tmp, analyse=analyse, limit_s=limit_s)) for i, d in enumerate(specs))
+    try:
+        for i, outcome, detail, dt in results:
+            counts[outcome] += 1
+            t_max = max(t_max, dt)
+            if dt > 10.0:
+                slow.append(dt)
+            if outcome in ("escape", "hang"):
+                escapes.append(f"#{i}: {detail}")
+                cases.append(specs[i])
+            if progress is not None:
+                progress({"done": sum(counts.values()), "counts": dict(counts), "escapes": escapes,
+                          "over_10s": len(slow), "max_s": t_max, "base_s": base_s, "cases": cases})
+    finally:
+        if pool is not None:
+            pool.terminate()
     return {"n": n, "seed": seed, "counts": dict(counts), "escapes": escapes, "over_10s": len(slow),
-            "max_s": t_max if math.isfinite(t_max) else None, "base_s": base_s, "cases": cases}
+            "max_s": t_max if math.isfinite(t_max) else None, "base_s": base_s, "cases": cases,
+            "workers": workers, "time": "CPU seconds per spec"}

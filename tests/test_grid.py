@@ -137,6 +137,32 @@ def test_refine_extrema():
         refine_extrema(None, f, v, kind="median")
 
 
+def test_refine_extrema_vectorized_agrees_with_scalar_search():
+    # two local minima (the deeper one between grid points) and a sharp resonance peak:
+    # the batched bracket search finds the same extrema as bounded scalar minimisation
+    f = np.geomspace(1.0, 1000.0, 60)
+    calls = []
+
+    def q(x):
+        x = np.asarray(x, dtype=float)
+        calls.append(x.size)
+        u = np.log(x)
+        return (u - math.log(3.3)) ** 2 * (u - math.log(170.0)) ** 2 + 0.5 - 0.2 * np.exp(-((u - 5.1) / 0.03) ** 2)
+
+    v = q(f)
+    calls.clear()
+    fv, vv = refine_extrema(q, f, v, vectorized=True)
+    n_vec = len(calls)
+    fs, vs = refine_extrema(lambda x: float(q(np.array([x]))[0]), f, v)
+    assert n_vec <= 16  # a few batched calls (all candidates in each)
+    assert vv == pytest.approx(vs, abs=1e-12) and fv == pytest.approx(fs, rel=1e-6)
+    # brute force on a fine grid: the refined minimum is at least as low
+    fine = np.geomspace(1.0, 1000.0, 2_000_001)
+    assert vv <= float(np.min(q(fine))) + 1e-12
+    fM, vM = refine_extrema(lambda x: -q(x), f, -v, kind="max", vectorized=True)
+    assert vM == pytest.approx(-vv, abs=1e-12)
+
+
 def test_densify_finds_sharp_resonance():
     f0, q = 1234.5, 2000.0
     w0 = TWO_PI * f0

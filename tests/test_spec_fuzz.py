@@ -113,6 +113,7 @@ class _OnlyScale:
 
 @pytest.mark.slow
 def test_long_spec_fuzz_run(tmp_path):
-    res = campaign(2000, 17, tmp_path, analyse=True, limit_s=60.0)
+    res = campaign(2000, 17, tmp_path, analyse=True, limit_s=60.0, workers=2)
+    assert res["over_10s"] == 0, res["over_10s"]
     assert res["counts"].get("escape", 0) == 0, res["escapes"][:5]
     assert res["counts"].get("hang", 0) == 0, res["escapes"][:5]

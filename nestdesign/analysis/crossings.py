@@ -209,16 +209,18 @@ def designate_ugf(crossings: list[tuple[float, int]], hint: float | None) -> flo
 
 def loop_peaks(lp: GridLoop) -> tuple[tuple[float, float], tuple[float, float], float]:
     """(f, min |1+L|), (f, max |T|), max |S - 1/2| -- refined on the model when there is one."""
-    def one_plus(x: complex) -> float:
-        return abs(1.0 + x)
+    def one_plus(x: NDArray) -> NDArray:
+        return np.abs(1.0 + x)
 
-    def t_mag(x: complex) -> float:
-        return abs(x / (1.0 + x))
+    def t_mag(x: NDArray) -> NDArray:
+        return np.abs(x / (1.0 + x))
 
-    def s_half(x: complex) -> float:
-        return abs(1.0 / (1.0 + x) - 0.5)
+    def s_half(x: NDArray) -> NDArray:
+        return np.abs(1.0 / (1.0 + x) - 0.5)
 
-    mm = refine_extrema(lp.scalar(one_plus), lp.f, np.abs(1.0 + lp.h), kind="min")
-    tp = refine_extrema(lp.scalar(t_mag), lp.f, np.abs(complementary(lp.h)), kind="max")
-    _, dmax = refine_extrema(lp.scalar(s_half), lp.f, np.abs(sensitivity(lp.h) - 0.5), kind="max")
+    # all candidates of each function polished together (one model call per round)
+    mm = refine_extrema(lp.vector(one_plus), lp.f, np.abs(1.0 + lp.h), kind="min", vectorized=True)
+    tp = refine_extrema(lp.vector(t_mag), lp.f, np.abs(complementary(lp.h)), kind="max", vectorized=True)
+    _, dmax = refine_extrema(lp.vector(s_half), lp.f, np.abs(sensitivity(lp.h) - 0.5), kind="max",
+                             vectorized=True)
     return mm, tp, dmax

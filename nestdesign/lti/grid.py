@@ -13,6 +13,7 @@ All frequencies are in Hz; the refinement variable is ``u = ln f``.
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
@@ -275,14 +276,21 @@ def refine_extrema(
     kind: str = "min",
     xatol: float = 1e-12,
     max_candidates: int = 24,
+    vectorized: bool = False,
 ) -> tuple[float, float]:
     """Global minimum (or maximum) of a real function of frequency, refined around grid extrema.
 
     The ``max_candidates`` best strict interior local extrema of ``values`` on the grid and the
     global grid extremum (possibly at an end) are candidates; with ``func`` each candidate is
-    polished by bounded scalar minimisation on ``ln f`` between its grid neighbours; the best one
-    is returned.  Densify the grid first (:func:`densify`) so that a sharp extremum between grid
-    points shows as a grid extremum.
+    polished on ``ln f`` between its grid neighbours; the best one is returned.  Densify the grid
+    first (:func:`densify`) so that a sharp extremum between grid points shows as a grid extremum.
+
+    ``vectorized=True`` declares that ``func`` takes an array of frequencies and returns an array:
+    all candidates are then polished together by bracket shrinking (each round evaluates
+    ``REFINE_POINTS`` points per bracket in one call and keeps the two intervals around the best
+    one, a factor ``(REFINE_POINTS - 1) / 2`` per round), until every bracket is narrower than
+    ``xatol`` -- about a dozen calls of ``func`` instead of ~30 scalar calls per candidate.
+    Otherwise each candidate is polished by bounded scalar minimisation (``minimize_scalar``).
 
     Returns
     -------
@@ -301,10 +309,15 @@ def refine_extrema(
     n = f.size
     interior = np.flatnonzero((v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])) + 1
     interior = interior[np.argsort(v[interior])][:max_candidates]
-    cand = set(int(i) for i in interior)
-    cand.add(i_best)
-    for i in sorted(cand):
-        a, b = u[max(i - 1, 0)], u[min(i + 1, n - 1)]
+    cand = sorted(set(int(i) for i in interior) | {i_best})
+    lo = np.array([u[max(i - 1, 0)] for i in cand])
+    hi = np.array([u[min(i + 1, n - 1)] for i in cand])
+    if vectorized:
+        fx, vx = _shrink_brackets(lambda x: sgn * np.asarray(func(np.exp(x)), dtype=float), lo, hi, xatol)
+        if vx < best_v:
+            best_f, best_v = float(np.exp(fx)), vx
+        return best_f, sgn * best_v
+    for a, b in zip(lo, hi, strict=True):
         res = minimize_scalar(
             lambda x: sgn * func(float(np.exp(x))), bounds=(a, b), method="bounded",
             options={"xatol": xatol, "maxiter": 200},
@@ -312,6 +325,35 @@ def refine_extrema(
         if res.fun < best_v:
             best_f, best_v = float(np.exp(res.x)), float(res.fun)
     return best_f, sgn * best_v
+
+
+#: points per bracket and round of the vectorized extremum search (:func:`refine_extrema`)
+REFINE_POINTS = 17
+#: rounds of the vectorized search at most (a factor 8 each: 8^-16 of the bracket)
+REFINE_ROUNDS = 16
+
+
+def _shrink_brackets(g: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray, xatol: float) -> tuple[float, float]:
+    """Minimum of ``g`` over the brackets ``[lo_i, hi_i]`` (all searched together): (x, g(x))."""
+    t = np.linspace(0.0, 1.0, REFINE_POINTS)
+    best_x, best_v = float(lo[0]), math.inf
+    for _ in range(REFINE_ROUNDS):
+        x = lo[:, None] + (hi - lo)[:, None] * t[None, :]
+        xr = x.ravel()
+        order = np.argsort(xr, kind="stable")  # callers' models may expect increasing frequencies
+        flat = np.empty(xr.size)
+        flat[order] = g(xr[order])
+        val = flat.reshape(x.shape)
+        val = np.where(np.isfinite(val), val, np.inf)
+        m = np.argmin(val, axis=1)
+        rows = np.arange(x.shape[0])
+        j = int(np.argmin(val[rows, m]))
+        if val[j, m[j]] < best_v:
+            best_x, best_v = float(x[j, m[j]]), float(val[j, m[j]])
+        lo, hi = x[rows, np.maximum(m - 1, 0)], x[rows, np.minimum(m + 1, REFINE_POINTS - 1)]
+        if np.all(hi - lo <= xatol):
+            break
+    return best_x, best_v
 
 
 def densify(
