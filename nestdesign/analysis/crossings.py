@@ -157,6 +157,13 @@ class GridLoop:
         """``f -> g(L(f))`` on the model, or None without a model (grid values only)."""
         return (lambda fq: g(eval_at(self.model, fq))) if self.model is not None else None
 
+    def vector(self, g: Callable[[NDArray], NDArray]) -> Callable[[NDArray], NDArray] | None:
+        """``f -> g(L(f))`` for an array of frequencies (one model call), or None without a model."""
+        if self.model is None:
+            return None
+        model = self.model
+        return lambda fq: g(np.asarray(model(np.asarray(fq, dtype=float)), dtype=complex))
+
 
 def _direction(f: NDArray, v: NDArray, fc: float) -> int:
     """+1 if ``v`` rises through the crossing at ``fc``, -1 if it falls (grid neighbours)."""
