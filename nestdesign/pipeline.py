@@ -51,6 +51,7 @@ from nestdesign.report import (
 from nestdesign.robust.montecarlo import montecarlo as run_montecarlo
 from nestdesign.response import sha256_of
 from nestdesign.spec.load import load_spec
+from nestdesign.spec.plant_blocks import with_fitted_model
 from nestdesign.tuning import tune as tune_fn
 from nestdesign.tuning.output import write_outputs
 
@@ -174,9 +175,12 @@ def fit_spec_plants(spec, *, cache_dir: str | Path | None = None, seed: int = 0)
         for lname, loop in axis.loops():
             blocks = list(loop.plant)
             for i, b in enumerate(blocks):
-                if b.type == "model" and b.measurement:
-                    meas = spec.resolve_path(b.measurement)
-                    model_path = spec.resolve_path(b.path)
+                raw, fitted = b.block_type.raw_path(b), b.block_type.model_path(b)
+                if raw is None:
+                    continue
+                meas = spec.resolve_path(raw)
+                if fitted is not None:
+                    model_path = spec.resolve_path(fitted)
                     if model_path.exists():
                         m = load_plant(model_path)
                         if _provenance_sha(m) in (None, sha256_of(meas)):
@@ -186,15 +190,9 @@ def fit_spec_plants(spec, *, cache_dir: str | Path | None = None, seed: int = 0)
                                 )
                             )
                             continue
-                elif b.type == "measurement":
-                    meas = spec.resolve_path(b.path)
-                else:
-                    continue
                 target, model, status = _fit_one(meas, cache, seed)
                 records.append(FitRecord(f"{a}.{lname}", i, str(meas), str(target), status, model))
-                blocks[i] = b.model_copy(
-                    update={"type": "model", "path": str(target), "measurement": str(meas)}
-                )
+                blocks[i] = with_fitted_model(b, str(target), str(meas))
                 changed = True
             if blocks != list(loop.plant):
                 loop_updates[lname] = loop.model_copy(update={"plant": tuple(blocks)})

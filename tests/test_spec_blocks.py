@@ -4,6 +4,7 @@ plant and compensator blocks take their parameters the same way; nothing is sile
 from __future__ import annotations
 
 import copy
+import json
 import warnings
 from pathlib import Path
 from types import SimpleNamespace
@@ -15,6 +16,7 @@ import yaml
 from nestdesign import SpecError
 from nestdesign.analysis import analyze
 from nestdesign.analysis.loops import NestedSystem
+from nestdesign.pipeline import fit_spec_plants, run_pipeline
 from nestdesign.errors import SpecDeprecationWarning
 from nestdesign.lti.zpk import Zpk
 from nestdesign.report.html.plants import plant_block_text
@@ -30,6 +32,7 @@ from nestdesign.spec import (
     roots_from_hz,
     unregister_plant_block,
 )
+from nestdesign.tuning.diagnose import loop_delay_s, phase_limit
 from nestdesign.units import TWO_PI
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,9 +55,9 @@ def _with_plant(blocks: list[dict]) -> dict:
 def pure_gain_db():
     bt = register_plant_block(PlantBlockType(
         "pure_gain_db",
-        (ParamSpec("gain_db", "real", lo=-200.0, hi=200.0),),
-        "a static gain written in dB",
-        zpk=lambda b, env: Zpk([], [], 10.0 ** (b.gain_db / 20.0)),
+        (ParamSpec("gain_db", "real", lo=-200.0, hi=200.0), ParamSpec("delay_s", "delay", 0.0, required=False)),
+        "a static gain written in dB, with an optional delay",
+        zpk=lambda b, env: Zpk([], [], 10.0 ** (b.gain_db / 20.0), b.delay_s),
         describe=lambda b, fmt: f"gain {b.gain_db:+.3g} dB",
     ))
     yield bt
@@ -98,6 +101,32 @@ def test_new_block_type_reaches_schema_analysis_simulation_and_report(pure_gain_
     # report: described by its own describe()
     inputs = SimpleNamespace(display_path=str)
     assert plant_block_text(inputs, s_db.loop("h.dws").plant[1]) == "gain +6 dB"
+
+
+def test_new_block_type_reaches_tune_diagnostics_and_run(pure_gain_db, tmp_path):
+    d = _single()
+    fsm = d["axes"]["h"]["dws"]["plant"][0]
+    # reference: the same loop with the built-in gain and delay blocks
+    with_db = _with_plant([fsm, {"type": "pure_gain_db", "gain_db": 6.0, "delay_s": 1e-4}])
+    with_ref = _with_plant([fsm, {"type": "gain", "k": 10 ** (6.0 / 20.0)}, {"type": "delay", "delay_s": 1e-4}])
+    s_db, s_ref = load_spec_dict(with_db), load_spec_dict(with_ref)
+
+    # tuning diagnostics: the loop delay sees the block's delay through its registry entry:
+    # half a sample of computation + half a sample of ZOH + the FSM's 347.8 us + the block's 100 us
+    fs = 19531.25
+    assert loop_delay_s(s_db, "h.dws") == pytest.approx(0.5 / fs + 0.5 / fs + 3.478e-4 + 1e-4, rel=1e-12)
+    f = np.geomspace(90.0, 115.0, 5)
+    np.testing.assert_allclose(phase_limit(NestedSystem(s_db), "h.dws", f),
+                               phase_limit(NestedSystem(s_ref), "h.dws", f), rtol=1e-12)
+
+    # nestdesign run: nothing to fit, analysed and reported like the reference loop
+    p = tmp_path / "db.yaml"
+    p.write_text(yaml.safe_dump(with_db))
+    assert fit_spec_plants(load_spec(p), cache_dir=tmp_path / "c")[1] == []
+    res = run_pipeline(p, tmp_path / "out", tune=False, raw=False, cache_dir=tmp_path / "c")
+    pm = json.loads(res.summary_json.read_text())["loops"]["h.dws"]["phase_margin_deg"]
+    assert pm == pytest.approx(analyze(s_ref, raw=False).loops["h.dws"].margins.phase_margin_deg, rel=1e-9)
+    assert "gain +6 dB" in res.index_html.read_text()
 
 
 def test_new_block_type_in_the_simulated_aocs_chain(pure_gain_db, tmp_path):

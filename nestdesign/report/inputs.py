@@ -179,15 +179,16 @@ def _load_plants(spec, notes: list[str]) -> tuple[dict[str, Any], dict[str, Any]
     meas: dict[str, Any] = {}
     for lname in spec.loop_names():
         for b in spec.loop(lname).plant:
-            if b.type != "model" or b.path in plants:
+            path, raw = b.block_type.model_path(b), b.block_type.raw_path(b)
+            if path is None or path in plants:
                 continue
-            plants[b.path] = load_plant(spec.resolve_path(b.path))
-            if b.measurement:
+            plants[path] = load_plant(spec.resolve_path(path))
+            if raw:
                 try:
-                    meas[b.path] = read_response(spec.resolve_path(b.measurement))
+                    meas[path] = read_response(spec.resolve_path(raw))
                 except (NestDesignError, OSError) as exc:
                     notes.append(
-                        f"plant {b.path}: measurement {b.measurement} not readable ({exc}); fit figure omitted"
+                        f"plant {path}: measurement {raw} not readable ({exc}); fit figure omitted"
                     )
     return plants, meas
 

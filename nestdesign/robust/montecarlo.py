@@ -277,16 +277,21 @@ def _raw_sigma(system: NestedSystem, lname: str, f: NDArray) -> NDArray:
     return np.sqrt(var)
 
 
+def _fitted_plants(system: NestedSystem, lname: str) -> list:
+    """The fitted plant models (``PlantModel``) of the loop's blocks, in chain order."""
+    paths = [b.block_type.model_path(b) for b in system.spec.loop(lname).plant]
+    return [system.plant_model(p) for p in paths if p is not None]
+
+
 def _fits_good(system: NestedSystem, lname: str) -> bool:
     """Every fitted plant of the loop reached the noise floor (FitStats)."""
-    ms = [system.plant_model(b.path) for b in system.spec.loop(lname).plant if b.type == "model"]
+    ms = _fitted_plants(system, lname)
     return bool(ms) and all(m.stats is not None and m.stats.reached_noise_floor for m in ms)
 
 
 def _fit_band(system: NestedSystem, lname: str) -> tuple[float, float] | None:
     """The band where every fitted plant of the loop was fitted (the containment check's band)."""
-    bands = [system.plant_model(b.path).band_hz for b in system.spec.loop(lname).plant if b.type == "model"]
-    bands = [b for b in bands if b is not None]
+    bands = [m.band_hz for m in _fitted_plants(system, lname) if m.band_hz is not None]
     if not bands:
         return None
     return max(b[0] for b in bands), min(b[1] for b in bands)

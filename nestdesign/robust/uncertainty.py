@@ -286,15 +286,16 @@ def build_uncertainty(spec: Spec) -> Uncertainty:
     for lname in spec.loop_names():
         a, _, n = lname.partition(".")
         for i, b in enumerate(spec.loop(lname).plant):
-            if b.type != "model" or (b.uncertainty is None and not b.measurements) or b.path in plants:
+            path = b.block_type.model_path(b)
+            if path is None or (b.uncertainty is None and not b.measurements) or path in plants:
                 continue
             where = f"{src}: axes.{a}.{n}.plant.{i}"
-            nominal = load_plant(spec.resolve_path(b.path))
+            nominal = load_plant(spec.resolve_path(path))
             models = [nominal] + [_fit_like(nominal, str(spec.resolve_path(p)), where) for p in b.measurements or ()]
             samplers: tuple[FitSampler, ...] = ()
             if b.uncertainty is not None and b.uncertainty.fit:
                 samplers = tuple(FitSampler.of(m, where) for m in models)
-            plants[b.path] = UncertainPlant(b.path, where, tuple(models), b.uncertainty, samplers)
+            plants[path] = UncertainPlant(path, where, tuple(models), b.uncertainty, samplers)
     mats = []
     for name, ms in spec.matrices.items():
         if ms.uncertainty is None:

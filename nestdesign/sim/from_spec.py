@@ -85,7 +85,7 @@ def _dws_matrix(spec: Any, ns: Any, axis: str) -> np.ndarray:
     """Product of the matrix blocks of ``axis``'s DWS plant chain (Matrix1 times the optics)."""
     mat = np.eye(len(ns.axis_names))
     for b in spec.loop(f"{axis}.dws").plant:
-        if b.type == "matrix":
+        if b.role == "matrix":
             mat = _matrix(ns, b) @ mat
     return mat
 

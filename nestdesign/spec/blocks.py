@@ -200,9 +200,6 @@ class PlantBlock(SpecModel):
         if bt is None:
             raise spec_error(f"found {self.type!r}, expected a plant block type, one of {sorted(PLANT_BLOCKS)}",
                              "type")
-        for key in ("uncertainty", "measurements"):
-            if getattr(self, key) is not None and self.type != "model":
-                raise spec_error(f"found {key} on a {self.type!r} block, expected it on model blocks only", key)
         given = dict(self.model_extra or {})
         if "name" in bt.field_names and self.name is not None:
             given["name"] = self.name
@@ -212,6 +209,10 @@ class PlantBlock(SpecModel):
             _raise(exc)
         vals.pop("name", None)
         object.__setattr__(self, "__pydantic_extra__", vals)
+        for key in ("uncertainty", "measurements"):
+            if getattr(self, key) is not None and bt.model_path(self) is None:
+                raise spec_error(f"found {key} on a {self.type!r} block, expected it on model blocks only",
+                                 key)
         return self
 
     def __getattr__(self, item: str) -> Any:

@@ -10,10 +10,14 @@ declares
 * its **sampled-data meaning** ``sampled(block)`` (:class:`Sampled`): an LTI factor, a hold, a
   decimator, an inner closed loop, a coupling matrix or raw data, with the mean delay it adds;
 * ``describe(block, fmt)``, one line for the report, built with a :class:`TextFormat` (plain text
-  by default; the report passes one that writes HTML).
+  by default; the report passes one that writes HTML);
+* the files it reads: ``model_path(block)``, a fitted plant YAML (the plant that Monte-Carlo draws
+  replace, the report shows and ``nestdesign run`` refits), and ``raw_path(block)``, a raw
+  measurement (the raw-data view, and what ``nestdesign run`` fits: :func:`with_fitted_model`).
 
-Analysis, simulation set-up and the report go through this registry; adding a block type is one
-:func:`register_plant_block` call (or one entry below).  Compensator block types
+Analysis, tuning diagnostics, simulation set-up, Monte-Carlo draws, ``nestdesign run`` and the
+report go through this registry; adding a block type is one :func:`register_plant_block` call (or
+one entry below).  Compensator block types
 (:data:`~nestdesign.spec.compensators.REGISTRY`) that are not plant types of their own are also
 plant types with the same inline parameters (``{type: lowpass, f_hz: 838, order: 2, q: 0.96}``).
 
@@ -45,6 +49,7 @@ __all__ = [
     "plant_block_type",
     "register_plant_block",
     "unregister_plant_block",
+    "with_fitted_model",
 ]
 
 ROLES = ("lti", "matrix", "inner_loop", "data")
@@ -138,6 +143,12 @@ class PlantBlockType:
     role : str
         ``lti`` (a scalar factor), ``matrix`` (couples the axes, handled by the stage algebra),
         ``inner_loop`` (closes an inner loop), ``data`` (raw measurement only).
+    raw_path : callable, optional
+        ``raw_path(block) -> str | None``: the raw measurement file the block reads (as written in
+        the spec), or None (the default).
+    model_path : callable, optional
+        ``model_path(block) -> str | None``: the fitted plant file (``PlantModel`` YAML) the block
+        evaluates, or None (the default).
     """
 
     name: str
@@ -149,6 +160,7 @@ class PlantBlockType:
     describe: Callable[[Any, TextFormat], str] | None = None
     role: str = "lti"
     raw_path: Callable[[Any], str | None] = field(default=lambda b: None)
+    model_path: Callable[[Any], str | None] = field(default=lambda b: None)
     field_names: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -237,6 +249,7 @@ _BUILTIN: list[PlantBlockType] = [
         describe=lambda b, fmt: f"fitted model {fmt.path(b.path)}" + (
             f", raw data {fmt.path(b.measurement)}" if b.measurement else ""),
         raw_path=lambda b: b.measurement,
+        model_path=lambda b: b.path,
     ),
     PlantBlockType(
         "measurement",
@@ -325,6 +338,25 @@ for _name in COMPENSATOR_REGISTRY:
     PLANT_BLOCKS.setdefault(_name, _from_compensator(_name))
 COMPENSATOR_STYLE = frozenset(n for n in COMPENSATOR_REGISTRY if PLANT_BLOCKS[n].fields is COMPENSATOR_REGISTRY[n].params)
 """Plant types that share a compensator block type's parameters (``params:`` accepted, deprecated)."""
+
+
+def with_fitted_model(block: Any, path: str, measurement: str) -> Any:
+    """The block that replaces ``block`` once its raw data are fitted: a ``model`` block.
+
+    Parameters
+    ----------
+    block : PlantBlock
+        A block with raw data (``raw_path`` not None).
+    path : str
+        The fitted plant YAML.
+    measurement : str
+        The raw file it was fitted from (kept for the raw-data view).
+
+    Returns
+    -------
+    PlantBlock
+    """
+    return block.model_copy(update={"type": "model", "path": path, "measurement": measurement})
 
 
 def plant_block_type(name: str) -> PlantBlockType:

@@ -38,18 +38,30 @@ _GRID = 13
 
 
 def loop_delay_s(spec: Spec, lname: str) -> float:
-    """Pure delay of a loop: computation delay, half a sample of ZOH, plant delays and decimators."""
+    """Pure delay of a loop: computation delay, half a sample of ZOH, and each plant block's mean delay.
+
+    A plant block adds the ``mean_delay_s`` of its sampled-data meaning (plant-block registry):
+    the delay of a rational block, half a sample of a hold, a decimator's group delay; a fitted
+    ``model`` block and inner closed loops add none.
+
+    Parameters
+    ----------
+    spec : Spec
+        The spec.
+    lname : str
+        Dotted loop name (``h.dws``).
+
+    Returns
+    -------
+    float
+        Seconds.
+    """
     loop = spec.loop(lname)
     tau = 0.0
     if loop.fs_hz is not None:
         tau += loop.computation_delay_samples / loop.fs_hz + (0.5 / loop.fs_hz if loop.hold == "zoh" else 0.0)
     for b in loop.plant:
-        if b.type in ("delay", "zpk") and b.delay_s:
-            tau += b.delay_s
-        elif b.type == "zoh":
-            tau += 0.5 / b.fs_hz
-        elif b.type == "decimator":
-            tau += (b.order or 1) * 0.5 / b.fs_hz
+        tau += b.block_type.sampled_meaning(b).mean_delay_s
     return tau
 
 

@@ -94,7 +94,7 @@ def _fixed_part(system: NestedSystem, lname: str, f: NDArray, source: str) -> ND
         lr = system.loop_response(lname, f, view="sampled", source=source)
         out = out * lr.plant
         for b in loop.plant:
-            if b.type == "closed_loop":
+            if b.role == "inner_loop":
                 inner = system.loop_response(f"{a}.{b.loop}", f, view="sampled", source=source)
                 out = out / (inner.T if b.function == "T" else inner.S)
         return out
@@ -105,7 +105,7 @@ def _closures(spec: Spec) -> dict[str, list[tuple[str, str]]]:
     out = {}
     for lname in spec.loop_names():
         a = lname.partition(".")[0]
-        out[lname] = [(f"{a}.{b.loop}", b.function) for b in spec.loop(lname).plant if b.type == "closed_loop"]
+        out[lname] = [(f"{a}.{b.loop}", b.function) for b in spec.loop(lname).plant if b.role == "inner_loop"]
     return out
 
 
