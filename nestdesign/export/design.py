@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import platform
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -37,7 +36,7 @@ from nestdesign.atomic import atomic_write_text
 from nestdesign.errors import ExportError
 from nestdesign.jsonio import dumps_json
 from nestdesign.lti.zpk import Zpk
-from nestdesign.provenance import now_utc
+from nestdesign.provenance import now_utc, package_versions
 
 __all__ = ["DESIGN_SCHEMA", "DESIGN_SCHEMA_VERSION", "CompensatorDesign", "Design", "build_design",
            "load_design"]
@@ -251,16 +250,6 @@ def load_design(design: "Design | Mapping | str | Path") -> Design:
     raise ExportError(f"design: expected a Design, a dict or a path, got {type(design).__name__}")
 
 
-def _versions() -> dict[str, str | None]:
-    out: dict[str, str | None] = {"nestdesign": __version__, "python": platform.python_version()}
-    for mod in ("numpy", "scipy", "casadi", "cvxpy"):
-        try:
-            out[mod] = __import__(mod).__version__
-        except ImportError:  # pragma: no cover
-            out[mod] = None
-    return out
-
-
 def build_design(
     spec: Any,
     params: Mapping[str, float],
@@ -314,7 +303,7 @@ def build_design(
         "spec_path": spec.source_path,
         "spec_name": spec.name,
         "spec_sha256": spec.resolved_sha256,
-        "versions": _versions(),
+        "versions": package_versions(("numpy", "scipy", "casadi", "cvxpy")),
         "nestdesign_version": __version__,
         "seed": spec.tuning.seed,
         "date": now_utc(),
