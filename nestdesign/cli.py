@@ -78,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     warnings.showwarning = _show_warning
     try:
-        import matplotlib
+        import matplotlib  # deferred: import cost
 
         matplotlib.use("Agg")
     except ImportError:  # pragma: no cover - matplotlib is a dependency
@@ -109,7 +109,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # a bug: one line, never a traceback; status 3 so tests catch it
         sys.stderr.write(f"internal error: {type(exc).__name__}: {exc} (please report; -v for details)\n")
         if args.verbose:
-            import traceback
+            import traceback  # deferred: only on -v after an internal error
 
             traceback.print_exc()
         return INTERNAL_ERROR

@@ -318,7 +318,7 @@ class FrequencyResponse:
     # ------------------------------------------------------------------ python-control
     def to_frd(self):
         """Return a python-control ``FRD`` (frequencies in rad/s, as python-control expects)."""
-        import control
+        import control  # deferred: import cost
 
         return control.frd(self.h, self.w_rad_s)
 

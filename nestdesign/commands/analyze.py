@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from nestdesign.analysis.core import analyze
 from nestdesign.atomic import atomic_directory, atomic_write_text, check_output_folder
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, write_json
@@ -27,9 +29,9 @@ def add_arguments(p) -> None:
 
 def print_tables(result, out=None) -> None:
     """Rich tables: one row per loop (model and raw side by side), goals, pointing budget."""
-    from rich.console import Console
-    from rich.markup import escape
-    from rich.table import Table
+    from rich.console import Console  # deferred: import cost
+    from rich.markup import escape  # deferred: import cost
+    from rich.table import Table  # deferred: import cost
 
     console = Console(file=out or sys.stdout, width=160)
     t = Table(title=f"Loops of {result.spec_name}", show_lines=False)
@@ -66,9 +68,6 @@ def print_tables(result, out=None) -> None:
 
 def export_responses(result, directory: str | Path) -> list[Path]:
     """Write ``<loop>.csv`` (designated view) and ``<loop>.raw.csv`` (raw data) with f_hz,re,im."""
-    import numpy as np
-
-
     out = []
     d = Path(directory)
     for name, la in result.loops.items():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import io
+from dataclasses import replace
 from pathlib import Path
 
 from nestdesign.atomic import atomic_write_bytes
@@ -83,9 +84,6 @@ def parse_delay(text: str):
 
 def run(args: argparse.Namespace) -> int:
     figure_format(args.plot)  # refuse a bad figure name before any work
-    from dataclasses import replace
-
-
     resp = read_response(args.file, args.format, channel=args.channel)
     name = args.name or Path(resp.source.path if resp.source else args.file).stem
     resp = replace(resp, name=name)
@@ -112,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     elif args.output:
         print(f"wrote {model.save(args.output)}")
     if args.plot:
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: import cost
 
 
         fig = plot_fit(resp.band(*args.band) if args.band else resp, model)

@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         if not ok:
             sys.stderr.write(f"error: {args.plot}: no readable file to plot\n")
             return 2
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # deferred: import cost
 
         fig = bode_raw(ok)
         buf = io.BytesIO()

@@ -44,7 +44,7 @@ def add_arguments(p) -> None:
 def print_summary(doc, out=None) -> None:
     """Yield and a per-loop table (nominal, median, 1-99 %)."""
     from rich.console import Console  # deferred: rich is only needed for terminal output
-    from rich.table import Table
+    from rich.table import Table  # deferred: import cost
 
     console = Console(file=out or sys.stdout, width=150)
     y = doc["yield"]

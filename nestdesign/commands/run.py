@@ -63,7 +63,7 @@ _MARK = {"done": "[green]✓[/]", "cached": "[green]✓[/]", "skipped": "[yellow
 
 
 def run(args) -> int:
-    from rich.console import Console
+    from rich.console import Console  # deferred: import cost
 
 
     console = Console(file=sys.stderr, highlight=False)
@@ -82,7 +82,7 @@ def run(args) -> int:
     if args.quiet:
         result = run_pipeline(args.spec, args.out, **kw)
     else:
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn  # deferred: import cost
 
         with Progress(
             TextColumn("{task.description:<9}"),

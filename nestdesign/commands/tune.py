@@ -32,8 +32,8 @@ def add_arguments(p) -> None:
 
 def print_result(result, out=None) -> None:
     """Rich table of the verified goals, the objective and the diagnosis."""
-    from rich.console import Console
-    from rich.table import Table
+    from rich.console import Console  # deferred: import cost
+    from rich.table import Table  # deferred: import cost
 
     console = Console(file=out or sys.stdout, width=140)
     t = Table(title=f"tuning: {result.status} (backend {result.backend}, seed {result.seed}, "
@@ -74,7 +74,7 @@ def run(args) -> int:
     if args.quiet:
         result = tune(spec, **kw)
     else:
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn  # deferred: import cost
 
         with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
                       TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),

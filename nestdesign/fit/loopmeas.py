@@ -138,7 +138,7 @@ def _controller_response(controller: Controller, f_hz: NDArray[np.float64], wher
     if isinstance(controller, Zpk):
         return controller.response(f_hz)
     try:
-        import control
+        import control  # deferred: import cost
     except ImportError:  # pragma: no cover - control is a dependency
         control = None
     if control is not None and isinstance(controller, control.LTI):

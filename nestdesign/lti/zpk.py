@@ -209,7 +209,7 @@ class Zpk:
 
     def to_control(self, pade_order: int | None = None):
         """python-control TransferFunction (delay dropped, or as a Padé approximant of that order)."""
-        import control
+        import control  # deferred: import cost
 
         tf = control.zpk(self.zeros, self.poles, self.k)
         if self.delay_s and pade_order:

@@ -60,7 +60,7 @@ def batches(indices: Sequence[int], workers: int, batch_size: int | None = None)
 
 
 def _progress(total: int, enabled: bool):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn  # deferred: import cost
 
     return Progress(TextColumn("draws"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
                     disable=not enabled, transient=False)
@@ -74,7 +74,7 @@ def _collect(results: dict[int, DrawOutcome], batch_out: list[DrawOutcome]) -> i
 
 def _distributed():
     try:  # optional dependency: imported only for the dask engine
-        import distributed
+        import distributed  # deferred: import cost
     except ImportError:
         raise DaskMissingError(
             "the dask engine needs dask.distributed: pip install 'nestdesign[dask]' "

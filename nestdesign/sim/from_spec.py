@@ -23,6 +23,7 @@ Mapping (per axis, loops addressed ``<axis>.dws`` and ``<axis>.aocs``):
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -358,9 +359,6 @@ def with_coefficients(configs: Mapping[str, Any], coefficients: Any) -> dict[str
     Loops ``<axis>.dws`` and ``<axis>.aocs`` present in the file replace the configuration's SOS;
     their ``fs_hz`` must equal the simulated loop rate (the coefficients are rate-specific).
     """
-    from dataclasses import replace
-
-
     cs = coefficients if isinstance(coefficients, CoefficientSet) else read_coefficients(coefficients)
     out = {}
     used = set()

@@ -44,7 +44,7 @@ class CX:
         if isinstance(x, (complex, np.complexfloating)):
             return CX(float(x.real), float(x.imag))
         if isinstance(x, np.ndarray):
-            import casadi as ca
+            import casadi as ca  # deferred: import cost
 
             if np.iscomplexobj(x):
                 return CX(ca.DM(np.real(x)), ca.DM(np.imag(x)))

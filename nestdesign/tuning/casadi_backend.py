@@ -94,7 +94,7 @@ def _subset(fs: FreqSet, idx: np.ndarray) -> FreqSet:
 
 
 def _ln_abs2(x: CX) -> Any:
-    import casadi as ca
+    import casadi as ca  # deferred: import cost
 
     return ca.log(x.abs2())
 
@@ -117,7 +117,7 @@ class CasadiSolver:
 
     def __init__(self, problem: TuningProblem, *, best_effort: bool = False,
                  ipopt_options: Mapping[str, Any] | None = None) -> None:
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         t0 = time.perf_counter()
         self.problem = problem
@@ -161,7 +161,7 @@ class CasadiSolver:
     # ------------------------------------------------------------------ NLP assembly
     def _lfun(self, lname: str) -> Any:
         """L at one frequency as an SX function of (z, data); mapped over grids."""
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         if lname not in self._lfuns:
             p = self.problem
@@ -174,7 +174,7 @@ class CasadiSolver:
         return self._lfuns[lname]
 
     def _L_on(self, lname: str, fs: FreqSet) -> CX:
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         D = fs.data_matrix(self.problem.chain(lname))
         re, im = self._lfun(lname).map(D.shape[1])(self._z, ca.DM(D))
@@ -185,7 +185,7 @@ class CasadiSolver:
 
         ``keep``: the ``(label, point)`` rows to include (rows without a grid point always are).
         """
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         p = self.problem
         u, sl, t, best_effort, soft_names = self._u, self._sl, self._t, self.best_effort, self.soft_names
@@ -319,7 +319,7 @@ class CasadiSolver:
 
     def _solver(self, rows: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray]:
         """IPOPT on the constraint rows ``rows`` (cached per row set) and their bounds."""
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         key = tuple(int(r) for r in rows)
         if key not in self._solvers:

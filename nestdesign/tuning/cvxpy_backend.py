@@ -177,7 +177,7 @@ def datadriven_tune(
     -------
     DataDrivenResult
     """
-    import cvxpy as cp
+    import cvxpy as cp  # deferred: import cost
 
     t0 = time.perf_counter()
     f_hz = np.asarray(f_hz, float)
@@ -325,7 +325,7 @@ def datadriven_tune(
 # ------------------------------------------------------------------------------ spec integration
 def project_on_structure(problem: Any, lname: str, K: NDArray, fs: Any, z0: NDArray) -> NDArray:
     """Least-squares fit of the spec's block parameters of ``lname`` to a controller response ``K``."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # deferred: import cost
 
     idx = [i for i, v in enumerate(problem.variables) if v.loop == lname]
     wts = np.ones(fs.f_hz.size)

@@ -59,7 +59,7 @@ class FreqSet:
 
 
 def _dm(x: NDArray) -> Any:
-    import casadi as ca
+    import casadi as ca  # deferred: import cost
 
     return ca.DM(np.asarray(x, float))
 
@@ -78,7 +78,7 @@ class CrossoverFit:
 
     def data_at(self, chain: Sequence[str], u: Any) -> Any:
         """Column ``[ctrl_w, Re fixed, Im fixed]`` per loop of ``chain`` at ``w = exp(u)`` (casadi)."""
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         x = (u - self.mid) / self.half
         w = ca.exp(u)
@@ -288,7 +288,7 @@ class TuningProblem:
 
 def _lib(casadi: bool, name: str) -> Any:
     if casadi:
-        import casadi as ca
+        import casadi as ca  # deferred: import cost
 
         return {"log": ca.log, "sum": ca.sum1}[name]
     return {"log": np.log, "sum": np.sum}[name]
