@@ -644,8 +644,7 @@ REALDATA = Path(__file__).resolve().parents[1].parent / "shared" / "realdata" / 
 def test_real_sr785_open_loop_matches_python_control_frd():
     """Measured open loop (SR785, 100 points, 30 Hz-100 kHz): raw-grid margins vs python-control."""
     path = REALDATA / "gautamvenugopalan_labutils_CM_OL.dat"
-    if not path.exists():
-        pytest.skip("real SR785 data not available")
+    assert path.exists(), f"{path}: the real SR785 file (../shared/realdata) is missing"
     from nestdesign.io import read_response
 
     with warnings.catch_warnings():
