@@ -348,3 +348,43 @@ def test_seeds_report_median_and_16_84_percent_of_the_single_runs():
     assert r.metrics["h"].pointing_std_nested_rad == pytest.approx(vals[0], rel=1e-12)
     with pytest.raises(SimulationError, match="seeds"):
         simulate(h, duration_s=900, seeds=0)
+
+
+def test_seed_workers_do_not_change_the_results():
+    """run_seeds: the same realisations, in order, whether run in 1 or 2 processes."""
+    h = {"h": paper_axis_config("h", fs_dws_hz=FS_LOW)}
+    one = simulate(h, duration_s=900, config="both", seed=3, seeds=2, workers=1)
+    two = simulate(h, duration_s=900, config="both", seed=3, seeds=2, workers=2)
+    assert one.provenance["seed_workers"] == 1 and two.provenance["seed_workers"] == 2
+    assert one.to_json_dict()["seeds"] == two.to_json_dict()["seeds"]
+    for c in ("fsm-only", "nested"):
+        np.testing.assert_array_equal(one.runs[c]["h"].qpr2_rad, two.runs[c]["h"].qpr2_rad)
+    with pytest.raises(SimulationError, match="workers"):
+        simulate(h, duration_s=900, seeds=2, workers=0)
+
+
+def test_run_seeds_falls_back_to_one_process_for_unpicklable_arguments():
+    from nestdesign.sim.result import run_seeds
+
+    def fn(what, seed, **kw):  # a local function cannot be sent to a worker process
+        return (what, seed, kw)
+
+    res, used = run_seeds(fn, "x", [4, 5, 6], {"k": 1}, workers=2)
+    assert used == 1 and res == [("x", 4, {"k": 1}), ("x", 5, {"k": 1}), ("x", 6, {"k": 1})]
+
+
+def test_ttl_crossover_is_where_two_power_laws_meet():
+    from types import SimpleNamespace
+
+    from nestdesign.sim.core import ttl_crossover_hz
+
+    def Spectrum(f, asd):  # the function reads f_hz and asd only
+        return SimpleNamespace(f_hz=f, asd=asd)
+
+    f = np.geomspace(1e-4, 1.0, 37)
+    fo = Spectrum(f, 1e-9 * (f / 1e-3) ** -1.0)
+    ne = Spectrum(f, 1e-11 * (f / 1e-3) ** 1.5)  # equal where (f/1e-3)^2.5 = 100: f = 6.31 mHz
+    # log-log interpolation is exact for power laws
+    assert ttl_crossover_hz(fo, ne, f_min_hz=1e-3) == pytest.approx(1e-3 * 100 ** (1 / 2.5), rel=1e-12)
+    assert ttl_crossover_hz(fo, ne, f_min_hz=0.01) is None  # nested stays above: no further crossing
+    assert ttl_crossover_hz(fo, Spectrum(f, fo.asd / 10), f_min_hz=1e-3) is None

@@ -99,3 +99,25 @@ def test_measurement_chain_qpr2_environment_and_imperfect_jitter_hexapod():
     jit = synthesize_jitter(JitterModel(), 300.0, np.random.default_rng(0))
     q = hxp2_angles(cfg, jit) / 1e-6
     assert np.allclose(q, np.round(q), atol=1e-9) and not np.allclose(q * 1e-6, jit.angle_rad)
+
+
+def test_measured_attitude_is_matrix2_times_the_fsm_angles_and_tracks_the_bench(setup):
+    """The paper's attitude estimate B gamma: exactly B @ (M_jj phi_m,j), and (B = M^-1, noise off) the
+    true bench attitude to the DWS loop's tracking error."""
+    from nestdesign.sim.core import measured_attitude
+
+    cfgs, jit = setup
+    cpl = AxisCoupling.from_matrices(("h", "v"), lab.M_FSM_FROM_HEX, lab.M_HEX_FROM_FSM)
+    out = simulate_coupled(cfgs, cpl, jit, 2400.0, nested=False, noise="off")
+    att = measured_attitude(cfgs, out, cpl)
+    gamma = np.vstack([out[a].phi_m * cfgs[a].m_fsm_from_hex for a in ("h", "v")])
+    ref = np.linalg.inv(np.asarray(lab.M_FSM_FROM_HEX, float)) @ gamma
+    for i, a in enumerate(("h", "v")):
+        np.testing.assert_allclose(att[a], ref[i], rtol=0, atol=1e-15 * np.max(np.abs(ref[i])))
+        # FSM-only: the bench follows the jitter; the estimate recovers it (|S_dws| ~ 1e-2 at 1 Hz)
+        err = np.max(np.abs(att[a] - out[a].saa)) / np.max(np.abs(out[a].saa))
+        assert err < 2e-3, (a, err)
+    # without a coupling the diagonal: gamma_j / M_jj = phi_m,j
+    dec = measured_attitude(cfgs, out, None)
+    for a in ("h", "v"):
+        np.testing.assert_array_equal(dec[a], out[a].phi_m)

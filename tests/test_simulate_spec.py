@@ -11,7 +11,7 @@ import pytest
 
 from nestdesign.errors import SimulationError
 from nestdesign.sim.core import AxisSimConfig, paper_axis_config, simulate
-from nestdesign.spec import load_spec_dict
+from nestdesign.spec import load_spec, load_spec_dict
 
 FS = 80e6 / 2**15
 FO = 80e6 / 2**25
@@ -181,8 +181,11 @@ def test_analyze_json_has_the_fsm_only_budget_beside_the_nested_one():
 def test_lab_spec_sets_the_measurement_chain_per_axis():
     from nestdesign.sim.from_spec import configs_from_spec
 
-    cfgs = configs_from_spec(Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested-lab.yaml")
-    assert cfgs["h"].dws_offset_coupling == 1.5e-3 and cfgs["v"].dws_offset_coupling == 1.1e-3
+    path = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested-lab.yaml"
+    cfgs = configs_from_spec(path)
+    k = load_spec(path).simulation.dws_offset_coupling  # per-axis dict in the lab spec
+    assert set(k) == {"h", "v"} and k["h"] != k["v"]
+    assert cfgs["h"].dws_offset_coupling == k["h"] and cfgs["v"].dws_offset_coupling == k["v"]
     f = np.array([3e-3, 0.1])
     np.testing.assert_allclose(cfgs["h"].environment_asd(f), 6e-8 * np.sqrt(1 + (3e-3 / f) ** 2), rtol=1e-12)
     assert cfgs["v"].qpr2_gain_error == 0.01 and not cfgs["v"].jitter_hexapod.is_linear

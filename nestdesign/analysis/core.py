@@ -36,12 +36,14 @@ from nestdesign.analysis.open_loop_poles import (
     rational_open_loop,
     sampled_loop_model,
 )
-from nestdesign.analysis.requirements import GoalCheck, asd_function, check_goals, mask_asd
+from nestdesign.analysis.requirements import GoalCheck, check_goals, mask_asd
+from nestdesign.analysis.sources import LineSet, path_factor_value, source_spectrum
 from nestdesign.analysis.sampled import margin_deltas
 from nestdesign.analysis.stability_verdict import count_start_hz
 from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
 from nestdesign.lti.grid import loop_grid
 from nestdesign.lti.spectra import band_limited_rms
+from nestdesign.spec.requirements import SIMULATION_FACTORS
 from nestdesign.spec.schema import Spec
 
 __all__ = ["LoopAnalysis", "PointingBudget", "AnalysisResult", "analyze", "analyze_loop", "pointing_budget",
@@ -132,6 +134,13 @@ class PointingBudget:
     worst_margin_hz: float
     rms_rad: float | None
     rms_band_hz: tuple[float, float] | None
+    lines: dict[str, LineSet] = field(default_factory=dict)
+    """Discrete sources (orbital lines) at the pointing: in ``rms_rad``, not in ``total``/the mask."""
+
+    def band_rms(self, lo: float, hi: float) -> float:
+        """Band-limited rms over ``[lo, hi]`` (continuous part plus the lines in the band)."""
+        ms = band_limited_rms(self.f_hz, self.total, lo, hi, method="powerlaw") ** 2
+        return math.sqrt(ms + sum(ls.power_in(lo, hi) for ls in self.lines.values()))
 
     @property
     def meets_mask(self) -> bool:
@@ -148,8 +157,10 @@ class PointingBudget:
             "rms_rad": self.rms_rad,
             "rms_band_hz": None if self.rms_band_hz is None else list(self.rms_band_hz),
             "contributions_rms_rad": {
-                k: band_limited_rms(self.f_hz, v, *self.rms_band_hz, method="powerlaw") if self.rms_band_hz else None
-                for k, v in self.contributions.items()
+                **{k: band_limited_rms(self.f_hz, v, *self.rms_band_hz, method="powerlaw") if self.rms_band_hz
+                   else None for k, v in self.contributions.items()},
+                **{k: math.sqrt(ls.power_in(*self.rms_band_hz)) if self.rms_band_hz else None
+                   for k, ls in self.lines.items()},
             },
         }
 
@@ -362,17 +373,28 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
         lo, hi = min(lo, req.rms_band_hz[0]), max(hi, req.rms_band_hz[1])
     f = np.geomspace(lo, hi, n_points)
     contributions: dict[str, NDArray] = {}
+    lines: dict[str, LineSet] = {}
+    sim = system.spec.simulation
+
+    def path(through: tuple, ff: NDArray) -> NDArray:
+        gain = np.ones(ff.shape, complex)
+        for factor in through:
+            if factor in SIMULATION_FACTORS:
+                gain = gain * path_factor_value(factor, axis, sim)
+            elif isinstance(factor, str):
+                gain = gain * system.closed_loop_factor(axis, factor, ff, view="sampled")
+            else:
+                gain = gain * float(factor)
+        return gain
+
     for name, src in req.sources.items():
         if src.axes is not None and axis not in src.axes:
             continue
-        asd = asd_function(src.asd, system.spec.base_dir())(f)
-        gain = np.ones(f.shape, complex)
-        for factor in src.through:
-            if isinstance(factor, str):
-                gain = gain * system.closed_loop_factor(axis, factor, f, view="sampled")
-            else:
-                gain = gain * float(factor)
-        contributions[name] = np.abs(gain) * asd
+        spectrum = source_spectrum(src.asd, sim, system.spec.base_dir())
+        if isinstance(spectrum, LineSet):  # discrete lines: powers at the path's gain (no ASD)
+            lines[name] = LineSet(spectrum.f_hz, np.abs(path(src.through, spectrum.f_hz)) * spectrum.amplitude)
+            continue
+        contributions[name] = np.abs(path(src.through, f)) * spectrum(f)
     total = np.sqrt(sum(c**2 for c in contributions.values())) if contributions else np.zeros_like(f)
     mask = mask_asd(req.mask, f)
     sel = (f >= band[0]) & (f <= band[1])
@@ -382,8 +404,9 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
     rms = None
     if req.rms_band_hz:
         rms = band_limited_rms(f, total, *req.rms_band_hz, method="powerlaw")  # exact for power laws
+        rms = math.sqrt(rms**2 + sum(ls.power_in(*req.rms_band_hz) for ls in lines.values()))
     return PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
-                          rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz))
+                          rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz), lines)
 
 
 def fsm_only_budgets(spec: Spec, params: Mapping[str, float] | None = None, *,

@@ -35,6 +35,8 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=nonneg_int, default=None, help="random seed (default: the spec's)")
     p.add_argument("--seeds", type=pos_int, default=1, metavar="N",
                    help="run N noise/jitter realisations (seeds SEED..SEED+N-1); metrics as median and 16-84 %%")
+    p.add_argument("--workers", type=pos_int, default=None, metavar="N",
+                   help="processes for the --seeds realisations (default: as many as cores, at most N seeds)")
     p.add_argument("--inner-rate", type=float, default=None, metavar="HZ",
                    help="override the DWS loop rate (controllers re-discretised)")
     p.add_argument("--engine", choices=["events", "fullrate"], default="events",
@@ -86,7 +88,8 @@ def run(args) -> int:
     t0 = time.perf_counter()
     res = simulate(spec, duration_s=duration_s, config=args.config, seed=seed,
                    engine=args.engine, noise=args.noise, inner_rate_hz=args.inner_rate, nonlinear=not args.linear,
-                   coefficients=args.coefficients, decoupled=args.decoupled, seeds=args.seeds)
+                   coefficients=args.coefficients, decoupled=args.decoupled, seeds=args.seeds,
+                   workers=args.workers)
     elapsed = time.perf_counter() - t0
     out = Path(args.out)
     doc = res.to_json_dict()

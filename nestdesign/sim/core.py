@@ -45,6 +45,7 @@ from nestdesign.sim.result import (
     AxisRun,
     SimulationResult,
     parse_duration,
+    run_seeds,
     with_seed_stats,
 )
 from nestdesign.sim.runs import SimCache, predicted_aocs_ugf, aocs_loop_response, hxp2_angles, simulate_axis, simulate_coupled
@@ -76,6 +77,8 @@ __all__ = [
     "paper_axis_config",
     "SimCache",
     "configs_for",
+    "measured_attitude",
+    "ttl_crossover_hz",
     "SCHEMA",
     "SCHEMA_VERSION",
     "CONFIGS",
@@ -134,6 +137,42 @@ def _min_ratio(a: Spectrum, b: Spectrum, f_hi: float) -> float | None:
         return float(np.min(a.asd[sel] / b.asd[sel]))
 
 
+def measured_attitude(cfgs: Mapping[str, AxisSimConfig], outs: Mapping[str, AxisOutputs],
+                      coupling: AxisCoupling | None) -> dict[str, NDArray[np.float64]]:
+    """The paper's "measured attitude angles": Matrix2 x the ASS-read FSM angles (AOCS rate).
+
+    The FSM reading of axis ``j`` is ``gamma_j = M_jj phi_m,j`` (ASS noise included, CIC-decimated
+    as the AOCS reads it).  With a coupling (coupled run) the attitude is ``B gamma`` with ``B`` the
+    AOCS-side matrix (Matrix2 of the paper, FSM -> hexapod frame); without one, the diagonal:
+    ``gamma_j / M_jj = phi_m,j``.
+    """
+    if coupling is None or coupling.B is None or not set(coupling.axes) <= set(outs):
+        return {ax: np.asarray(o.phi_m, float) for ax, o in outs.items()}
+    a, b = coupling.axes
+    g = np.vstack([outs[a].phi_m * cfgs[a].m_fsm_from_hex, outs[b].phi_m * cfgs[b].m_fsm_from_hex])
+    att = coupling.B @ g
+    res = {ax: np.asarray(o.phi_m, float) for ax, o in outs.items()}
+    res[a], res[b] = att[0], att[1]
+    return res
+
+
+def ttl_crossover_hz(fsm_only: Spectrum, nested: Spectrum, f_min_hz: float = 6e-3) -> float | None:
+    """Lowest frequency above ``f_min_hz`` where the nested TTL ASD rises above the FSM-only one.
+
+    The paper's "increase in TTL coupling above 30 mHz": nesting suppresses the attitude below the
+    AOCS bandwidth and amplifies it above; the crossover is where the two ASDs meet (log-log
+    interpolation between the bracketing bins).  None when they do not cross.
+    """
+    f = np.asarray(fsm_only.f_hz, float)
+    with np.errstate(divide="ignore"):
+        r = np.log(np.asarray(fsm_only.asd, float) / np.asarray(nested.asd, float))
+    for i in range(1, f.size):
+        if f[i] > f_min_hz and r[i - 1] > 0 >= r[i]:
+            w = r[i - 1] / (r[i - 1] - r[i])
+            return float(np.exp(np.log(f[i - 1]) + w * (np.log(f[i]) - np.log(f[i - 1]))))
+    return None
+
+
 def simulate(
     spec_or_config: Any,
     *,
@@ -150,6 +189,7 @@ def simulate(
     decoupled: bool = False,
     coupling: AxisCoupling | None = None,
     seeds: int = 1,
+    workers: int | None = None,
 ) -> SimulationResult:
     """Simulate the nested loops of every axis and compare configurations.
 
@@ -183,7 +223,11 @@ def simulate(
         Number of noise/jitter realisations (seeds ``seed, seed + 1, ...``).  With more than one,
         ``seed_stats`` (``simulation.json: seeds``) gives every headline metric as median and
         16-84 % range over them, and ``spectra_bands`` the per-bin median / 16 / 84 % ASDs; the
-        returned runs and spectra are those of ``seed``.  Realisations run one after the other.
+        returned runs and spectra are those of ``seed``.
+    workers : int, optional
+        Processes for the realisations (``seeds > 1``): default as many as there are cores (at most
+        ``seeds``); 1 runs them one after the other.  Results do not depend on it (each realisation
+        is seeded on its own); the number used is in ``provenance["seed_workers"]``.
     coupling : AxisCoupling, optional
         The 2x2 couplings (default: from the spec's matrices, or the lab's for ``"paper"``; none
         for bare configurations).  The coupled engine needs ``engine="events"``; with
@@ -197,12 +241,16 @@ def simulate(
         raise SimulationError(f"config={config!r}: expected one of {CONFIGS}")
     if int(seeds) != seeds or seeds < 1:
         raise SimulationError(f"seeds={seeds!r}: expected an integer >= 1")
+    if workers is not None and (int(workers) != workers or workers < 1):
+        raise SimulationError(f"workers={workers!r}: expected an integer >= 1 or None (as many as cores allow)")
     if seeds > 1:
         kw = dict(duration_s=duration_s, config=config, engine=engine, noise=noise, jitter=jitter, ttl=ttl,
                   inner_rate_hz=inner_rate_hz, nonlinear=nonlinear, coefficients=coefficients,
                   decoupled=decoupled, coupling=coupling)
-        results = [simulate(spec_or_config, seed=seed + i, **kw) for i in range(int(seeds))]
-        return with_seed_stats(results)
+        results, used = run_seeds(simulate, spec_or_config, [seed + i for i in range(int(seeds))], kw, workers)
+        out = with_seed_stats(results)
+        out.provenance["seed_workers"] = used
+        return out
     dur = parse_duration(duration_s)
     cfgs = _as_configs(spec_or_config, inner_rate_hz)
     spec_info: dict[str, Any] = {}
@@ -262,11 +310,13 @@ def simulate(
             if ax not in outs:
                 outs[ax] = simulate_axis(cfgs[ax], jin[ax], dur, nested=nested, engine=engine, noise=noise,
                                          rng=fresh(ax), cache=cache)
+        att = measured_attitude(cfgs, outs, coupling if use_coupled else None)
         for ax, out in outs.items():
             t = np.arange(out.pointing.size) / out.fs_hz
             q = _qpr2(cfgs[ax], out, qseeds[ax])
+            ttl_angle = att[ax] if ttl.attitude == "measured" else out.saa
             runs[c][ax] = AxisRun(t, out.fs_hz, out.pointing, out.phi_m * cfgs[ax].m_fsm_from_hex, out.saa,
-                                  out.hexapod, out.jitter, ttl.part(ax, out.saa), q)
+                                  out.hexapod, out.jitter, ttl.part(ax, ttl_angle), q, att[ax])
             spectra[c][f"pointing.{ax}"] = _spectrum(q, out.fs_hz)
             spectra[c][f"lps.{ax}"] = _spectrum(runs[c][ax].lps_part_m, out.fs_hz)
     for ax in sorted(cfgs):
@@ -298,9 +348,12 @@ def simulate(
             lps[c] = runs[c][ttl.alpha_axis].lps_part_m + runs[c][ttl.beta_axis].lps_part_m
             spectra[c]["lps"] = _spectrum(lps[c], runs[c][ttl.alpha_axis].fs_hz)
         if "fsm-only" in configs and "nested" in configs:
+            fo, ne = spectra["fsm-only"]["lps"], spectra["nested"]["lps"]
             ttl_total = {
-                "ttl_suppression_below_6mhz": _min_ratio(spectra["fsm-only"]["lps"], spectra["nested"]["lps"], 6e-3),
-                "ttl_suppression_below_0p45mhz": _min_ratio(spectra["fsm-only"]["lps"], spectra["nested"]["lps"], 0.45e-3),
+                "ttl_suppression_below_6mhz": _min_ratio(fo, ne, 6e-3),
+                "ttl_suppression_below_0p45mhz": _min_ratio(fo, ne, 0.45e-3),
+                "ttl_crossover_hz": ttl_crossover_hz(fo, ne),
+                "ttl_nested_max_m_rthz": float(np.max(ne.asd)),
             }
     desc = {a: c.describe() for a, c in cfgs.items()}
     blob = json.dumps(desc, sort_keys=True, default=str).encode()

@@ -48,12 +48,16 @@ class AxisCoupling:
         Normalised FSM readings -> AOCS hexapod commands, ``diag(dc) B diag(M)``.
     dws_offdiag_max : float
         Largest ``|P_ij / P_ii|`` of the DWS-side matrix product (simulated as its diagonal).
+    B : ndarray (2, 2) or None
+        The AOCS-side matrix (the paper's Matrix2, FSM angles -> attitude); the measured attitude
+        is ``B gamma``.  None: unknown (the diagonal is used).
     """
 
     axes: tuple[str, str]
     C: NDArray[np.float64]
     G: NDArray[np.float64]
     dws_offdiag_max: float = 0.0
+    B: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         for name in ("C", "G"):
@@ -61,6 +65,11 @@ class AxisCoupling:
             if m.shape != (2, 2) or not np.all(np.isfinite(m)):
                 raise SimulationError(f"axis coupling {name}: expected a finite 2x2 matrix, got {m.tolist()}")
             object.__setattr__(self, name, m)
+        if self.B is not None:
+            b = np.asarray(self.B, float)
+            if b.shape != (2, 2) or not np.all(np.isfinite(b)):
+                raise SimulationError(f"axis coupling B: expected a finite 2x2 matrix, got {b.tolist()}")
+            object.__setattr__(self, "B", b)
         if not np.allclose(np.diag(self.C), 1.0, rtol=1e-12):
             raise SimulationError(f"axis coupling C: expected a unit diagonal, got {np.diag(self.C).tolist()}")
 
@@ -77,11 +86,12 @@ class AxisCoupling:
         if dws_product is not None:
             P = np.asarray(dws_product, float)
             off = float(max(abs(P[0, 1] / P[0, 0]), abs(P[1, 0] / P[1, 1])))
-        return cls(tuple(axes), C, G, off)
+        return cls(tuple(axes), C, G, off, B)
 
     def decoupled(self) -> "AxisCoupling":
         """The diagonal approximation (today's per-axis simulation)."""
-        return AxisCoupling(self.axes, np.eye(2), np.diag(np.diag(self.G)), self.dws_offdiag_max)
+        B = None if self.B is None else np.diag(np.diag(self.B))
+        return AxisCoupling(self.axes, np.eye(2), np.diag(np.diag(self.G)), self.dws_offdiag_max, B)
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
+import pickle
 import re
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,7 +17,7 @@ from numpy.typing import NDArray
 from nestdesign.errors import SimulationError
 from nestdesign.lti.spectra import Spectrum
 
-__all__ = ["AxisRun", "AxisMetrics", "SimulationResult", "parse_duration", "with_seed_stats",
+__all__ = ["AxisRun", "AxisMetrics", "SimulationResult", "parse_duration", "run_seeds", "with_seed_stats",
            "SCHEMA", "SCHEMA_VERSION", "CONFIGS"]
 
 SCHEMA = "nestdesign-simulation"  # schema ids are nestdesign-<thing> (issue 11.5)
@@ -37,6 +41,9 @@ class AxisRun:
     qpr2_rad: NDArray[np.float64] | None = None
     """Out-of-loop pointing reading (QPR2: conversion error, read-out noise, offset); the
     pointing metrics and spectra use it (it equals ``pointing_rad`` without a read-out model)."""
+    attitude_meas_rad: NDArray[np.float64] | None = None
+    """The paper's measured attitude: Matrix2 x the ASS-read FSM angles (what its TTL estimate
+    multiplies by the TTL factors; ``saa_rad`` is the true bench attitude)."""
 
 
 @dataclass(frozen=True)
@@ -136,6 +143,47 @@ def with_seed_stats(results: list[SimulationResult]) -> SimulationResult:
     first.spectra_bands = bands
     first.provenance["seeds"] = first.seed_stats["seeds"]
     return first
+
+
+def _one_seed(fn: Callable[..., SimulationResult], what: Any, seed: int, kw: dict[str, Any]) -> SimulationResult:
+    return fn(what, seed=seed, **kw)
+
+
+def run_seeds(fn: Callable[..., SimulationResult], what: Any, seeds: list[int], kw: dict[str, Any],
+              workers: int | None) -> tuple[list[SimulationResult], int]:
+    """Run ``fn(what, seed=s, **kw)`` for every seed, in parallel processes where cores allow.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (``simulate``), so that worker processes can import it.
+    what : Any
+        Its first argument (spec path, Spec, configurations).
+    seeds : list of int
+        One realisation per seed; results come back in this order.
+    kw : dict
+        Further keyword arguments of ``fn``.
+    workers : int or None
+        Processes; None: ``min(len(seeds), os.cpu_count())``.  Arguments that cannot be pickled
+        (e.g. a jitter model built on a lambda) fall back to one process.
+
+    Returns
+    -------
+    (results, workers_used)
+    """
+    n = min(len(seeds), os.cpu_count() or 1) if workers is None else min(int(workers), len(seeds))
+    if n > 1:
+        try:
+            pickle.dumps((fn, what, kw))
+        except (pickle.PicklingError, AttributeError, TypeError):
+            n = 1
+    if n <= 1:
+        return [fn(what, seed=s, **kw) for s in seeds], 1
+    # fork where available: no re-import and no ``if __name__ == "__main__"`` guard needed in callers
+    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
+    with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as ex:
+        futures = [ex.submit(_one_seed, fn, what, s, kw) for s in seeds]
+        return [f.result() for f in futures], n
 
 
 def parse_duration(text: str | float) -> float:

@@ -12,7 +12,15 @@ from nestdesign.spec.base import LOOP_ORDER, Band, Duration, Factor, Hz, Positiv
 __all__ = ["AsdSpec", "Source", "Mask", "Pointing", "TTL", "Requirements", "Hexapod", "Jitter", "Simulation"]
 
 
-AsdModel = Literal["white", "power_law", "grace_fo_jitter", "dws_noise", "ass_noise", "file"]
+AsdModel = Literal["white", "power_law", "grace_fo_jitter", "dws_noise", "ass_noise", "file", "simulation"]
+#: ``model: simulation`` parts: the expected spectrum of a source the time-domain simulation draws
+#: from the ``simulation`` section (thruster events and orbital lines of ``simulation.jitter``, the
+#: environment and QPR2 noise of ``simulation.readout``), so that the budget and the simulation
+#: share one set of numbers.
+SimulationPart = Literal["thrusters", "orbital_lines", "environment", "qpr2_noise"]
+#: Path factors read from the ``simulation`` section: ``dws_offset`` (the axis'
+#: ``dws_offset_coupling``) and ``qpr2_gain`` (``1 + readout.qpr2_gain_error``).
+SIMULATION_FACTORS = ("dws_offset", "qpr2_gain")
 
 
 class AsdSpec(SpecModel):
@@ -21,7 +29,9 @@ class AsdSpec(SpecModel):
     ``white``: ``level``; ``power_law``: ``level * sqrt(1 + (f_corner/f)^alpha)``;
     ``grace_fo_jitter``: ``a0 * f0 / sqrt(f^2 + f_lo^2) / sqrt(1 + (f/f2)^2)`` (physics sheet §4.2);
     ``dws_noise``: ``level * sqrt(1 + (f_corner/f)^2)``; ``ass_noise``: ``level * sqrt(1 + f_corner/f)``;
-    ``file``: CSV ``f_hz, asd`` interpolated in log-log.
+    ``file``: CSV ``f_hz, asd`` interpolated in log-log; ``simulation``: the expected spectrum of the
+    simulation's ``part`` (see :data:`SimulationPart`; orbital lines are discrete lines, which the
+    budget adds to its rms as powers).
     """
 
     model: AsdModel
@@ -33,6 +43,7 @@ class AsdSpec(SpecModel):
     f_lo_hz: Hz = 5e-5
     f2_hz: Hz = 2e-2
     path: str | None = None
+    part: SimulationPart | None = None
     scale: Factor = 1.0
 
     @model_validator(mode="after")
@@ -44,6 +55,7 @@ class AsdSpec(SpecModel):
             "ass_noise": ["level", "f_corner_hz"],
             "grace_fo_jitter": ["a0"],
             "file": ["path"],
+            "simulation": ["part"],
         }[self.model]
         missing = [n for n in need if getattr(self, n) is None]
         if missing:
@@ -74,14 +86,14 @@ class Source(SpecModel):
             item = given
             if isinstance(item, str):
                 fn, _, loop = item.partition(".")
-                if fn in ("S", "T") and loop in LOOP_ORDER:
+                if (fn in ("S", "T") and loop in LOOP_ORDER) or item in SIMULATION_FACTORS:
                     out.append(item)
                     continue
                 try:
                     item = float(item)
                 except ValueError:
                     raise spec_error(f"found {item!r}, expected S.<loop> or T.<loop> with loop in {LOOP_ORDER}, "
-                                     "or a number", str(i)) from None
+                                     f"one of {SIMULATION_FACTORS}, or a number", str(i)) from None
             if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item) \
                     or (item != 0 and not 1e-30 <= abs(item) <= 1e30):
                 raise spec_error(f"found {item!r}, expected S.<loop>, T.<loop> or a finite number", str(i))
@@ -115,6 +127,9 @@ class TTL(SpecModel):
     b2_m_per_rad2: Factor = 0.2
     alpha_axis: str = "h"
     beta_axis: str = "v"
+    #: ``measured``: the paper's estimate, from the measured attitude (Matrix2 x the ASS-read FSM
+    #: angles); ``true``: from the simulated bench attitude itself.
+    attitude: Literal["measured", "true"] = "measured"
 
     def part(self, axis: str, saa: Any) -> Any:
         """One axis' contribution to the LPS (m) for its attitude angle ``saa`` (rad)."""

@@ -34,10 +34,12 @@ from numpy.typing import NDArray
 
 from nestdesign.analysis.loops import NestedSystem, loops_of_axis
 from nestdesign.analysis.params import TunableParam, tunable_parameters
-from nestdesign.analysis.requirements import asd_function, mask_asd
+from nestdesign.analysis.requirements import mask_asd
+from nestdesign.analysis.sources import LineSet, path_factor_value, source_spectrum
 from nestdesign.errors import TuningError
 from nestdesign.lti.grid import loop_grid
 from nestdesign.lti.hold import hold_and_delay
+from nestdesign.spec.requirements import SIMULATION_FACTORS
 from nestdesign.spec.schema import Spec
 from nestdesign.tuning.model import CrossoverFit, FreqSet, LoopPlan, PointingData, TuningProblem
 from nestdesign.tuning.verify import cached_system
@@ -249,7 +251,12 @@ def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[st
         for src in req.sources.values():
             if src.axes is not None and axis not in src.axes:
                 continue
-            sources.append((tuple(src.through), asd_function(src.asd, spec.base_dir())(f)))
+            spectrum = source_spectrum(src.asd, spec.simulation, spec.base_dir())
+            if isinstance(spectrum, LineSet):
+                continue  # discrete lines have no ASD on the grid (the analysis budget adds their power)
+            through = tuple(path_factor_value(x, axis, spec.simulation) if x in SIMULATION_FACTORS else x
+                            for x in src.through)
+            sources.append((through, spectrum(f)))
         sel = (f >= band[0]) & (f <= band[1])
         w = np.zeros_like(f)
         fb = f[sel]
