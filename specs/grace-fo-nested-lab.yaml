@@ -1,6 +1,7 @@
 # The paper's lab as a measurement chain: grace-fo-nested.yaml plus the out-of-loop QPR2 read-out,
-# the in-air / thermally uncontrolled environment, the imperfect jitter hexapod (HXP2) and the
-# SAA-dependent DWS offset, calibrated so that `nestdesign simulate` shows what the paper states.
+# the in-air / thermally uncontrolled environment, the imperfect jitter hexapod (HXP2), the
+# SAA-dependent DWS offset and the lab bench's TTL factors, calibrated so that `nestdesign simulate`
+# shows what the paper states.
 #
 # Every number below is an ESTIMATE [E] fitted to one paper statement [P] (Wei et al.); nothing
 # here was measured.  docs/usage/simulate.md lists which outputs are calibrated and which are
@@ -9,15 +10,29 @@
 #       100 nrad/rtHz except 2-3 mHz", "limited by thermal fluctuations below 3 mHz", in air
 #   qpr2_noise 5 nrad/rtHz white, gain error 1 %      [E] <- [P] "out-of-loop DWS signals from QPR2";
 #       QPR1/QPR2 "nearly identical"
-#   dws_offset_coupling h / v                          [E] <- [P] nested gain 6.9 dB (h) / 4.9 dB (v)
-#       over 3 mHz..UGF, and "two orders of magnitude" of jitter suppression below 20 mHz
+#   dws_offset_coupling h 1.6e-3 / v 1.05e-3           [E] <- [P] nested gain 6.9 dB (h) / 4.9 dB (v)
+#       over 3 mHz..UGF
+#   hexapod (HXP1, the AOCS) 5 urad steps, 20 urad backlash  [E] <- [P] "attitude angles ...
+#       suppressed by SAA-AOCS loops within a range of +-40 urad, constrained by the hexapod's
+#       motion precision"; it also sets the TTL crossover ([P] "increase in TTL coupling above 30 mHz")
 #   jitter_hexapod: 1 urad steps                       [E] <- [P] HXP2 "limited by the hexapod's
 #       motion precision" (same model as the AOCS hexapod)
+#   ttl a1 0.15 um/rad, b1 -0.09 um/rad                [E] <- [P] "TTL coupling was suppressed to
+#       below 10 pm/rtHz" (nested); the sheet's ratio b1/a1 = -0.6 kept.  The paper takes its
+#       factors from Yang et al. 2022 (not readable here); its TTL is LPS(measured attitude), the
+#       attitude being Matrix2 x the FSM angles (requirements.ttl.attitude: measured)
+#   ttl a2 2e-4 m/rad^2, b2 1.5e-4 m/rad^2 (lever ~0.4 mm) [E] <- [P] "pivot point of HXP1 aligned
+#       with the mirror image of the aperture center", TTL crossover ~30 mHz and the suppression
+#       ">= 10x below 6 mHz, >= 100x below 0.45 mHz" (the sheet's 0.3 / 0.2 m/rad^2, a 0.5 m lever,
+#       put the crossover at ~80 mHz and the suppression at ~40x / ~400x)
 +inherit: grace-fo-nested.yaml
 name: grace-fo-nested-lab
-description: the paper's lab chain (QPR2, environment, HXP2 imperfections), calibrated estimates
+description: the paper's lab chain (QPR2, environment, HXP1/HXP2 imperfections, bench TTL), calibrated estimates
+requirements:
+  ttl: {a1_m_per_rad: 1.5e-7, a2_m_per_rad2: 2.0e-4, b1_m_per_rad: -9.0e-8, b2_m_per_rad2: 1.5e-4, attitude: measured}
 simulation:
-  dws_offset_coupling: {h: 1.5e-3, v: 1.1e-3}
+  dws_offset_coupling: {h: 1.6e-3, v: 1.05e-3}
+  hexapod: {quantum_rad: 5.0e-6, backlash_rad: 2.0e-5, rate_limit_rad_s: 1.0e-2}
   jitter_hexapod: {quantum_rad: 1.0e-6, backlash_rad: 2.0e-6, rate_limit_rad_s: 1.0e-2, enabled: true}
   readout:
     environment: {model: power_law, level: 6.0e-8, f_corner_hz: 3.0e-3, alpha: 2}
