@@ -166,11 +166,11 @@ def run(seeds: int):
     for case in CASES:
         for seed in range(seeds):
             resp, h0, k = make(case, seed)
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             with warnings.catch_warnings(record=True) as rec:
                 warnings.simplefilter("always")
                 m = fit_plant(resp, seed=seed, **case.fit_kw)
-            t_ours = time.perf_counter() - t0
+            cpu_ours, t_ours = time.process_time() - c0, time.perf_counter() - t0
             e_ours = err(m.response(resp.f_hz), h0)
             h_or, t_or = oracle(case, resp, k)
             e_or = err(h_or, h0)
@@ -179,14 +179,14 @@ def run(seeds: int):
             rows.append(dict(
                 case=case.name, seed=seed, n=resp.n_points, order=(m.zeros.size, m.poles.size),
                 true=(len(case.zeros), len(case.poles)), delay=m.delay_s, true_delay=case.delay_s,
-                err=e_ours, err_oracle=e_or, ratio=e_ours / e_or, t=t_ours, t_oracle=t_or,
+                err=e_ours, err_oracle=e_or, ratio=e_ours / e_or, t=t_ours, cpu=cpu_ours, t_oracle=t_or,
                 err_vf=e_vf, t_vf=t_vf, reached=m.stats.reached_noise_floor,
                 chi2_dof=m.stats.chi2_dof, warned=len(rec),
             ))
             r = rows[-1]
             print(f"{case.name:20s} s{seed} n={r['n']:4d} order {r['order']} (true {r['true']}) "
                   f"tau {r['delay']:.4g} ({r['true_delay']:.4g}) err {r['err']:.2e} oracle "
-                  f"{r['err_oracle']:.2e} ratio {r['ratio']:.2f} t {r['t']:.2f}s | skrf err "
+                  f"{r['err_oracle']:.2e} ratio {r['ratio']:.2f} cpu {r['cpu']:.2f}s wall {r['t']:.2f}s | skrf err "
                   f"{r['err_vf']:.2e} t {r['t_vf'] or float('nan'):.3f}s", flush=True)
     return rows
 
@@ -203,19 +203,20 @@ def markdown(rows, cmd):
         "Oracle = the same weighted NLS on the true structure started at the truth. "
         "scikit-rf VectorFitting is given the true numbers of real/complex poles "
         "(log-spaced start, no delay term, no per-point weights).", "",
-        "| class | seed | points | order found (nz, np) | true | delay found / true | error | oracle | ratio | time [s] | skrf error | skrf time [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| class | seed | points | order found (nz, np) | true | delay found / true | error | oracle | ratio | CPU [s] | wall [s] | skrf error | skrf wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['case']} | {r['seed']} | {r['n']} | {r['order']} | {r['true']} | "
             f"{r['delay']:.4g} / {r['true_delay']:.4g} | {r['err']:.2e} | {r['err_oracle']:.2e} | "
-            f"{r['ratio']:.2f} | {r['t']:.2f} | {r['err_vf']:.2e} | "
+            f"{r['ratio']:.2f} | {r['cpu']:.2f} | {r['t']:.2f} | {r['err_vf']:.2e} | "
             f"{float('nan') if r['t_vf'] is None else r['t_vf']:.3f} |")
     worst = max(r["ratio"] for r in rows)
-    tmax = max(r["t"] for r in rows)
+    cmax = max(r["cpu"] for r in rows)
     lines += ["", f"Worst error ratio to the oracle: **{worst:.2f}** (target <= 1.5). "
-              f"Slowest fit: **{tmax:.2f} s** (target < 1 s for <= 1000 points).", ""]
+              f"Slowest fit: **{cmax:.2f} s CPU** (process_time; target < 1 s for <= 1000 "
+              "points; wall time tracks CPU only on an idle machine).", ""]
     for c in CASES:
         lines.append(f"- `{c.name}`: {c.note}")
     return "\n".join(lines) + "\n"

@@ -67,6 +67,38 @@ def test_nls_jacobian_matches_finite_differences_and_recovers_delay():
     np.testing.assert_allclose(res.jac, num, rtol=1e-4, atol=1e-4 * np.abs(num).max())
 
 
+
+def test_nls_delay_held_at_its_bound_matches_the_bounded_trust_region_solution():
+    """True delay 1e-5 s outside the bounds (0, 4e-6 s): the result sits on the bound with the
+    chi2 of scipy's bounded trust-region solver on the same residual."""
+    from scipy.optimize import least_squares
+
+    from nestdesign.fit import nls
+
+    z, p, k = np.array([]), np.array([-TWO_PI * 30.0]), 2e3  # no root can mimic the delay
+    h = zpk_response(z, p, k, F, 1e-5)
+    sig = np.full(F.size, 0.01)
+    hi = 4e-6 * W0
+    res = refine(S, h, sig, z / W0, p / W0, k / W0, tau=0.5 * hi, tau_bounds=(0.0, hi))
+    assert res.tau == pytest.approx(hi, rel=1e-12)
+    st = res.structure
+
+    def fun(xx):
+        zr, zc, pr, pc, g, t = nls._unpack(xx, st)
+        ze, po = nls._roots(zr, zc, pr, pc)
+        r = nls.log_residual(S, np.log(h), ze, po, np.exp(g), t) / sig
+        return np.concatenate([r.real, r.imag])
+
+    x0 = nls._pack(z / W0, p / W0, k / W0, 0.5 * hi, st)
+    lo_b, hi_b = np.full(x0.size, -np.inf), np.full(x0.size, np.inf)
+    lo_b[-1], hi_b[-1] = 0.0, hi
+    ref = least_squares(fun, x0,
+                        bounds=(lo_b, hi_b), method="trf", x_scale="jac", xtol=1e-12,
+                        ftol=1e-12, gtol=1e-12, max_nfev=2000)
+    assert ref.x[-1] == pytest.approx(hi, rel=1e-6)
+    assert res.chi2 == pytest.approx(2 * ref.cost, rel=1e-6)
+
+
 def test_bendat_piersol_and_variance_weights():
     f = np.geomspace(1, 100, 20)
     h = np.full(f.size, 2.0 + 0j)

@@ -166,14 +166,20 @@ def log_residual(s: NDArray, log_h: NDArray, zeros, poles, k: float, tau: float)
     order this package fits); the wrap makes the branch irrelevant.
     """
     z = np.asarray(zeros, dtype=complex)
-    p = np.asarray(poles, dtype=complex)
-    ratio = np.full(s.shape, complex(k))
-    if z.size:
-        ratio = ratio * np.prod(s[:, None] - z[None, :], axis=1)
-    if p.size:
-        ratio = ratio / np.prod(s[:, None] - p[None, :], axis=1)
-    L = np.log(ratio) - s * tau - log_h
+    roots = np.concatenate([z, np.asarray(poles, dtype=complex)])
+    L = _log_misfit(s[:, None] - roots[None, :], z.size, s, log_h, k, tau)
     return L.real + 1j * _wrap(L.imag)
+
+
+def _log_misfit(diff: NDArray, n_zeros: int, s: NDArray, log_h: NDArray, k: float,
+                tau: float) -> NDArray:
+    """Unwrapped ``log(H_model) - log(H_data)`` from ``diff = s - root`` (zeros first)."""
+    ratio = np.full(s.shape, complex(k))
+    if n_zeros:
+        ratio = ratio * np.prod(diff[:, :n_zeros], axis=1)
+    if diff.shape[1] > n_zeros:
+        ratio = ratio / np.prod(diff[:, n_zeros:], axis=1)
+    return np.log(ratio) - s * tau - log_h
 
 
 def refine(
@@ -230,48 +236,63 @@ def refine(
     sigma = np.asarray(sigma, dtype=float)
     inv_sig = 1.0 / sigma
 
+    nzr, nzc, npr, npc = st.n_real_zeros, st.n_pair_zeros, st.n_real_poles, st.n_pair_poles
+    n_zero_cols = nzr + 2 * nzc
+    c_q = 0.5 / st.q_max
+    cache: dict = {}
+
+    def evaluate(x):
+        """Roots and the matrix ``s - root`` (columns: zr, zc, conj zc, pr, pc, conj pc) of
+        ``x``, shared by ``fun`` and ``jac`` (LM evaluates both at the same point)."""
+        key = x.tobytes()
+        if cache.get("key") != key:
+            zr, zc, pr, pc, g, t = _unpack(x, st)
+            roots = np.concatenate([zr, zc, np.conj(zc), pr, pc, np.conj(pc)])
+            cache.update(key=key, zc=zc, pr=pr, pc=pc, g=g, t=tau if t is None else t,
+                         diff=s[:, None] - roots[None, :])
+        return cache
+
+    def fun(x):
+        e = evaluate(x)
+        L = _log_misfit(e["diff"], n_zero_cols, s, log_h, sign * _exp(e["g"]), e["t"])
+        return np.concatenate([L.real * inv_sig, _wrap(L.imag) * inv_sig])
+
+    def jac(x):
+        e = evaluate(x)
+        inv = 1.0 / e["diff"]
+        J = np.empty((s.size, st.n_params), dtype=complex)
+        i = nzr
+        J[:, :nzr] = -inv[:, :nzr]
+        if nzc:
+            u, v = inv[:, nzr : nzr + nzc], inv[:, nzr + nzc : n_zero_cols]
+            J[:, i : i + 2 * nzc : 2] = -(u + v)
+            J[:, i + 1 : i + 2 * nzc : 2] = -1j * (u - v) * e["zc"].imag[None, :]
+            i += 2 * nzc
+        o = n_zero_cols
+        if npr:
+            pr = e["pr"]
+            d = pr.real if st.stable else np.ones(npr)
+            J[:, i : i + npr] = inv[:, o : o + npr] * d[None, :]
+            i += npr
+        if npc:
+            pc = e["pc"]
+            u, v = inv[:, o + npr : o + npr + npc], inv[:, o + npr + npc :]
+            if st.stable:  # re = -(e^a + c im): d re/da = re + c im, d re/db = -c im
+                J[:, i : i + 2 * npc : 2] = (u + v) * (pc.real + c_q * pc.imag)[None, :]
+                J[:, i + 1 : i + 2 * npc : 2] = (1j * (u - v) - c_q * (u + v)) * pc.imag[None, :]
+            else:
+                J[:, i : i + 2 * npc : 2] = u + v
+                J[:, i + 1 : i + 2 * npc : 2] = 1j * (u - v) * pc.imag[None, :]
+            i += 2 * npc
+        J[:, i] = 1.0
+        if st.fit_delay:
+            J[:, i + 1] = -s
+        J *= inv_sig[:, None]
+        return np.concatenate([J.real, J.imag], axis=0)
+
     def model(x):
         zr, zc, pr, pc, g, t = _unpack(x, st)
         return zr, zc, pr, pc, g, (tau if t is None else t)
-
-    def fun(x):
-        zr, zc, pr, pc, g, t = model(x)
-        ze, po = _roots(zr, zc, pr, pc)
-        r = log_residual(s, log_h, ze, po, sign * _exp(g), t) * inv_sig
-        return np.concatenate([r.real, r.imag])
-
-    def jac(x):
-        zr, zc, pr, pc, g, t = model(x)
-        blocks = []
-        if zr.size:
-            blocks.append(-1.0 / (s[:, None] - zr[None, :]))
-        if zc.size:
-            u, v = 1.0 / (s[:, None] - zc[None, :]), 1.0 / (s[:, None] - np.conj(zc)[None, :])
-            blk = np.empty((s.size, 2 * zc.size), dtype=complex)
-            blk[:, 0::2] = -(u + v)
-            blk[:, 1::2] = -1j * (u - v) * zc.imag[None, :]
-            blocks.append(blk)
-        if pr.size:
-            d = pr.real if st.stable else np.ones(pr.size)
-            blocks.append(d[None, :] / (s[:, None] - pr[None, :]))
-        if pc.size:
-            u, v = 1.0 / (s[:, None] - pc[None, :]), 1.0 / (s[:, None] - np.conj(pc)[None, :])
-            d = pc.real if st.stable else np.ones(pc.size)
-            blk = np.empty((s.size, 2 * pc.size), dtype=complex)
-            if st.stable:  # re = -(e^a + c im): d re/da = re + c im, d re/db = -c im
-                c = 0.5 / st.q_max
-                d = pc.real + c * pc.imag
-                blk[:, 0::2] = (u + v) * d[None, :]
-                blk[:, 1::2] = (1j * (u - v) - c * (u + v)) * pc.imag[None, :]
-            else:
-                blk[:, 0::2] = (u + v) * d[None, :]
-                blk[:, 1::2] = 1j * (u - v) * pc.imag[None, :]
-            blocks.append(blk)
-        blocks.append(np.ones((s.size, 1), dtype=complex))
-        if st.fit_delay:
-            blocks.append(-s[:, None])
-        J = np.concatenate(blocks, axis=1) * inv_sig[:, None]
-        return np.concatenate([J.real, J.imag], axis=0)
 
     x0 = _pack(zeros0, poles0, k, tau, st)
     lo = np.full(x0.size, -np.inf)
@@ -279,8 +300,7 @@ def refine(
     if st.fit_delay:
         lo[-1], hi[-1] = tau_bounds
         x0[-1] = float(np.clip(x0[-1], lo[-1], hi[-1]))
-    # Levenberg-Marquardt (MINPACK) first; the bounded trust-region solver only when the
-    # unconstrained optimum leaves the delay bounds.
+    # Levenberg-Marquardt (MINPACK); see _solve for the delay bounds.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         sol = _solve(fun, jac, x0, lo, hi, st.fit_delay, max_nfev, tol)
         for _ in range(3 if robust else 0):
@@ -310,9 +330,20 @@ def refine(
 
 
 def _solve(fun, jac, x0, lo, hi, bounded_delay: bool, max_nfev: int, tol: float):
+    """Levenberg-Marquardt; when its optimum leaves the delay bounds, the delay is held at the
+    violated bound and LM re-run on the other parameters (the active-set solution of the one
+    bound constraint; several times cheaper than the bounded trust-region solver)."""
     sol = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", max_nfev=max_nfev,
                         xtol=tol, ftol=tol, gtol=tol)
-    if bounded_delay and not lo[-1] <= sol.x[-1] <= hi[-1]:
-        sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
-                            max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
-    return sol
+    if not bounded_delay or lo[-1] <= sol.x[-1] <= hi[-1]:
+        return sol
+    t = float(np.clip(sol.x[-1], lo[-1], hi[-1]))
+    starts = [x0[:-1]] + ([sol.x[:-1]] if np.all(np.isfinite(sol.x)) else [])
+    cost = [float(np.sum(fun(np.append(y, t)) ** 2)) for y in starts]
+    start = starts[int(np.nanargmin(cost))] if np.any(np.isfinite(cost)) else x0[:-1]
+    sub = least_squares(lambda y: fun(np.append(y, t)), start,
+                        jac=lambda y: jac(np.append(y, t))[:, :-1], method="lm", x_scale="jac",
+                        max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
+    x = np.append(sub.x, t)
+    sub.x, sub.jac, sub.nfev = x, jac(x), sol.nfev + sub.nfev
+    return sub
