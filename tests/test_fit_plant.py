@@ -97,11 +97,29 @@ def test_stable_true_never_returns_rhp_poles_on_unstable_data():
     resp, _ = synthetic([], poles, 1e5, F, seed=6)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FitQualityWarning)
-        m = fit_plant(resp, delay=None, order=(0, 2), accept_failed=True)
+        m = fit_plant(resp, delay=None, order=(0, 2), stable=True, accept_failed=True)
     assert np.all(m.poles.real <= 0) and m.is_stable
+    assert m.stats.verdict == "failed" and m.provenance["settings"]["stable"] is True
     free = fit_plant(resp, delay=None, order=(0, 2), stable=False)
     assert np.sum(free.poles.real > 0) == 1
     assert abs(free.poles[free.poles.real > 0][0].real / (TWO_PI * 20) - 1) < 0.02
+    # the default ("auto") refits with RHP poles only because the stable fit failed, and says so
+    with pytest.warns(FitQualityWarning, match=r"1 right-half-plane pole\(s\) \(20(\.\d+)? Hz\) "
+                      r"allowed because the stable fit failed: .*--stable"):
+        auto = fit_plant(resp, delay=None, order=(0, 2))
+    np.testing.assert_allclose(np.sort_complex(auto.poles), np.sort_complex(free.poles), rtol=1e-9)
+    assert auto.stats.verdict != "failed" and "allowed because" in auto.stats.verdict_detail
+    assert auto.provenance["settings"]["stable"] is False
+
+
+def test_auto_stability_keeps_a_stable_fit_and_refuses_unknown_values():
+    # a stable plant: "auto" is the stable fit (no unstable refit)
+    resp, _ = synthetic([], [-TWO_PI * 20.0, -TWO_PI * 500.0], 1e5, F, seed=7)
+    m = fit_plant(resp, delay=None, order=(0, 2))
+    assert m.is_stable and m.provenance["settings"]["stable"] is True
+    assert "right-half-plane" not in m.stats.verdict_detail
+    with pytest.raises(FitError, match="stable must be"):
+        fit_plant(resp, stable="yes")
 
 
 def test_pure_noise_raises_fit_error():

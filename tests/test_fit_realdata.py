@@ -76,20 +76,24 @@ def test_darm_dtt_xml_reads_natively_and_never_exits_0_with_a_wrong_model(tmp_pa
     from nestdesign.plant import load_plant
 
     # stable models cannot follow this open-loop gain (its low-frequency part needs RHP poles):
-    # exit 1, the reason and the remedy said, no model file
+    # with --stable, exit 1, the reason and the remedy said, no model file
     out = tmp_path / "darm.yaml"
-    assert main(["fit", str(DARM), "-o", str(out)]) == 1
+    assert main(["fit", str(DARM), "--stable", "-o", str(out)]) == 1
     text = capsys.readouterr()
     assert "verdict failed" in text.out and "--unstable" in text.err and not out.exists()
-    # allowing RHP poles (as IIRrational does by default) the fit is usable with its level
-    assert main(["fit", str(DARM), "--unstable", "-o", str(out)]) == 0
-    text = capsys.readouterr().out
-    assert "verdict usable: max systematic |dH/H|" in text or "verdict good" in text
-    assert "de-weighted 1 point(s): 410.3 Hz" in text  # the notch no point resolves
-    m = load_plant(out)
-    r = _read_any(DARM)
-    rel = np.abs(m.response(r.f_hz) / r.h - 1)
-    assert np.median(rel) <= 0.068  # IIRrational 2.9.5 on the same data: 0.068 (BENCHMARKS.md)
+    # by default the failed stable fit is followed by one allowing RHP poles (as IIRrational
+    # does by default): usable with its level, the RHP poles and why they are there said
+    for extra in ([], ["--unstable"]):
+        assert main(["fit", str(DARM), *extra, "-o", str(out)]) == 0
+        text = capsys.readouterr().out
+        assert "verdict usable: max systematic |dH/H|" in text or "verdict good" in text
+        assert ("allowed because the stable fit failed" in text) == (not extra)
+        assert "de-weighted 1 point(s): 410.3 Hz" in text  # the notch no point resolves
+        m = load_plant(out)
+        assert not m.is_stable
+        r = _read_any(DARM)
+        rel = np.abs(m.response(r.f_hz) / r.h - 1)
+        assert np.median(rel) <= 0.068  # IIRrational 2.9.5 on the same data: 0.068 (BENCHMARKS.md)
 
 
 def _read_any(path):

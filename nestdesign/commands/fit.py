@@ -43,7 +43,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {SYSTEMATIC_FLOOR:g})")
     p.add_argument("--integrator", action="store_true", help="fix a pole at s = 0")
     p.add_argument("--relative-degree", type=int, default=None, help="force poles - zeros")
-    p.add_argument("--unstable", action="store_true", help="allow right-half-plane poles")
+    rhp = p.add_mutually_exclusive_group()
+    rhp.add_argument("--unstable", dest="stable", action="store_const", const=False,
+                     default="auto", help="allow right-half-plane poles (default: only when no "
+                     "stable model fits, said in the verdict)")
+    rhp.add_argument("--stable", dest="stable", action="store_const", const=True,
+                     help="never allow right-half-plane poles")
     p.add_argument("--format", default=None,
                    help="skip sniffing: srmeasure, tfsr785, dtt-xml, dtt-ascii, moku or csv")
     p.add_argument("--channel", default=None, metavar="NUM/DEN|N",
@@ -93,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         order=parse_order(args.order),
         delay=parse_delay(args.delay),
         weights=args.weights,
-        stable=not args.unstable,
+        stable=args.stable,
         relative_degree=args.relative_degree,
         fixed_poles=(0.0,) if args.integrator else (),
         floor=args.floor,

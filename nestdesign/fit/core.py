@@ -29,7 +29,7 @@ from nestdesign.errors import FitError
 from nestdesign.fit.delay import parse_delay
 from nestdesign.fit.order import Candidate, choose
 from nestdesign.fit.problem import Problem, q_max_for
-from nestdesign.fit.result import build_model
+from nestdesign.fit.result import Built, announce, build_model
 from nestdesign.fit.search import forward_search, prune, simplify
 from nestdesign.fit.starts import aaa_candidates
 from nestdesign.fit.weights import SYSTEMATIC_FLOOR, Weights, data_weights
@@ -75,7 +75,7 @@ def fit_plant(
     order: str | tuple[int, int] = "auto",
     delay: str | float | tuple[float, float] | None = "auto",
     weights: str | ArrayLike = "auto",
-    stable: bool = True,
+    stable: bool | str = "auto",
     relative_degree: int | None = None,
     fixed_poles: Sequence[complex] = (),
     fixed_zeros: Sequence[complex] = (),
@@ -99,8 +99,13 @@ def fit_plant(
         ``0`` fits none; a number fixes it (s); a pair bounds it (s).
     weights : str or array_like
         See :func:`nestdesign.fit.weights.data_weights`.
-    stable : bool
-        Forbid right-half-plane poles (zeros may lie in either half-plane).
+    stable : True, False or "auto"
+        ``True`` forbids right-half-plane poles (zeros may lie in either half-plane), ``False``
+        allows them; ``"auto"`` (default) fits with stable poles and, only when that fit is
+        ``failed``, refits allowing right-half-plane poles and returns that model if it is not
+        ``failed`` itself -- saying so in ``stats.verdict_detail`` and a
+        :class:`FitQualityWarning` (an open-loop gain of a loop around an unstable plant needs
+        them).  ``settings["stable"]`` in the provenance records which was used.
     relative_degree : int, optional
         Force (number of poles - number of zeros), fixed roots included.
     fixed_poles, fixed_zeros : sequence of complex
@@ -149,8 +154,41 @@ def fit_plant(
         )
     fz = _complete_roots(fixed_zeros, "fixed_zeros")
     fp = _complete_roots(fixed_poles, "fixed_poles")
-    if stable and np.any(fp.real > 0):
+    if isinstance(stable, str) and stable != "auto":
+        raise FitError(f"fit_plant: stable must be True, False or 'auto', got {stable!r}")
+    stable = stable if isinstance(stable, str) else bool(stable)
+    if stable is True and np.any(fp.real > 0):
         raise FitError(f"fixed_poles {fp[fp.real > 0]} lie in the right half-plane but stable=True")
+    settings = {
+        "band_hz": None if band_hz is None else list(band_hz),
+        "order": order if isinstance(order, str) else list(order),
+        "delay": delay if delay is None or isinstance(delay, (str, float, int)) else list(delay),
+        "weights": weights if isinstance(weights, str) else "user array",
+        "floor": floor,
+        "relative_degree": relative_degree,
+    }
+    args = (resp, wts, fz, fp, order, delay, relative_degree, settings, seed)
+    if stable is False or np.any(fp.real > 0):  # RHP fixed poles: the free ones may be too
+        return announce(_fit_once(*args, stable=False)[0], accept_failed)
+    if stable is True:
+        built, hint = _fit_once(*args, stable=True, hint=True)
+        return announce(built, accept_failed, hint)
+    built, _ = _fit_once(*args, stable=True)
+    if built.model.stats.verdict != "failed":
+        return announce(built, accept_failed)
+    alt, _ = _fit_once(*args, stable=False)
+    n_rhp = int(np.sum(alt.model.poles.real > 0))
+    failed = built.model.stats.verdict_detail.split(" (chi2/dof")[0]
+    if alt.model.stats.verdict == "failed" or n_rhp == 0:
+        return announce(built, accept_failed,
+                        f"with right-half-plane poles allowed it {alt.model.stats.verdict_detail}")
+    return announce(_allowed_rhp(alt, n_rhp, failed), accept_failed)
+
+
+def _fit_once(resp: FrequencyResponse, wts: Weights, fz, fp, order, delay, relative_degree,
+              settings: dict, seed: int, *, stable: bool, hint: bool = False) -> tuple[Built, str]:
+    """One fit with poles confined to the left half-plane or not; with ``hint``, a failed fit
+    also says how far right-half-plane poles would get (:func:`_unstable_hint`)."""
     w = resp.w_rad_s
     w0 = float(np.sqrt(w[0] * w[-1]))
     s = 1j * w / w0
@@ -185,21 +223,29 @@ def fit_plant(
     snapped = [f"{n} {what} snapped to s = 0 (far below the band)"
                for n, what in ((fz.size - n_fixed[0], "zero(s)"), (fp.size - n_fixed[1], "pole(s)"))
                if n]
-    hint = ""
-    if stable and order == "auto":
-        hint = _unstable_hint(prob, chosen, fz.size, fp.size, relative_degree)
-    model = build_model(resp, chosen, reached, cands, prob, wts, fz, fp, {
-        "band_hz": None if band_hz is None else list(band_hz),
-        "order": order if isinstance(order, str) else list(order),
-        "delay": delay if delay is None or isinstance(delay, (str, float, int)) else list(delay),
-        "weights": weights if isinstance(weights, str) else "user array",
-        "floor": floor,
-        "stable": stable,
-        "relative_degree": relative_degree,
+    built = build_model(resp, chosen, reached, cands, prob, wts, fz, fp, {
+        **settings, "stable": stable,
         "fixed_poles_rad_s": [[float(p.real), float(p.imag)] for p in fp],
         "fixed_zeros_rad_s": [[float(z.real), float(z.imag)] for z in fz],
-    }, seed, accept_failed, hint, snapped)
-    return model
+    }, seed, snapped)
+    text = ""
+    if hint and order == "auto" and built.model.stats.verdict == "failed":
+        text = _unstable_hint(prob, chosen, fz.size, fp.size, relative_degree)
+    return built, text
+
+
+def _allowed_rhp(alt: Built, n_rhp: int, stable_failed: str) -> Built:
+    """``alt`` (a fit with right-half-plane poles, chosen by ``stable='auto'``) with that said
+    in its verdict detail and a note."""
+    rhp = alt.model.poles[(alt.model.poles.real > 0) & (alt.model.poles.imag >= 0)]
+    where = ", ".join(("pair at " if p.imag > 0 else "") + f"{abs(p) / (2 * np.pi):.4g} Hz"
+                      for p in rhp)
+    why = (f"{n_rhp} right-half-plane pole(s) ({where}) allowed because the stable fit "
+           f"{stable_failed}; stable=True (--stable) forbids them")
+    st = alt.model.stats
+    stats = replace(st, verdict_detail=f"{st.verdict_detail}; {why}")
+    notes = alt.notes + ((why,) if st.verdict == "good" else ())  # a usable one warns its detail
+    return replace(alt, model=replace(alt.model, stats=stats), notes=notes)
 
 
 def _unstable_hint(prob: Problem, chosen: Candidate, nfz: int, nfp: int, relative_degree) -> str:

@@ -4,6 +4,7 @@ uncertainties, the verdict, flags for degenerate roots, statistics and provenanc
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from nestdesign.lti.zpk import root_to_hz_q
 from nestdesign.plant import FitCovariance, FitStats, PlantModel
 from nestdesign.provenance import provenance_record
 
-__all__ = ["build_model", "root_flags", "best_per_order"]
+__all__ = ["Built", "announce", "build_model", "root_flags", "best_per_order"]
 
 #: Roots closer than this (relative) are duplicates.
 DUPLICATE_TOL = 1e-2
@@ -93,15 +94,38 @@ def _root_sigmas(res: NlsResult, cov: NDArray) -> tuple[NDArray, NDArray, float,
     return np.array(zs, complex), np.array(ps, complex), float(k_sig), tau_sig
 
 
-def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wts: Weights,
-                fz, fp, settings: dict[str, Any], seed: int, accept_failed: bool,
-                hint: str = "", extra_flags: list[str] = ()) -> PlantModel:
-    """Assemble the :class:`PlantModel` (rad/s, covariance, statistics, verdict).
+@dataclass(frozen=True)
+class Built:
+    """A fitted model not yet announced: ``where`` names it in messages, ``notes`` are the
+    warnings besides the verdict (weights too large)."""
 
-    A ``failed`` verdict warns (:class:`FitQualityWarning`) and then raises :class:`FitError`
-    unless ``accept_failed``; a chi2/dof far below 1 with file weights warns that the weights
-    are too large.
-    """
+    model: PlantModel
+    where: str
+    notes: tuple[str, ...] = ()
+
+
+def announce(built: Built, accept_failed: bool, hint: str = "") -> PlantModel:
+    """Warn the verdict and notes of ``built`` (:class:`FitQualityWarning`, from the caller of
+    :func:`~nestdesign.fit.fit_plant`); a ``failed`` verdict then raises :class:`FitError`
+    unless ``accept_failed`` (``hint``, the remedy, is appended to its message)."""
+    for note in built.notes:
+        warnings.warn(f"{built.where}: {note}", FitQualityWarning, stacklevel=3)
+    st = built.model.stats
+    if st.verdict == "failed":
+        msg = f"{built.where}: {st.verdict_detail}" + (f"; {hint}" if hint else "")
+        warnings.warn(msg, FitQualityWarning, stacklevel=3)
+        if not accept_failed:
+            raise FitError(msg + " (pass accept_failed=True to get the model anyway)")
+    elif st.verdict == "usable":
+        warnings.warn(f"{built.where}: {st.verdict_detail}", FitQualityWarning, stacklevel=3)
+    return built.model
+
+
+def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wts: Weights,
+                fz, fp, settings: dict[str, Any], seed: int,
+                extra_flags: list[str] = ()) -> Built:
+    """Assemble the :class:`PlantModel` (rad/s, covariance, statistics, verdict); nothing is
+    warned or raised here (see :func:`announce`)."""
     res: NlsResult = chosen.result
     w0 = prob.w0
     J = res.jac
@@ -131,18 +155,10 @@ def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wt
     flags = list(extra_flags) + root_flags(zeros, poles, resp.band_hz, prob.q_max,
                                            n_fixed=(fz.size, fp.size))
     where = f"{label}: {chosen.nz} zeros / {chosen.np_} poles"
+    notes = ()
     if verdict.weights_too_large_by is not None:
-        warnings.warn(
-            f"{where}: chi2/dof = {chosen.chi2_dof:.3g} is far below 1: the {wts.kind} weights "
-            f"are too large by ~{verdict.weights_too_large_by:.2g}x (sigma overstated)",
-            FitQualityWarning, stacklevel=3)
-    if verdict.verdict == "failed":
-        msg = f"{where}: {verdict.detail}" + (f"; {hint}" if hint else "")
-        warnings.warn(msg, FitQualityWarning, stacklevel=3)
-        if not accept_failed:
-            raise FitError(msg + " (pass accept_failed=True to get the model anyway)")
-    elif verdict.verdict == "usable":
-        warnings.warn(f"{where}: {verdict.detail}", FitQualityWarning, stacklevel=3)
+        notes = (f"chi2/dof = {chosen.chi2_dof:.3g} is far below 1: the {wts.kind} weights "
+                 f"are too large by ~{verdict.weights_too_large_by:.2g}x (sigma overstated)",)
     stats = FitStats(
         n_points=resp.n_points,
         n_params=chosen.n_params,
@@ -171,7 +187,7 @@ def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wt
         residual=r,
         sigma=res.sigma.copy(),
     )
-    return PlantModel(
+    return Built(PlantModel(
         zeros=zeros,
         poles=poles,
         k=res.k * gain_scale,
@@ -189,4 +205,4 @@ def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wt
             fixed_zeros_rad_s=fz, fixed_poles_rad_s=fp),
         provenance=provenance_record(resp.source, settings, seed),
         name=resp.name,
-    )
+    ), where, notes)
