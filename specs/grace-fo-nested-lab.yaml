@@ -30,6 +30,42 @@ name: grace-fo-nested-lab
 description: the paper's lab chain (QPR2, environment, HXP1/HXP2 imperfections, bench TTL), calibrated estimates
 requirements:
   ttl: {a1_m_per_rad: 1.5e-7, a2_m_per_rad2: 2.0e-4, b1_m_per_rad: -9.0e-8, b2_m_per_rad2: 1.5e-4, attitude: measured}
+  pointing:
+    # Every source the simulation draws, with its path to the QPR2 reading (issue 15.7), so that
+    # `analyze` and `simulate` tell the same story.  The simulation reads the jitter, DWS and ASS
+    # noise from the first source of each ASD model (jitter, dws_noise, ass_noise); `model:
+    # simulation` parts read simulation.jitter / simulation.readout, and the path factors
+    # dws_offset (simulation.dws_offset_coupling of the axis) and qpr2_gain (1 + qpr2_gain_error)
+    # the same numbers the simulation uses.  Pointing error eps = (S.dws - k T.dws) alpha - T.dws n
+    # + ..., alpha the bench attitude (S.aocs x jitter nested, the jitter FSM-only), read by QPR2.
+    sources:
+      jitter: {through: [S.dws, S.aocs, qpr2_gain]}
+      dws_offset:       # the SAA-dependent DWS offset on the broadband jitter
+        asd: {scale: 1.0}
+        through: [S.aocs, T.dws, dws_offset, qpr2_gain]
+      thrusters:        # Poisson thruster events (Campbell's theorem), simulation.jitter
+        asd: {model: simulation, part: thrusters}
+        through: [S.dws, S.aocs, qpr2_gain]
+      thrusters_offset:
+        asd: {model: simulation, part: thrusters}
+        through: [S.aocs, T.dws, dws_offset, qpr2_gain]
+      orbital_lines:    # discrete lines: their power in the rms band (none of n f_orb <= 1.8 mHz is in it)
+        asd: {model: simulation, part: orbital_lines}
+        through: [S.dws, S.aocs, qpr2_gain]
+      orbital_lines_offset:
+        asd: {model: simulation, part: orbital_lines}
+        through: [S.aocs, T.dws, dws_offset, qpr2_gain]
+      dws_noise: {through: [T.dws, qpr2_gain]}
+      environment:      # air / thermal angle noise at the in-loop DWS sensor
+        asd: {model: simulation, part: environment}
+        through: [T.dws, qpr2_gain]
+      ass_noise: {through: [S.dws, T.aocs, 2.0, qpr2_gain]}
+      ass_noise_offset: # ASS noise moves the bench (AOCS), the offset follows the attitude
+        asd: {model: ass_noise, level: 3.0e-9, f_corner_hz: 1.0}
+        through: [T.aocs, 2.0, T.dws, dws_offset, qpr2_gain]
+      qpr2_noise:       # the out-of-loop read-out itself
+        asd: {model: simulation, part: qpr2_noise}
+        through: []
 simulation:
   dws_offset_coupling: {h: 1.6e-3, v: 1.05e-3}
   hexapod: {quantum_rad: 5.0e-6, backlash_rad: 2.0e-5, rate_limit_rad_s: 1.0e-2}

@@ -197,3 +197,27 @@ def _minimal_two_axis_dict():
     import yaml
 
     return yaml.safe_load((Path(__file__).resolve().parents[1] / "specs" / "single-loop.yaml").read_text())
+
+
+def test_lab_budget_agrees_with_the_simulation_within_10_percent():
+    """Issue 15.7: the analysis budget of the lab spec (every simulation source with its PSD and its
+    path) vs the simulated out-of-loop pointing std, both configurations and axes, on the
+    simulation's own band per axis (3 mHz .. its AOCS UGF).  24 h, seed 0; over seeds 0-4 the
+    medians differ from the budget by < 3 % (docs/usage/simulate.md)."""
+    from nestdesign.analysis.core import fsm_only_budgets, pointing_budget
+    from nestdesign.analysis.loops import NestedSystem
+
+    path = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested-lab.yaml"
+    spec = load_spec(path)
+    res = simulate(path, duration_s="24h", config="both", seed=0)
+    system = NestedSystem(spec)
+    fso = fsm_only_budgets(spec)
+    for ax in ("h", "v"):
+        m = res.metrics[ax]
+        lo, hi = m.band_hz
+        nested = pointing_budget(system, ax).band_rms(lo, hi)
+        fsm_only = fso[ax].band_rms(lo, hi)
+        assert nested == pytest.approx(m.pointing_std_nested_rad, rel=0.10), ax
+        assert fsm_only == pytest.approx(m.pointing_std_fsm_only_rad, rel=0.10), ax
+        # and the nested-vs-FSM-only gain to 1 dB
+        assert 20 * np.log10(fsm_only / nested) == pytest.approx(m.pointing_improvement_db, abs=1.0), ax

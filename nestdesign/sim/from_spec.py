@@ -16,7 +16,9 @@ Mapping (per axis, loops addressed ``<axis>.dws`` and ``<axis>.aocs``):
   the CIC order (``average`` = order 1) and the AOCS rate; ``closed_loop`` and ``zoh`` are
   implied by the simulation.
 * Noise and jitter ASDs from ``requirements.pointing.sources`` (by ASD model ``dws_noise``,
-  ``ass_noise``, ``grace_fo_jitter``) unless ``simulation.jitter.asd`` is given; hexapod
+  ``ass_noise``, ``grace_fo_jitter``; the first source of each model, ``model: simulation`` sources
+  skipped: they are the budget's view of the simulation's own sources) unless
+  ``simulation.jitter.asd`` is given; hexapod
   nonlinearity, jitter simulator and TTL coefficients from ``simulation`` / ``requirements.ttl``.
 """
 
@@ -177,6 +179,8 @@ def _sources(spec: Any) -> dict[str, Any]:
     if pt is None:
         return out
     for src in pt.sources.values():
+        if src.asd.model == "simulation":  # the budget's view of a simulation source, not an input to it
+            continue
         out.setdefault(src.asd.model, (asd_function(src.asd, spec.base_dir()), src.axes))
     return out
 
