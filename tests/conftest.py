@@ -17,7 +17,7 @@ MET_CHECKED = {"designs": 0, "loops": 0}
 
 def _confirm_met_designs() -> None:
     """Meta check (issue 17): every ``tune`` in the test session that returns ``met`` has each of
-    its rational loops confirmed stable by independent closed-loop poles
+    its rational and multirate-stage loops confirmed stable by independent closed-loop poles
     (:func:`stability_oracle.assert_met_designs_stable`, python-control + scipy only)."""
     import functools
 
@@ -47,4 +47,4 @@ def pytest_terminal_summary(terminalreporter) -> None:
     if MET_CHECKED["designs"]:
         terminalreporter.write_line(
             f"met designs confirmed by independent closed-loop poles: {MET_CHECKED['designs']} designs, "
-            f"{MET_CHECKED['loops']} rational loops (tests/stability_oracle.py)")
+            f"{MET_CHECKED['loops']} loops (tests/stability_oracle.py, tests/multirate_oracle.py)")

@@ -144,15 +144,27 @@ def independent_unstable_count(spec, lname: str, params=None) -> int | None:
 
 
 def assert_met_designs_stable(spec, params=None) -> int:
-    """Assert every rational loop of a (met) design is closed-loop stable by independent poles.
+    """Assert every checkable loop of a (met) design is closed-loop stable by independent poles.
 
-    Returns the number of loops checked (loops with non-rational chains are skipped).
+    Rational loops by their closed-loop poles; loops of a multirate stage (an outer sampled loop
+    around inner closed loops, e.g. AOCS) by the eigenvalues of the lifted stage
+    (:mod:`multirate_oracle`).  Returns the number of loops checked (others are skipped).
     """
+    from multirate_oracle import multirate_unstable_count  # it builds on this module (import cycle)
+
     checked = 0
+    stages = set()
     for lname in spec.loop_names():
         n = independent_unstable_count(spec, lname, params)
         if n is None:
+            stages.add(lname.partition(".")[2])
             continue
         assert n == 0, f"{lname}: a 'met' design has {n} unstable closed-loop poles (independent check)"
         checked += 1
+    for stage in sorted(stages):
+        n = multirate_unstable_count(spec, stage, params)
+        if n is None:
+            continue
+        assert n == 0, f"stage {stage}: a 'met' design has {n} unstable lifted closed-loop poles (independent check)"
+        checked += sum(1 for ln in spec.loop_names() if ln.partition(".")[2] == stage)
     return checked

@@ -40,6 +40,7 @@ from nestdesign.analysis.requirements import GoalCheck, check_goals, mask_asd
 from nestdesign.analysis.sources import LineSet, path_factor_value, source_spectrum
 from nestdesign.analysis.sampled import margin_deltas
 from nestdesign.analysis.stability_verdict import count_start_hz
+from nestdesign.analysis.stage_stability import apply_stage_verdict, stage_verdict
 from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
 from nestdesign.lti.grid import loop_grid
 from nestdesign.lti.spectra import band_limited_rms
@@ -284,6 +285,24 @@ def _remember(system: NestedSystem, lname: str, view: str, source: str, m: Margi
         warn_list.append(f"{lname}: {m.stability_detail}")
 
 
+def _with_stage_verdict(system: NestedSystem, lname: str, view: str, m: Margins, inner,
+                        warn_list: list[str]) -> Margins:
+    """Fold the coupled stage's generalised Nyquist verdict into a loop's (model-view) margins."""
+    stage = lname.partition(".")[2]
+    if not system._stage_is_coupled(stage):
+        return m
+    key = (stage, view)
+    if key not in system.stage_verdicts:
+        grids = [loop_grid_for(system, f"{a}.{stage}") for a in system.axis_names]
+        system.stage_verdicts[key] = stage_verdict(system, stage, np.unique(np.concatenate(grids)), view=view,
+                                                   inner=inner)
+    sv = system.stage_verdicts[key]
+    out = apply_stage_verdict(m, sv)
+    if out is not m and out.stable != m.stable:
+        warn_list.append(f"{lname}: {out.stability_detail}")
+    return out
+
+
 def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuous: bool = True) -> LoopAnalysis:
     """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem` (``continuous=False`` skips
     the continuous-design margins of a sampled loop)."""
@@ -310,6 +329,7 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuo
         m = compute_margins(f, L, L_func=L_func, ugf_hint_hz=ugf_hint, integrators=n_int,
                             discrete_fs_hz=loop.fs_hz if view == "sampled" else None, rational=rational,
                             open_loop_rhp_poles=count.count)
+        m = _with_stage_verdict(system, lname, view, m, inner, warn_list)
         _remember(system, lname, view, "model", m, count, warn_list)
         if view == "sampled" and continuous:
             def Lc_func(ff: NDArray) -> NDArray:

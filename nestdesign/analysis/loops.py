@@ -108,6 +108,8 @@ class NestedSystem:
     _matinv: dict = field(default_factory=dict, init=False, repr=False)
     #: closed-loop unstable pole counts of analysed loops, by (loop, view): see analysis.core
     closed_loop_unstable: dict = field(default_factory=dict, init=False, repr=False)
+    #: generalised-Nyquist verdicts of coupled stages, by (stage, view): see analysis.stage_stability
+    stage_verdicts: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         known = {p.key for p in tunable_parameters(self.spec)}

@@ -75,7 +75,7 @@ def _block_rational(system: Any, b: Any) -> Zpk | None:
 
 
 def open_loop_unstable_poles(system: Any, lname: str, *, view: str, source: str = "model",
-                             inner: InnerCount | None = None) -> PoleCount:
+                             inner: InnerCount | None = None, per_axis: bool = False) -> PoleCount:
     """Count the open-loop unstable poles of ``lname`` in a view (see the module docstring).
 
     Parameters
@@ -91,6 +91,10 @@ def open_loop_unstable_poles(system: Any, lname: str, *, view: str, source: str 
     inner : callable, optional
         ``inner(inner_loop_name, view, source) -> int | None``: closed-loop unstable poles of an
         inner loop; without it a ``closed_loop`` block counts as unknown.
+    per_axis : bool
+        Count this axis's blocks only, also in a coupled stage (for the stage's generalised Nyquist
+        count, :mod:`nestdesign.analysis.stage_stability`); otherwise a coupled stage with unstable
+        blocks has an unknown per-loop count.
     """
     loop = system.spec.loop(lname)
     axis = lname.partition(".")[0]
@@ -122,7 +126,7 @@ def open_loop_unstable_poles(system: Any, lname: str, *, view: str, source: str 
         n = _rhp(z) if z is not None else 0
         if n:
             sources.append((label, n))
-    if system._stage_is_coupled(lname.partition(".")[2]) and sources:
+    if not per_axis and system._stage_is_coupled(lname.partition(".")[2]) and sources:
         unknown.append("coupled stage: the other axes' loops change the count")
     count = None if unknown else sum(n for _, n in sources)
     return PoleCount(count, tuple(sources), tuple(unknown))
