@@ -42,8 +42,9 @@ def per_sample_loop(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
     rows = [tuple(float(v) for v in r) for r in sos]
     z = [[0.0, 0.0] for _ in rows]
     y = np.empty(x.size)
-    for n, v in enumerate(x.tolist()):
-        for (b0, b1, b2, _a0, a1, a2), zz in zip(rows, z):
+    for n, xn in enumerate(x.tolist()):
+        v = xn
+        for (b0, b1, b2, _a0, a1, a2), zz in zip(rows, z, strict=True):
             o = b0 * v + zz[0]
             zz[0] = b1 * v - a1 * o + zz[1]
             zz[1] = b2 * v - a2 * o
@@ -52,14 +53,23 @@ def per_sample_loop(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
+def _cpu_and_wall(fn) -> tuple[float, float]:
+    """(CPU seconds of this process, wall seconds) of one call: on a shared machine the CPU time is
+    the figure that transfers (BENCHMARKS.md)."""
+    c, w = time.process_time(), time.perf_counter()
+    fn()
+    return time.process_time() - c, time.perf_counter() - w
+
+
 def full_chain(hours: float, spec: str) -> None:
     """Issue 15 target: 24 h, both axes coupled, FSM-only + nested + zero-jitter, whole chain
-    (jitter synthesis, noise synthesis, coupled event engine, LPSD spectra, metrics), against
-    ``run_fullrate`` (every inner sample) on the same spec in the same run, as inner samples/s."""
+    (jitter synthesis, noise synthesis, coupled event engine, QPR2 read-out, LPSD spectra, metrics),
+    against ``run_fullrate`` (every inner sample) on the same spec in the same run, as inner
+    samples per CPU second (wall seconds beside)."""
     from nestdesign.sim.core import configs_for, simulate
 
     dur = hours * 3600
-    t = _timeit(lambda: simulate(spec, duration_s=dur, config="all", seed=0))
+    t, t_wall = _cpu_and_wall(lambda: simulate(spec, duration_s=dur, config="all", seed=0))
     cfgs = configs_for(spec)
     n_inner = sum(c.fs_dws_hz for c in cfgs.values()) * dur * 3  # 2 axes x 3 configurations
     from dataclasses import replace
@@ -69,14 +79,15 @@ def full_chain(hours: float, spec: str) -> None:
                                                              lambda f: np.full(np.shape(f), 3e-9))
     d_ref = 60.0
     jit = synthesize_jitter(JitterModel(), d_ref + 10, np.random.default_rng(1))
-    t_ref = _timeit(lambda: simulate_axis(cfg, jit, d_ref, engine="fullrate", noise="fullrate",
-                                          rng=np.random.default_rng(2)))
+    t_ref, t_ref_wall = _cpu_and_wall(lambda: simulate_axis(cfg, jit, d_ref, engine="fullrate", noise="fullrate",
+                                                            rng=np.random.default_rng(2)))
     rate_ref = d_ref * cfg.fs_dws_hz / t_ref
     print(f"load {os.getloadavg()[0]:.2f}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}")
-    print(f"ours: simulate({spec!r}, {hours:g} h, config='all', coupled): {t:.2f} s for {n_inner:.3g} inner samples "
-          f"({n_inner / t:.3g} samples/s)")
-    print(f"run_fullrate (h axis, {d_ref:g} s, full-rate white noise): {rate_ref:.3g} samples/s -> the same "
-          f"{hours:g} h x 2 axes x 3 configurations would take {n_inner / rate_ref:.0f} s; ratio {n_inner / rate_ref / t:.0f}x")
+    print(f"ours: simulate({spec!r}, {hours:g} h, config='all', coupled): {t:.2f} CPU s ({t_wall:.2f} s wall) for "
+          f"{n_inner:.3g} inner samples ({n_inner / t:.3g} samples per CPU s)")
+    print(f"run_fullrate (h axis, {d_ref:g} s, full-rate white noise): {t_ref:.2f} CPU s ({t_ref_wall:.2f} s wall), "
+          f"{rate_ref:.3g} samples per CPU s -> the same {hours:g} h x 2 axes x 3 configurations would take "
+          f"{n_inner / rate_ref:.0f} CPU s; ratio {n_inner / rate_ref / t:.0f}x")
 
 
 def main() -> None:
