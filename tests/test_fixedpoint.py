@@ -168,3 +168,79 @@ def test_biquad_form_benefit_aocs_corner():
     df = check_quantised(d.sos, d.fs_hz, "float32", form="df2t")
     bq = check_quantised(d.sos, d.fs_hz, "float32", form="biquad")
     assert bq.max_dev_db < df.max_dev_db
+
+
+def _integrator_designs():
+    """(name, SOS, fs): the tuned DWS shape (double integrator, lead zero, 3 kHz lowpass, Tustin)
+    and an AOCS shape (one integrator paired with a lag pole at 3 mHz)."""
+    w = 2 * np.pi
+    dws = discretize(Zpk([-w * 1.0], [0.0, 0.0, -w * 3000.0], 7e2 * w * 3000.0), 19531.25, "tustin")
+    aocs = discretize(Zpk([-w * 0.01], [0.0, -w * 0.003], 0.4), 2.384185791015625, "tustin")
+    return [("dws", dws.sos, dws.fs_hz), ("aocs", aocs.sos, aocs.fs_hz)]
+
+
+@pytest.mark.parametrize("fmt", ["Q2.30", "Q2.23", "float32"])
+@pytest.mark.parametrize("form", FORMS)
+def test_integrators_single_and_double_stay_exactly_at_one(fmt, form):
+    """Issue 17: `export --format all` refused a tuned design (double integrator at z = 1).
+
+    Integrators are exactly representable, so they are kept exactly at 1 (stored integers obey
+    ``2^F + a1 + a2 = 0``, and ``a1 = -2^(F+1)`` for two); the other poles are quantised.  Round
+    trip: the quantised table's response against the float SOS, from 1e-4 Hz to 0.4 fs."""
+    from nestdesign.export.fixedpoint import unit_poles
+
+    for name, sos, fs in _integrator_designs():
+        n_ref = [unit_poles(r[4], r[5]) for r in sos]
+        assert sum(n_ref) == (2 if name == "dws" else 1), (name, sos)
+        rep = check_quantised(sos, fs, fmt, form=form)
+        assert rep.violations == () and rep.integrators_exact, (name, rep.violations)
+        q = rep.quantised
+        if q.integers is not None and form == "df2t":
+            one = 1 << q.fmt.frac_bits
+            for n1, row in zip(n_ref, q.integers, strict=True):
+                if n1:
+                    assert one + int(row[3]) + int(row[4]) == 0
+                if n1 == 2:
+                    assert int(row[3]) == -2 * one and int(row[4]) == one
+        p = section_poles(q.table, form)
+        assert int(np.sum(p == 1.0)) == sum(n_ref)
+        f = np.geomspace(1e-4, 0.4 * fs, 400)  # the Tustin zero at z = -1 (Nyquist) has no relative precision
+        ratio = q.response(f, fs) / sos_response(sos, f, fs)
+        bound = {"Q2.30": 1e-5, "Q2.23": 2e-3, "float32": 1e-4}[fmt]
+        assert np.max(np.abs(ratio - 1)) < bound, (name, float(np.max(np.abs(ratio - 1))))
+
+
+def test_export_all_keeps_going_when_only_the_fixed_check_fails(tmp_path):
+    """A controller with a pole outside the unit circle (its a1 = -2.0026 does not fit Q2.30):
+    `fixed` alone refuses (exit 2 at the CLI); among all formats the fixed file is left out with a
+    warning naming the loop, the others are written."""
+    from nestdesign.errors import DiscretizationWarning
+    from nestdesign.export import write_coefficients
+
+    d = json.loads(json.dumps(DESIGN))
+    d["compensators"]["v.dws"]["zpk"]["poles_rad_s"] = [[0.0, 0.0], [50.0, 0.0]]
+    with pytest.raises(ExportError, match="v.dws: section 0: df2t coefficient a1 = -2.0025"):
+        write_coefficients(d, tmp_path / "f", "fixed")
+    with pytest.warns(DiscretizationWarning, match="fixed-point export .* not written: v.dws"):
+        res = write_coefficients(d, tmp_path / "a", "all")
+    names = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert "coefficients_fixed.json" not in names and "coefficients.csv" in names and "coefficients.h" in names
+    assert "fixed" not in res.files
+
+
+def test_cli_export_all_with_a_double_integrator(tmp_path, capsys):
+    """The tuned-design case of issue 17 at the CLI: a double integrator exports in every format
+    (exit 0) and coefficients_fixed.json rebuilds poles exactly at z = 1."""
+    from nestdesign.cli import main
+    from nestdesign.export import parse_fixed
+
+    d = json.loads(json.dumps(DESIGN))
+    d["compensators"]["v.dws"]["zpk"] = {"zeros_rad_s": [[-2 * np.pi * 5.0, 0.0]],
+                                         "poles_rad_s": [[0.0, 0.0], [0.0, 0.0], [-2 * np.pi * 3000.0, 0.0]],
+                                         "k": 678.5 * 2 * np.pi * 3000.0 * 2 * np.pi * 20.0 / (2 * np.pi * 5.0)}
+    p = tmp_path / "design.json"
+    p.write_text(json.dumps(d))
+    assert main(["export", str(p), "--format", "all", "-o", str(tmp_path / "out")]) == 0
+    got = parse_fixed((tmp_path / "out" / "coefficients_fixed.json").read_text())
+    fs, table = got["loops"]["v.dws"]
+    assert int(np.sum(section_poles(table, got["form"]) == 1.0)) == 2

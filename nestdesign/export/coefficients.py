@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nestdesign.atomic import atomic_write_text
-from nestdesign.errors import ExportError
+from nestdesign.errors import DiscretizationWarning, ExportError
 from nestdesign.export.coefficient_set import CoefficientSet, coefficients_from_design
 from nestdesign.export.design import Design
 from nestdesign.export.fixedpoint import form_response, parse_format
@@ -172,7 +172,11 @@ def write_coefficients(
         Realisation quantised by ``fixed``.
     max_dev_db, max_dev_deg, min_pole_margin : float, optional
         Limits for the quantised controllers (``fixed``); :class:`ExportError` beyond them, and
-        nothing is written.
+        nothing is written.  Without them, a quantised controller that fails the built-in checks
+        (a pole on or outside the unit circle, an integrator moved off ``z = 1``, a denominator
+        coefficient that does not fit the format; integrators,
+        single or double, are kept exactly at 1) fails a ``fixed``-only export; among other
+        formats ``coefficients_fixed.json`` is left out with a :class:`DiscretizationWarning`.
     lsq_options : mapping, optional
         Options of ``method="lsq"`` (see :func:`nestdesign.lti.c2d.discretize`).
     foton_options : FotonOptions or mapping, optional
@@ -233,14 +237,27 @@ def write_coefficients(
                            word_bits=word_bits, frac_bits=frac_bits)
         problems = []
         for n, lc in cs.loops.items():
-            rep = check_quantised(lc.sos, lc.fs_hz, fmt, form=form, max_dev_db=max_dev_db,
-                                  max_dev_deg=max_dev_deg, min_pole_margin=min_pole_margin,
-                                  raise_on_violation=False)
+            try:
+                rep = check_quantised(lc.sos, lc.fs_hz, fmt, form=form, max_dev_db=max_dev_db,
+                                      max_dev_deg=max_dev_deg, min_pole_margin=min_pole_margin,
+                                      raise_on_violation=False)
+            except ExportError as exc:  # a denominator coefficient does not fit the format
+                problems.append(f"{n}: {exc}")
+                continue
             reports[n] = rep
             problems += [f"{n}: {v}" for v in rep.violations]
-        if problems:
+        limits_given = any(v is not None for v in (max_dev_db, max_dev_deg, min_pole_margin))
+        if problems and (limits_given or set(fmts) <= {"json", "fixed"}):
             raise ExportError(f"fixed-point export ({fmt.label}, {form}) exceeds limits: "
                               + "; ".join(problems))
+        if problems:
+            # one format of several: the others are still right, so they are written
+            warnings.warn(f"fixed-point export ({fmt.label}, {form}) not written: " + "; ".join(problems)
+                          + " (the other formats are written; export --format fixed alone to fail on this)",
+                          DiscretizationWarning, stacklevel=2)
+            fmts = [x for x in fmts if x != "fixed"]
+            reports = {}
+    if "fixed" in fmts:
         texts["coefficients_fixed.json"] = render_fixed(cs, reports)
         got = parse_fixed(texts["coefficients_fixed.json"])
 

@@ -50,6 +50,7 @@ __all__ = [
     "section_poles",
     "filter_form",
     "validate_sos",
+    "unit_poles",
 ]
 
 FORMS = ("df2t", "biquad")
@@ -206,6 +207,57 @@ def section_poles(table: ArrayLike, form: str) -> NDArray[np.complex128]:
     return np.array(out, complex)
 
 
+def unit_poles(a1: float, a2: float, *, exact: bool = False) -> int:
+    """Poles of ``1 + a1/z + a2/z^2`` at ``z = 1``: 0, 1 (integrator) or 2 (double integrator).
+
+    With ``d = 1 - z`` the denominator is ``d^2 - (2 + a1) d + (1 + a1 + a2)``: one root at 1
+    when ``1 + a1 + a2 = 0``, two when also ``2 + a1 = 0``.  ``exact=False`` (for reference,
+    double-precision rows, e.g. ``a1 = -(1 + p)``, ``a2 = p`` from a pole at 1 times one at p)
+    accepts a few ulps of rounding; ``exact=True`` (quantised rows) only exact zeros.
+
+    Parameters
+    ----------
+    a1, a2 : float
+        Denominator coefficients of one section.
+    exact : bool
+        Require exact zeros (quantised tables) instead of a few ulps (double-precision SOS).
+
+    Returns
+    -------
+    int
+        0, 1 or 2.
+    """
+    tol = 0.0 if exact else 8.0 * np.finfo(float).eps * max(1.0, abs(a1), abs(a2))
+    s0, s1 = (1.0 + a1) + a2, 2.0 + a1
+    if abs(s0) > tol:
+        return 0
+    return 2 if abs(s1) <= tol else 1
+
+
+def _exact_integrators(table: NDArray, ref: NDArray, form: str, one: float) -> NDArray:
+    """Denominators of a quantised ``table`` with the reference's poles at ``z = 1`` put back exactly.
+
+    ``one`` is 1 in the table's units (``2**frac_bits`` for integer tables, 1.0 for values).  An
+    integrator is exactly representable: df2t ``a1 = -(1 + a2)`` (``a1 = -2, a2 = 1`` for two),
+    biquad ``a12 = 0`` (and ``a11 = 1`` for two); the other pole keeps its quantised value.
+    """
+    t = table.copy()
+    for i, r in enumerate(ref):
+        n1 = unit_poles(r[4], r[5])
+        if n1 == 0:
+            continue
+        if form == "df2t":
+            if n1 == 2:
+                t[i, 3], t[i, 4] = -2 * one, one
+            else:
+                t[i, 3] = -(one + t[i, 4])
+        else:
+            t[i, 2] = 0 * one
+            if n1 == 2:
+                t[i, 1] = one
+    return t
+
+
 @dataclass(frozen=True)
 class QuantisedSos:
     """Quantised coefficients of a cascade.
@@ -274,9 +326,14 @@ def quantise(sos: ArrayLike, fmt: str | NumberFormat = "Q2.30", *, form: str = "
         q = table.astype(np.float32).astype(float)
         if form == "df2t":  # keep integrators exact: 1 + a2 representable, a1 = -(1 + a2)
             for i, r in enumerate(ref):
-                if (1.0 + r[4]) + r[5] == 0.0:
+                n1 = unit_poles(r[4], r[5])
+                if n1 == 2:
+                    q[i, 3], q[i, 4] = -2.0, 1.0
+                elif n1 == 1:
                     t = float(np.float32(1.0 + r[5]))
                     q[i, 3], q[i, 4] = -t, t - 1.0
+        else:
+            q = _exact_integrators(q, ref, form, 1.0)
         return QuantisedSos(fmt, form, q, None, shifts, ref)
     if fmt.kind == "float64":
         return QuantisedSos(fmt, form, table.copy(), None, shifts, ref)
@@ -303,6 +360,12 @@ def quantise(sos: ArrayLike, fmt: str | NumberFormat = "Q2.30", *, form: str = "
                     sh += 1
                 exps[i, list(g)] = sh
     ints = np.round(table * 2.0 ** (fmt.frac_bits - exps)).astype(np.int64)
+    # poles at z = 1 stay exactly at 1 (denominators are unscaled: 1 is 2**frac_bits); when -2 or
+    # the adjusted a1 does not fit the word, the quantisation check reports the integrator moved
+    fixed = _exact_integrators(ints, ref, form, 1 << fmt.frac_bits)
+    lo_i, hi_i = round(lo * 2.0**fmt.frac_bits), round(hi * 2.0**fmt.frac_bits)
+    ok = np.all((fixed >= lo_i) & (fixed <= hi_i), axis=1)
+    ints[ok] = fixed[ok]
     q = ints * 2.0 ** (exps - fmt.frac_bits)
     shifts = exps
     return QuantisedSos(fmt, form, q, ints, shifts, ref)

@@ -20,6 +20,7 @@ from nestdesign.export.fixedpoint import (
     quantise,
     section_poles,
     to_form,
+    unit_poles,
     validate_sos,
 )
 from nestdesign.lti.sos import sos_response
@@ -182,22 +183,22 @@ def check_quantised(
     dev_db = np.abs(mag_to_db(ratio))
     dev_deg = np.abs(np.degrees(np.angle(ratio)))
     i_db, i_deg = int(np.argmax(dev_db)), int(np.argmax(dev_deg))
-    # poles: integrators of the reference must stay exactly at 1
-    ref_int = np.array([(1.0 + r[4]) + r[5] == 0.0 for r in ref])
+    # poles: integrators (single or double) of the reference must stay exactly at 1
+    ref_int = np.array([unit_poles(r[4], r[5]) for r in ref])
     if form == "df2t":
-        q_int = np.array([(1.0 + t[3]) + t[4] == 0.0 for t in q.table])
-    else:
-        q_int = np.array([t[2] == 0.0 for t in q.table])
+        q_int = np.array([unit_poles(t[3], t[4], exact=True) for t in q.table])
+    else:  # biquad: 1 + a1 + a2 = -a12, 2 + a1 = 1 - a11
+        q_int = np.array([int(t[2] == 0.0) + int(t[2] == 0.0 and t[1] == 1.0) for t in q.table])
     poles = section_poles(q.table, form).reshape(-1, 2)
     others = []
     for i, pair in enumerate(poles):
-        # where one pole is z = 1 exactly, only the other is free
-        others.extend(pair[np.argsort(np.abs(pair - 1.0))][1:] if ref_int[i] and q_int[i] else pair)
+        # the reference's poles at z = 1, where still exactly there, are integrators, not margins
+        others.extend(pair[np.argsort(np.abs(pair - 1.0))][min(ref_int[i], q_int[i]):])
     radius = np.max(np.abs(others)) if others else 0.0
     margin = float(1.0 - radius) if others else float("inf")
-    integ_ok = bool(np.all(q_int[ref_int])) and margin > 0
+    integ_ok = bool(np.all(q_int >= ref_int)) and margin > 0
     violations = []
-    if not np.all(q_int[ref_int]):
+    if not np.all(q_int >= ref_int):
         violations.append(f"an integrator moved off z = 1 in {q.fmt.label} {form}")
     if margin <= 0:
         violations.append(f"a pole is on or outside the unit circle (|p| = {radius:.12g})")
