@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from nestdesign.report import check_out_dir, collect_inputs, write_report
+from nestdesign.report.simulation import attach_simulation
 from nestdesign.robust.io import attach_robustness
 
 NAME = "report"
@@ -38,12 +39,17 @@ def add_arguments(p) -> None:
     p.add_argument("--no-raw", action="store_true", help="skip the raw-data view")
     p.add_argument("--montecarlo", metavar="montecarlo.json", default=None,
                    help="add the robustness section of a 'nestdesign montecarlo' result")
+    p.add_argument("--simulation", metavar="simulation.json", default=None,
+                   help="add the simulation section of a 'nestdesign simulate' result (its figures beside it "
+                        "are embedded; with --seeds N the metrics as median and 16-84 %%)")
 
 
 def run(args) -> int:
 
     inputs = collect_inputs(args.source, overrides=args.overrides, raw=not args.no_raw)
     attach_robustness(inputs, args.source, args.montecarlo)
+    if args.simulation is not None:
+        attach_simulation(inputs, args.simulation)
     out = Path(args.out) if args.out else Path("reports") / inputs.spec.name
     check_out_dir(args.source, out)
     result = write_report(inputs, out)

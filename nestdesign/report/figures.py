@@ -94,4 +94,5 @@ def render_figures(inputs: ReportInputs) -> dict[str, bytes]:
     out = {name: png_bytes(fig) for name, fig in figs.items()}
     if inputs.montecarlo is not None:
         out.update(montecarlo_figures(inputs.montecarlo))
+    out.update(inputs.simulation_figures)  # drawn by `nestdesign simulate`, embedded as written
     return out

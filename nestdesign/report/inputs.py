@@ -68,6 +68,11 @@ class ReportInputs:
         A ``montecarlo.json`` (``nestdesign montecarlo``): the robustness section.
     robust : dict or None
         ``robust.json`` of a robust tuning (nominal and robust designs side by side).
+    simulation : dict or None
+        A ``simulation.json`` (``nestdesign simulate``): the simulation section
+        (:func:`nestdesign.report.simulation.attach_simulation`).
+    simulation_figures : dict
+        ``simulation.<name>.png`` -> PNG bytes of the figures written beside that file.
     """
 
     spec: Any
@@ -83,6 +88,8 @@ class ReportInputs:
     stages: dict[str, dict[str, Any]] = field(default_factory=dict)
     montecarlo: dict | None = None
     robust: dict | None = None
+    simulation: dict | None = None
+    simulation_figures: dict[str, bytes] = field(default_factory=dict)
 
     def display_path(self, path: str | Path) -> str:
         """A file path as shown in the report: relative to ``path_base`` when inside it, else relative

@@ -10,6 +10,7 @@ from typing import Any
 from nestdesign._version import __version__
 from nestdesign.provenance import package_versions, sha256_of
 from nestdesign.report.inputs import ReportInputs
+from nestdesign.report.simulation import simulation_summary
 
 __all__ = [
     "REPORT_SCHEMA",
@@ -116,6 +117,7 @@ def build_summary(inputs: ReportInputs, figures: list[str] | None = None) -> dic
         "loops": {k: v.to_dict() for k, v in a.loops.items()},
         "pointing": {k: v.to_dict() for k, v in a.pointing.items()},
         "pointing_fsm_only": {k: v.to_dict() for k, v in inputs.fsm_only.items()},
+        "simulation": simulation_summary(inputs),
         "tuning": None
         if inputs.design is None
         else {

@@ -21,6 +21,7 @@ from nestdesign.report.html.goals import summary_section
 from nestdesign.report.html.loops import margins_section
 from nestdesign.report.html.plants import plants_section
 from nestdesign.report.html.robustness import robustness_section
+from nestdesign.report.html.simulation import simulation_section
 from nestdesign.report.html.results import (
     pointing_section,
     provenance_section,
@@ -62,6 +63,7 @@ def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -
             ("summary", "Summary"),
             ("loops", "Loops"),
             ("pointing", "Pointing"),
+            *((("simulation", "Simulation"),) if summary.get("simulation") else ()),
             *((("robustness", "Robustness"),) if inputs.montecarlo or inputs.robust else ()),
             ("plants", "Plants"),
             ("compensators", "Compensators"),
@@ -85,6 +87,7 @@ def render_html(inputs, summary: Mapping[str, Any], pngs: Mapping[str, bytes]) -
             summary_section(inputs, summary),
             margins_section(inputs, pngs),
             pointing_section(inputs, pngs),
+            simulation_section(summary.get("simulation"), pngs),
             robustness_section(inputs.montecarlo, inputs.robust, pngs),
             plants_section(inputs, pngs),
             compensators_section(inputs),
