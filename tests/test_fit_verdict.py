@@ -130,3 +130,31 @@ def test_failed_fit_raises_after_warning_and_accept_returns_it():
             fit_plant(resp, order=(0, 1))
         m = fit_plant(resp, order=(0, 1), accept_failed=True)
     assert m.stats.verdict == "failed"
+
+
+def test_repair_removes_a_duplicate_pole_zero_pair_the_data_do_not_need():
+    from nestdesign.fit.delay import parse_delay
+    from nestdesign.fit.nls import refine
+    from nestdesign.fit.problem import Problem
+    from nestdesign.fit.repair import degenerate, repair
+    from nestdesign.fit.search import candidate
+
+    poles = np.array(pair(100.0, 5.0) + [-TWO_PI * 1000.0])
+    resp, h0 = synthetic([], poles, 1e8, F, coherence=0.9999, seed=3)
+    w0 = TWO_PI * np.sqrt(F[0] * F[-1])
+    s = 1j * TWO_PI * F / w0
+    sig = np.full(F.size, float(np.sqrt((1 - 0.9999) / (2 * 10 * 0.9999))))
+    prob = Problem(s, resp.h, sig, w0, True, parse_delay(None, F, 0.0), 2 * F.size)
+    # the true model plus a duplicate of its resonance cancelled by a zero pair beside it
+    extra_p, extra_z = np.array(pair(100.2, 5.0)), np.array(pair(100.4, 5.0))
+    start_p = np.concatenate([poles, extra_p]) / w0
+    res = refine(s, resp.h, sig, extra_z / w0, start_p, 1e8 / w0**3, max_nfev=1)
+    chosen = candidate(prob, res)
+    x_band = (abs(s[0]), abs(s[-1]))
+    assert any(why == "duplicate" for _, why in degenerate(res.poles, x_band, None))
+    cands = [chosen]
+    fixed = repair(prob, chosen, cands, None, 0, 0)
+    assert (fixed.nz, fixed.np_) == (0, 3) and fixed.passes and fixed in cands
+    assert not degenerate(fixed.result.poles, x_band, None)
+    np.testing.assert_allclose(np.sort_complex(fixed.result.poles * w0), np.sort_complex(poles),
+                               rtol=2e-3)

@@ -11,7 +11,8 @@ centre of the band):
    weighted AAA models that stop at the noise floor, over trial delays (:mod:`.starts`), and
    the vector-fitting order search over a delay grid with grown warm starts (:mod:`.search`);
 4. the smallest model that passes the chi-square and whiteness tests wins (:mod:`.order`),
-   pruned backwards; otherwise the lowest BIC;
+   pruned backwards; otherwise the lowest BIC; duplicate roots and poles at the Q cap
+   removed (or the pole restarted damped) where that refit is as good (:mod:`.repair`);
 5. the verdict (:mod:`.verdict`): ``good`` / ``usable`` (systematic level and band named) /
    ``failed`` (warned, then raised unless accepted); degenerate roots are named
    (:mod:`.result`).
@@ -29,6 +30,7 @@ from nestdesign.errors import FitError
 from nestdesign.fit.delay import parse_delay
 from nestdesign.fit.order import Candidate, choose
 from nestdesign.fit.problem import Problem, q_max_for
+from nestdesign.fit.repair import repair
 from nestdesign.fit.result import Built, announce, build_model
 from nestdesign.fit.search import forward_search, prune, simplify
 from nestdesign.fit.starts import aaa_candidates
@@ -217,6 +219,8 @@ def _fit_once(resp: FrequencyResponse, wts: Weights, fz, fp, order, delay, relat
     chosen, reached = choose(cands)
     if reached and order == "auto":
         chosen = prune(prob, chosen, cands, relative_degree, fz.size, fp.size)
+    if order == "auto":
+        chosen = repair(prob, chosen, cands, relative_degree, fz.size, fp.size)
     n_fixed = (fz.size, fp.size)
     prob, chosen, fz, fp = simplify(prob, chosen, fz, fp)
     reached = reached and chosen.passes and (wts.absolute or wts.kind == "estimated")

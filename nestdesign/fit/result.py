@@ -14,6 +14,7 @@ from nestdesign.errors import FitError, FitQualityWarning
 from nestdesign.fit.nls import NlsResult, log_residual
 from nestdesign.fit.order import Candidate
 from nestdesign.fit.problem import Problem
+from nestdesign.fit.repair import degenerate
 from nestdesign.fit.verdict import judge
 from nestdesign.fit.weights import Weights
 from nestdesign.lti.zpk import root_to_hz_q
@@ -21,12 +22,6 @@ from nestdesign.plant import FitCovariance, FitStats, PlantModel
 from nestdesign.provenance import provenance_record
 
 __all__ = ["Built", "announce", "build_model", "root_flags", "best_per_order"]
-
-#: Roots closer than this (relative) are duplicates.
-DUPLICATE_TOL = 1e-2
-#: Roots this far outside the band (factor) are named as such.
-OUTSIDE = 10.0
-
 
 def best_per_order(cands: list[Candidate]) -> list[Candidate]:
     """One candidate per (nz, np): the lowest chi2, in the order first tried."""
@@ -40,22 +35,24 @@ def best_per_order(cands: list[Candidate]) -> list[Candidate]:
 
 def root_flags(zeros: NDArray, poles: NDArray, band_hz, q_max: float,
                n_fixed: tuple[int, int] = (0, 0)) -> list[str]:
-    """Name degenerate roots that survived pruning: duplicates, Q at the cap, roots far outside
-    the band, right-half-plane poles (roots in rad/s; fixed roots, listed last, are skipped)."""
+    """Name degenerate roots that survived :func:`~nestdesign.fit.repair.repair`: duplicates,
+    Q at the cap, roots far outside the band, and right-half-plane poles (roots in rad/s;
+    fixed roots, listed last, are skipped)."""
     out: list[str] = []
     f_lo, f_hi = band_hz
-    for label, roots, nfix in (("zero", zeros, n_fixed[0]), ("pole", poles, n_fixed[1])):
-        free = np.asarray(roots)[: len(roots) - nfix]
-        up = [r for r in free if r.imag >= 0]
-        for i, r in enumerate(up):
+    x_band = (2 * np.pi * f_lo, 2 * np.pi * f_hi)
+    text = {"duplicate": "duplicate {}", "Q cap": f"{{}} at the Q cap {q_max:.3g}",
+            "outside": f"{{}} far outside the band {f_lo:.4g}-{f_hi:.4g} Hz"}
+    for label, given, nfix, cap in (("zero", zeros, n_fixed[0], None),
+                                    ("pole", poles, n_fixed[1], q_max)):
+        roots = np.asarray(given, dtype=complex)
+        bad = degenerate(roots, x_band, cap, nfix)
+        for r in roots[: roots.size - nfix]:
+            if r.imag < 0:
+                continue
             f, q = root_to_hz_q(r)
             name = f"{label} at {f:.4g} Hz" + (f" (Q {q:.3g})" if r.imag > 0 else "")
-            if any(abs(r - o) <= DUPLICATE_TOL * max(abs(r), 1e-300) for o in up[:i]):
-                out.append(f"duplicate {name}")
-            if r.imag > 0 and np.isfinite(q_max) and q >= 0.98 * q_max:
-                out.append(f"{name} at the Q cap {q_max:.3g}")
-            if f > OUTSIDE * f_hi or (0 < f < f_lo / OUTSIDE):
-                out.append(f"{name} far outside the band {f_lo:.4g}-{f_hi:.4g} Hz")
+            out += [text[why].format(name) for b, why in bad if b == r]
             if label == "pole" and r.real > 0:
                 out.append(f"right-half-plane {name}")
     return out
