@@ -8,7 +8,7 @@ IIRrational 2.9.5 needs NumPy < 2, so it runs in its own venv, e.g.::
 and is called as ``/work/iirvenv/bin/python benchmarks/iirrational_runner.py < in.json``.
 Input JSON: ``{"f_hz": [...], "re": [...], "im": [...], "snr": [...] | null,
 "coherence": [...] | null}``; output JSON: the fitted response at ``f_hz`` (re, im), the
-numbers of zeros/poles, the delay, the fit time and the package versions.
+numbers of zeros/poles, the delay, the fit wall and CPU time and the package versions.
 
 2.9.5 does not import as shipped (``version.py`` star-imports ``_version`` which defines no
 ``__all__``, so ``__version__`` is missing): the runner registers a ``version`` module first.
@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import resource
 import sys
 import time
 import types
@@ -40,6 +41,12 @@ def _load():
     return v2, ver
 
 
+def _cpu() -> float:
+    """User + system CPU seconds of this process (all threads) and its children."""
+    r, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime + c.ru_utime + c.ru_stime
+
+
 def main() -> int:
     import numpy as np
     import scipy
@@ -53,7 +60,7 @@ def main() -> int:
         kw["coherence"] = np.asarray(args["coherence"], float)
     elif args.get("snr") is not None:
         kw["SNR"] = np.asarray(args["snr"], float)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     log = io.StringIO()
     with contextlib.redirect_stdout(log):
         res = v2.data2filter(data=h, F_Hz=f, **kw)
@@ -65,9 +72,9 @@ def main() -> int:
             hf = np.full(f.size, np.nan, complex)
             idx = np.searchsorted(f, f_used)
             hf[idx] = np.asarray(fitter.xfer_fit, complex)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, _cpu() - c0
     out = {
-        "re": hf.real.tolist(), "im": hf.imag.tolist(), "seconds": dt,
+        "re": hf.real.tolist(), "im": hf.imag.tolist(), "seconds": dt, "cpu_seconds": cpu,
         "f_used": f_used.tolist(),
         "n_zeros": int(len(fitter.zeros) + len(fitter.zeros_overlay)),
         "n_poles": int(len(fitter.poles) + len(fitter.poles_overlay)),
