@@ -40,15 +40,9 @@ requirements:
     # + ..., alpha the bench attitude (S.aocs x jitter nested, the jitter FSM-only), read by QPR2.
     sources:
       jitter: {through: [S.dws, S.aocs, qpr2_gain]}
-      dws_offset:       # the SAA-dependent DWS offset on the broadband jitter
-        asd: {scale: 1.0}
-        through: [S.aocs, T.dws, dws_offset, qpr2_gain]
-      thrusters:        # Poisson thruster events (Campbell's theorem), simulation.jitter
-        asd: {model: simulation, part: thrusters}
-        through: [S.dws, S.aocs, qpr2_gain]
-      thrusters_offset:
-        asd: {model: simulation, part: thrusters}
-        through: [S.aocs, T.dws, dws_offset, qpr2_gain]
+      dws_offset: {through: [S.aocs, T.dws, dws_offset, qpr2_gain]}  # the SAA-dependent DWS offset
+      thrusters: {through: [S.dws, S.aocs, qpr2_gain]}                # Poisson thruster events
+      thrusters_offset: {through: [S.aocs, T.dws, dws_offset, qpr2_gain]}
       orbital_lines:    # discrete lines: their power in the rms band (none of n f_orb <= 1.8 mHz is in it)
         asd: {model: simulation, part: orbital_lines}
         through: [S.dws, S.aocs, qpr2_gain]

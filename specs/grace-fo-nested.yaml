@@ -105,8 +105,14 @@ requirements:
         asd: {model: dws_noise, level: 3.0e-9, f_corner_hz: 2.0e-2}
         through: [T.dws]
       dws_offset:  # SAA-dependent DWS offset: simulation.dws_offset_coupling x attitude (S.aocs x jitter)
-        asd: {model: grace_fo_jitter, a0: 5.0e-5, f0_hz: 1.0e-3, f_lo_hz: 5.0e-5, f2_hz: 2.0e-2, scale: 1.0e-4}
-        through: [S.aocs]
+        asd: {model: grace_fo_jitter, a0: 5.0e-5, f0_hz: 1.0e-3, f_lo_hz: 5.0e-5, f2_hz: 2.0e-2}
+        through: [S.aocs, T.dws, dws_offset]
+      thrusters:   # the simulation's Poisson thruster events (simulation.jitter; Campbell's theorem)
+        asd: {model: simulation, part: thrusters}
+        through: [S.dws, S.aocs]
+      thrusters_offset:  # ... and the offset they cause through the attitude
+        asd: {model: simulation, part: thrusters}
+        through: [S.aocs, T.dws, dws_offset]
       ass_noise:   # ASS (strain gauge) noise read by the AOCS through Matrix2^-1 (x ~2), §8
         asd: {model: ass_noise, level: 3.0e-9, f_corner_hz: 1.0}
         through: [S.dws, T.aocs, 2.0]

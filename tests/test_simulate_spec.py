@@ -169,10 +169,12 @@ def test_analyze_json_has_the_fsm_only_budget_beside_the_nested_one():
     for ax in ("h", "v"):
         fo = res.pointing_fsm_only[ax]
         assert d[ax]["fsm_only"]["rms_rad"] == pytest.approx(fo.rms_rad, rel=1e-12)
-        # dws_offset goes through S.aocs only: FSM-only it is the bare source ASD
+        # dws_offset goes through [S.aocs, T.dws, dws_offset]: FSM-only it is the coupling times the source
+        # ASD, to |T.dws - 1| (< 1e-3 below 0.1 Hz, physics sheet 3.3)
         src = spec.requirements.pointing.sources["dws_offset"]
-        np.testing.assert_allclose(fo.contributions["dws_offset"], asd_function(src.asd, spec.base_dir())(fo.f_hz),
-                                   rtol=1e-12)
+        k = spec.simulation.dws_offset_coupling
+        np.testing.assert_allclose(fo.contributions["dws_offset"], k * asd_function(src.asd, spec.base_dir())(fo.f_hz),
+                                   rtol=1e-3)
         assert fo.rms_rad == pytest.approx(band_limited_rms(fo.f_hz, fo.total, *fo.rms_band_hz, method="powerlaw"), rel=1e-12)
         gain = 20 * np.log10(fo.rms_rad / res.pointing[ax].rms_rad)
         assert d[ax]["nested_vs_fsm_only_db"] == pytest.approx(gain, rel=1e-9)
@@ -199,15 +201,16 @@ def _minimal_two_axis_dict():
     return yaml.safe_load((Path(__file__).resolve().parents[1] / "specs" / "single-loop.yaml").read_text())
 
 
-def test_lab_budget_agrees_with_the_simulation_within_10_percent():
-    """Issue 15.7: the analysis budget of the lab spec (every simulation source with its PSD and its
-    path) vs the simulated out-of-loop pointing std, both configurations and axes, on the
-    simulation's own band per axis (3 mHz .. its AOCS UGF).  24 h, seed 0; over seeds 0-4 the
-    medians differ from the budget by < 3 % (docs/usage/simulate.md)."""
+@pytest.mark.parametrize("name", ["grace-fo-nested-lab.yaml", "grace-fo-nested.yaml"])
+def test_budget_agrees_with_the_simulation_within_10_percent(name):
+    """Issue 15.7: the analysis budget (every simulation source with its PSD and its path) vs the
+    simulated out-of-loop pointing std, both configurations and axes, on the simulation's own band
+    per axis (3 mHz .. its AOCS UGF).  24 h, seed 0; over seeds 0-4 the medians differ from the
+    budget by < 3 % (docs/usage/simulate.md)."""
     from nestdesign.analysis.core import fsm_only_budgets, pointing_budget
     from nestdesign.analysis.loops import NestedSystem
 
-    path = Path(__file__).resolve().parents[1] / "specs" / "grace-fo-nested-lab.yaml"
+    path = Path(__file__).resolve().parents[1] / "specs" / name
     spec = load_spec(path)
     res = simulate(path, duration_s="24h", config="both", seed=0)
     system = NestedSystem(spec)
