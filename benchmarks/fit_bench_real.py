@@ -45,7 +45,7 @@ def _iir(path: Path, resp, cache: Path | None, python: str | None):
     if not out.is_file() and python:
         args = {"f_hz": resp.f_hz.tolist(), "re": resp.h.real.tolist(), "im": resp.h.imag.tolist(),
                 "coherence": None if resp.coherence is None else resp.coherence.tolist()}
-        proc = subprocess.run([python, str(RUNNER)], input=json.dumps(args), text=True,
+        proc = subprocess.run([python, str(RUNNER)], input=json.dumps(args), text=True, check=False,
                               capture_output=True)
         if proc.returncode != 0:
             return {"error": proc.stderr.strip().splitlines()[-1] if proc.stderr else "failed"}
@@ -76,16 +76,17 @@ def run_real(realdata: Path, cache: Path | None = None, python: str | None = Non
         if resp.metadata.get("format") == "dtt-xml":
             settings.append(("--unstable", {"stable": False}))
         for label, kw in settings:
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 m = fit_plant(resp, accept_failed=True, **kw)
-            dt = time.perf_counter() - t0
+            cpu, dt = time.process_time() - c0, time.perf_counter() - t0
             rel = _rel(m.response(resp.f_hz), resp.h)
             row = {"file": path.name, "setting": label, "n": resp.n_points,
                    "order": (m.zeros.size, m.poles.size), "median": float(np.median(rel)),
                    "p90": float(np.percentile(rel, 90)), "chi2_dof": m.stats.chi2_dof,
-                   "verdict": m.stats.verdict_detail.split(" (chi2")[0], "t": dt,
+                   "verdict": m.stats.verdict_detail.split(" (chi2")[0], "t": dt, "cpu": cpu,
+                   "rhp_poles": int(sum(m.poles.real > 0)),
                    "weights": m.stats.weights}
             if iir is not None and "re" in iir:
                 hi = np.asarray(iir["re"]) + 1j * np.asarray(iir["im"])
@@ -97,13 +98,14 @@ def run_real(realdata: Path, cache: Path | None = None, python: str | None = Non
                 row.update(iir_order=(iir["n_zeros"], iir["n_poles"]), iir_median=float(np.median(ri)),
                            iir_p90=float(np.percentile(ri, 90)),
                            iir_chi2_dof=chi / max(2 * int(ok.sum()) - npar, 1),
-                           iir_t=iir["seconds"], iir_versions=iir.get("versions"),
+                           iir_t=iir["seconds"], iir_cpu=iir.get("cpu_seconds"),
+                           iir_versions=iir.get("versions"),
                            iir_points=int(ok.sum()))
             elif iir is not None:
                 row["iir_error"] = iir.get("error", "?")
             rows.append(row)
             print(f"{path.name[:48]:48s} {label:10s} med {row['median']:.3g} p90 {row['p90']:.3g} "
-                  f"t {dt:.2f}s | IIRrational med {row.get('iir_median', float('nan')):.3g} "
+                  f"cpu {cpu:.2f}s | IIRrational med {row.get('iir_median', float('nan')):.3g} "
                   f"t {row.get('iir_t', float('nan')):.0f}s | {row['verdict']}", flush=True)
     return rows
 
@@ -113,24 +115,27 @@ def markdown_real(rows: list[dict]) -> str:
     vers = next((r["iir_versions"] for r in rows if r.get("iir_versions")), None)
     lines = [
         "## Real measurements (`../shared/realdata`)", "",
-        "nestdesign `fit_plant` with default settings (for the DTT file also `stable=False`, "
-        "which IIRrational allows by default) against IIRrational `v2.data2filter` with its "
-        "defaults (DTT: SNR from the same coherence). |dH/H| over every point of the file; "
+        "nestdesign `fit_plant` with default settings (`stable='auto'`: right-half-plane poles "
+        "only when the stable fit fails; for the DTT file also `stable=False`, which IIRrational "
+        "allows by default) against IIRrational `v2.data2filter` with its defaults (DTT: the "
+        "file's coherence passed as `coherence=`). |dH/H| over every point of the file; "
+        "CPU = process CPU seconds (IIRrational: getrusage of its process); "
         "IIRrational's chi2/dof uses nestdesign's sigma (same weights) and its own parameter "
         "count. IIRrational versions: " + (", ".join(f"{k} {v}" for k, v in vers.items())
                                             if vers else "not run") + ".", "",
-        "| file | setting | points | nestdesign (nz, np) | median | p90 | chi2/dof | verdict | time [s] | IIRrational (nz, np) | median | p90 | chi2/dof | time [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| file | setting | points | nestdesign (nz, np), RHP poles | median | p90 | chi2/dof | verdict | CPU [s] | wall [s] | IIRrational (nz, np) | median | p90 | chi2/dof | CPU [s] | wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if "refused" in r:
-            lines.append(f"| {r['file']} | - | - | refused: {r['refused']} | | | | | | | | | | |")
+            lines.append(f"| {r['file']} | - | - | refused: {r['refused']} | | | | | | | | | | | | |")
             continue
-        iir = ("| {0} | {1:.3g} | {2:.3g} | {3:.3g} | {4:.0f} |".format(
-            r["iir_order"], r["iir_median"], r["iir_p90"], r["iir_chi2_dof"], r["iir_t"])
-            if "iir_median" in r else f"| {r.get('iir_error', 'not run')} | | | | |")
-        lines.append(f"| {r['file']} | {r['setting']} | {r['n']} | {r['order']} | "
+        iir = ("| {0} | {1:.3g} | {2:.3g} | {3:.3g} | {4} | {5:.0f} |".format(
+            r["iir_order"], r["iir_median"], r["iir_p90"], r["iir_chi2_dof"],
+            "-" if r.get("iir_cpu") is None else f"{r['iir_cpu']:.1f}", r["iir_t"])
+            if "iir_median" in r else f"| {r.get('iir_error', 'not run')} | | | | | |")
+        lines.append(f"| {r['file']} | {r['setting']} | {r['n']} | {r['order']}, {r['rhp_poles']} | "
                      f"{r['median']:.3g} | {r['p90']:.3g} | {r['chi2_dof']:.3g} | "
                      f"{r['verdict'].replace('|', chr(92) + '|')} | "
-                     f"{r['t']:.2f} " + iir)
+                     f"{r['cpu']:.2f} | {r['t']:.2f} " + iir)
     return "\n".join(lines) + "\n"
