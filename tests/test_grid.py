@@ -119,6 +119,35 @@ def test_refine_crossings_brent_and_interpolation():
     assert refine_crossings(None, np.array([1.0, 2.0, 3.0]), z) == pytest.approx([2.0])
 
 
+def test_refine_crossings_vectorized_is_brent_bit_for_bit():
+    # many brackets of a nonlinear function (and a bracket whose model values do not change sign):
+    # the batched Brent iteration returns exactly the roots scipy's brentq finds one by one,
+    # with one call of the function per iteration for all brackets
+    f = np.geomspace(1.0, 1e4, 57)
+    calls = []
+
+    def h(x):
+        x = np.asarray(x, dtype=float)
+        calls.append(x.size)
+        u = np.log(x)
+        return np.sin(7.0 * u + 0.3 * u**2) * np.exp(-0.1 * u) + 1e-3 * np.cos(40.0 * u)
+
+    v = h(f)
+    v_bad = v.copy()
+    j = int(np.flatnonzero((np.sign(v[:-2]) == np.sign(v[1:-1])) & (np.sign(v[1:-1]) == np.sign(v[2:])))[0]) + 1
+    v_bad[j] = -v[j]  # the grid says "two crossings", the model's ends do not: both interpolated
+    for vals in (v, v_bad):
+        scalar = refine_crossings(lambda x: float(h(np.array([x]))[0]), f, vals, xtol=1e-13)
+        calls.clear()
+        batched = refine_crossings(h, f, vals, xtol=1e-13, vectorized=True)
+        assert len(scalar) >= 20 and np.array_equal(batched, scalar)
+        assert len(calls) <= 12  # the ends plus ~10 iterations, whatever the number of brackets
+    # the accept filter and the no-model path are the scalar ones
+    above = refine_crossings(h, f, v, vectorized=True, accept=lambda x: x > 100.0)
+    assert above.size and np.all(above > 100.0)
+    assert np.array_equal(refine_crossings(None, f, v, vectorized=True), refine_crossings(None, f, v))
+
+
 def test_refine_extrema():
     f = np.geomspace(1.0, 100.0, 30)
     fmin = 2.5

@@ -153,6 +153,16 @@ class GridLoop:
         return complex(np.exp(np.interp(uq, self._u, self.logmag)
                               + 1j * np.interp(uq, self._u, self.phase)))
 
+    def at_many(self, fq: ArrayLike) -> NDArray:
+        """L at several frequencies (one model call): :meth:`at` for an array."""
+        fq = np.asarray(fq, dtype=float)
+        if fq.size == 0:
+            return np.zeros(0, dtype=complex)
+        if self.model is not None:
+            return np.asarray(self.model(fq), dtype=complex).ravel()
+        uq = np.log(fq)
+        return np.exp(np.interp(uq, self._u, self.logmag) + 1j * np.interp(uq, self._u, self.phase))
+
     def scalar(self, g: Callable[[complex], float]) -> Callable[[float], float] | None:
         """``f -> g(L(f))`` on the model, or None without a model (grid values only)."""
         return (lambda fq: g(eval_at(self.model, fq))) if self.model is not None else None
@@ -174,9 +184,9 @@ def _direction(f: NDArray, v: NDArray, fc: float) -> int:
 
 def gain_crossovers(lp: GridLoop) -> tuple[list[tuple[float, int]], list[float]]:
     """Gain crossovers (f, direction) and the phase margin (deg) at each."""
-    fcs = refine_crossings(lp.scalar(lambda x: math.log(abs(x))), lp.f, lp.logmag)
+    fcs = refine_crossings(lp.vector(lambda x: np.log(np.abs(x))), lp.f, lp.logmag, vectorized=True)
     crossings = [(float(fc), _direction(lp.f, lp.logmag, fc)) for fc in fcs]
-    pms = [float(wrap_deg(math.degrees(np.angle(lp.at(fc))) + 180.0)) for fc, _ in crossings]
+    pms = [float(wrap_deg(math.degrees(np.angle(x)) + 180.0)) for x in lp.at_many(fcs)]
     return crossings, pms
 
 
@@ -187,9 +197,12 @@ def phase_crossovers(lp: GridLoop, nyq: float | None) -> tuple[list[float], list
     there (the model's, else the last grid value, within 0.01 rad of the axis) is a phase
     crossover at ``fs/2``.
     """
-    fpcs = list(refine_crossings(lp.scalar(lambda x: x.imag / abs(x)), lp.f,
-                                 lp.h.imag / np.abs(lp.h), accept=lambda fq: lp.at(fq).real < 0))
-    gms = [float(-mag_to_db(abs(lp.at(fp)))) for fp in fpcs]
+    cand = refine_crossings(lp.vector(lambda x: x.imag / np.abs(x)), lp.f, lp.h.imag / np.abs(lp.h),
+                            vectorized=True)
+    at = lp.at_many(cand)
+    neg = at.real < 0
+    fpcs = [float(fp) for fp in cand[neg]]
+    gms = [float(-mag_to_db(abs(x))) for x in at[neg]]
     if nyq is not None:
         Ln = complex(lp.h[-1])
         if lp.model is not None:

@@ -222,6 +222,7 @@ def refine_crossings(
     *,
     accept: Callable[[float], bool] | None = None,
     xtol: float = 1e-13,
+    vectorized: bool = False,
 ) -> NDArray[np.float64]:
     """Zero crossings of a real function of frequency, bracketed on a grid.
 
@@ -241,6 +242,11 @@ def refine_crossings(
         negative" for phase crossovers).
     xtol : float
         Absolute tolerance on ``ln f`` for Brent's method.
+    vectorized : bool
+        ``func`` takes an array of frequencies and returns an array: every bracket is then
+        refined at once by the same Brent iteration, element-wise (the roots are the scalar
+        path's), with one call of ``func`` per iteration for all brackets instead of ~6-8 scalar
+        calls per bracket.
 
     Returns
     -------
@@ -252,6 +258,11 @@ def refine_crossings(
     u = np.log(f)
     change, exact = _bracket_roots(f, v)
     out = [float(f[i]) for i in exact]
+    if vectorized and func is not None:
+        out.extend(_roots_vectorized(func, u, v, np.asarray(change, dtype=int), xtol))
+        out = sorted(out)
+        return np.asarray([fc for fc in out if accept is None or accept(fc)], dtype=float)
+
     def g(x: float) -> float:
         return func(float(np.exp(x)))
 
@@ -266,6 +277,92 @@ def refine_crossings(
     if accept is not None:
         out = [fc for fc in out if accept(fc)]
     return np.asarray(out, dtype=float)
+
+
+#: iterations per bracket of the vectorized root search at most (as :func:`scipy.optimize.brentq`)
+ROOT_ITERATIONS = 100
+
+
+def _on_sorted(func: Callable[[NDArray], NDArray], x: NDArray) -> NDArray:
+    """``func(exp(x))`` evaluated on increasing frequencies (callers' models may expect them)."""
+    order = np.argsort(x, kind="stable")
+    out = np.empty(x.size)
+    out[order] = np.asarray(func(np.exp(x[order])), dtype=float)
+    nan = np.flatnonzero(np.isnan(out))
+    if nan.size:
+        raise ValueError(f"The function value at x={x[nan[0]]:f} is NaN; solver cannot continue.")
+    return out
+
+
+def _pick(c: NDArray, a: NDArray, b: NDArray) -> NDArray:
+    return np.where(c, a, b)
+
+
+def _brentq_vectorized(func: Callable[[NDArray], NDArray], xa: NDArray, xb: NDArray, fa: NDArray, fb: NDArray,
+                       xtol: float, rtol: float) -> NDArray:
+    """Brent's method on every bracket ``[xa_i, xb_i]`` at once: the arithmetic of SciPy's
+    ``brentq`` (``scipy/optimize/Zeros/brentq.c``) per bracket, element-wise, so every root is
+    the one :func:`scipy.optimize.brentq` returns, with one call of ``func`` per iteration for
+    all brackets still running.  ``fa``, ``fb``: ``func`` at the ends (signs differ)."""
+    n = xa.size
+    root = np.empty(n)
+    xpre, xcur, fpre, fcur = xa.astype(float), xb.astype(float), fa.astype(float), fb.astype(float)
+    xblk, fblk, spre, scur = (np.zeros(n) for _ in range(4))
+    live = np.arange(n)
+    z0, z1 = fpre == 0, (fpre != 0) & (fcur == 0)
+    root[z0], root[z1] = xpre[z0], xcur[z1]
+    keep = ~(z0 | z1)
+    live, xpre, xcur, fpre, fcur, xblk, fblk, spre, scur = (
+        a[keep] for a in (live, xpre, xcur, fpre, fcur, xblk, fblk, spre, scur))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(ROOT_ITERATIONS):
+            if live.size == 0:
+                return root
+            c = (fpre != 0) & (fcur != 0) & (np.signbit(fpre) != np.signbit(fcur))
+            xblk, fblk = _pick(c, xpre, xblk), _pick(c, fpre, fblk)
+            spre = scur = _pick(c, xcur - xpre, spre)
+            sw = np.abs(fblk) < np.abs(fcur)
+            xpre, xcur, xblk = _pick(sw, xcur, xpre), _pick(sw, xblk, xcur), _pick(sw, xcur, xblk)
+            fpre, fcur, fblk = _pick(sw, fcur, fpre), _pick(sw, fblk, fcur), _pick(sw, fcur, fblk)
+            delta = (xtol + rtol * np.abs(xcur)) / 2
+            sbis = (xblk - xcur) / 2
+            done = (fcur == 0) | (np.abs(sbis) < delta)
+            root[live[done]] = xcur[done]
+            k = ~done
+            live, xpre, xcur, fpre, fcur, xblk, fblk, spre, scur, delta, sbis = (
+                a[k] for a in (live, xpre, xcur, fpre, fcur, xblk, fblk, spre, scur, delta, sbis))
+            if live.size == 0:
+                return root
+            try_step = (np.abs(spre) > delta) & (np.abs(fcur) < np.abs(fpre))
+            interp = -fcur * (xcur - xpre) / (fcur - fpre)
+            dpre = (fpre - fcur) / (xpre - xcur)
+            dblk = (fblk - fcur) / (xblk - xcur)
+            extrap = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            stry = _pick(xpre == xblk, interp, extrap)
+            a_, b_ = np.abs(spre), 3 * np.abs(sbis) - delta
+            good = try_step & (2 * np.abs(stry) < _pick(a_ < b_, a_, b_))
+            spre, scur = _pick(good, scur, sbis), _pick(good, stry, sbis)
+            xpre, fpre = xcur, fcur
+            xcur = _pick(np.abs(scur) > delta, xcur + scur, xcur + _pick(sbis > 0, delta, -delta))
+            fcur = _on_sorted(func, xcur)
+    raise RuntimeError(f"Failed to converge after {ROOT_ITERATIONS} iterations, value is {xcur[0]}.")
+
+
+def _roots_vectorized(func: Callable[[NDArray], NDArray], u: NDArray, v: NDArray, change: NDArray,
+                      xtol: float) -> list[float]:
+    """Roots in ``(u[i], u[i+1])`` for every ``i`` in ``change`` (``v`` changes sign there): as the
+    scalar path of :func:`refine_crossings` (Brent where ``func`` changes sign over the bracket,
+    else the root interpolated from ``v``), all brackets together."""
+    if change.size == 0:
+        return []
+    a, b = u[change], u[change + 1]
+    root = a + (b - a) * v[change] / (v[change] - v[change + 1])
+    ends = _on_sorted(func, np.concatenate([a, b]))
+    fa, fb = ends[: a.size], ends[a.size:]
+    live = np.flatnonzero(fa * fb < 0)
+    if live.size:
+        root[live] = _brentq_vectorized(func, a[live], b[live], fa[live], fb[live], xtol, 4 * np.finfo(float).eps)
+    return [float(np.exp(r)) for r in root]
 
 
 def refine_extrema(

@@ -383,10 +383,15 @@ def _plant_init_with_aliases(self: PlantModel, *args: Any, gain: float | None = 
 PlantModel.__init__ = _plant_init_with_aliases  # type: ignore[method-assign]
 
 
+#: libyaml's parser when PyYAML has it (the same documents as ``yaml.SafeLoader``, ~10x faster: a
+#: tuning run reads each plant file once per analysed parameter set)
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _read_yaml(path: str | Path) -> Any:
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
+        return yaml.load(path.read_text(encoding="utf-8"), Loader=_SAFE_LOADER)
     except yaml.YAMLError as exc:
         raise SpecError(f"{path}: not valid YAML ({exc})") from None
 

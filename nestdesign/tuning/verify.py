@@ -72,6 +72,13 @@ class _CachedSystem(NestedSystem):
         super().__post_init__()
         self.analyses: dict[tuple[str, bool], LoopAnalysis] = {}  # analyze_loop results at these params
 
+    def adopt_files(self, other: NestedSystem) -> None:
+        """Reuse the plant models, measurements and matrix files ``other`` (a system of the same
+        spec without overrides) has read: they do not depend on the compensator parameters."""
+        self._plants.update(other._plants)
+        self._meas.update(other._meas)
+        self._mats.update(other._mats)
+
 
 _SYSTEMS: "OrderedDict[tuple, _CachedSystem]" = OrderedDict()
 _MAX_SYSTEMS = 8
@@ -94,6 +101,9 @@ def cached_system(spec: Spec, params: Mapping[str, float]) -> NestedSystem:
         _SYSTEMS.move_to_end(key)
         return hit
     sys_ = _CachedSystem(spec, full)
+    donor = next((s for s in reversed(_SYSTEMS.values()) if s.spec is spec), None)
+    if donor is not None:
+        sys_.adopt_files(donor)
     _SYSTEMS[key] = sys_
     while len(_SYSTEMS) > _MAX_SYSTEMS:
         _SYSTEMS.popitem(last=False)
