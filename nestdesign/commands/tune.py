@@ -6,7 +6,6 @@ import sys
 
 from nestdesign.atomic import check_output_folder
 from nestdesign.commands._common import add_spec_arguments, fmt, load_spec_from_args, nonneg_int, pos_int
-from nestdesign.commands._robust import run_robust
 from nestdesign.tuning import tune
 from nestdesign.tuning.output import write_outputs
 
@@ -70,6 +69,10 @@ def run(args) -> int:
     kw = dict(backend=args.backend, starts=args.starts, seed=args.seed, sequential=args.sequential,
               raw=not args.no_raw)
     if spec.tuning.robust is not None:  # scenario tuning over the spec's uncertainty (nestdesign.robust)
+        # deferred: the robust engine imports the simulator and scipy.signal/scipy.stats (~1 s of every
+        # `nestdesign tune` start), which only robust tuning (tuning.robust) needs
+        from nestdesign.commands._robust import run_robust
+
         return run_robust(spec, args, kw, print_result)
     if args.quiet:
         result = tune(spec, **kw)

@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from nestdesign.errors import AnalysisError
 
@@ -69,6 +68,8 @@ class Spectrum:
 
 def window_samples(name: str, n: int, kaiser_beta: float) -> NDArray[np.float64]:
     """The periodic window ``name`` (``hann``, ``kaiser`` with ``kaiser_beta``, ``boxcar``) of ``n`` samples."""
+    from scipy import signal  # deferred: scipy.signal takes ~1.5 s to import, and specs/tuning never need it
+
     if name == "hann":
         return signal.get_window("hann", n, fftbins=True)
     if name == "kaiser":

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import signal
 
 from nestdesign.errors import AnalysisError
 from nestdesign.lti.spectra.spectrum import Spectrum, check_series, window_samples
@@ -51,6 +50,8 @@ def welch_asd(
         raise AnalysisError(f"nperseg={nseg}: expected 4 <= nperseg <= len(x) = {xa.size}")
     w = window_samples(window, nseg, kaiser_beta)
     noverlap = int(round(overlap * nseg))
+    from scipy import signal  # deferred: scipy.signal takes ~1.5 s to import, and specs/tuning never need it
+
     f, p = signal.welch(xa, fs=fs_hz, window=w, nperseg=nseg, noverlap=noverlap, detrend="constant")
     k_seg = (xa.size - noverlap) // (nseg - noverlap)
     if drop_dc:

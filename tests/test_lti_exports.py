@@ -1,0 +1,30 @@
+"""``nestdesign.lti`` exports its submodules' names lazily; importing one submodule stays light."""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+
+import nestdesign.lti as lti
+
+
+def test_lazy_export_table_is_every_submodules_all():
+    for mod, names in lti._EXPORTS.items():
+        sub = importlib.import_module(f"nestdesign.lti.{mod}")
+        assert tuple(sub.__all__) == names, mod
+        for name in names:
+            assert getattr(lti, name) is getattr(sub, name)
+    assert len(lti.__all__) == len(set(lti.__all__))
+    assert set(lti.__all__) <= set(dir(lti))
+
+
+def test_spec_side_imports_do_not_load_scipy_signal():
+    # the spec, the loop analysis and the tuner never touch scipy.signal (~1.5 s to import);
+    # the spectra, which need it, still import it when used
+    code = ("import sys, nestdesign.spec.load, nestdesign.analysis, nestdesign.tuning; "
+            "print('scipy.signal' in sys.modules); import numpy as np; from nestdesign.lti import welch_asd; "
+            "welch_asd(np.random.default_rng(0).standard_normal(4096), 10.0); "
+            "print('scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "True"]
