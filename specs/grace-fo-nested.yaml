@@ -96,7 +96,7 @@ requirements:
   pointing:
     # the paper's 100 nrad/rtHz x NSF(f) with f_c = 3 mHz, on the GRACE-FO measurement band
     mask: {level_rad_rthz: 1.0e-7, f_c_hz: 3.0e-3, band_hz: [2.0e-3, 0.1]}
-    rms_band_hz: [3.0e-3, 0.067]          # paper eq. (3), 3 mHz ... AOCS UGF (h)
+    rms_band_hz: {h: [3.0e-3, 0.067], v: [3.0e-3, 0.062]}   # paper eq. (3), 3 mHz ... each axis' AOCS UGF
     sources:
       jitter:      # GRACE-FO-like attitude jitter (physics sheet §4.2), suppressed by both loops
         asd: {model: grace_fo_jitter, a0: 5.0e-5, f0_hz: 1.0e-3, f_lo_hz: 5.0e-5, f2_hz: 2.0e-2}

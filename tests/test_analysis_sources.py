@@ -155,3 +155,24 @@ requirements:
     sources:
       thr: {asd: {model: simulation, part: thrusters}, through: [S.dws, dws_ofset]}
 """)
+
+
+def test_rms_band_per_axis():
+    """The paper's eq. 3 runs from 3 mHz to each axis' own AOCS UGF (67 / 62 mHz)."""
+    import yaml
+
+    from nestdesign.analysis.core import pointing_budget
+    from nestdesign.analysis.loops import NestedSystem
+    from nestdesign.lti.spectra import band_limited_rms
+    from nestdesign.spec import load_spec_dict
+
+    spec = load_spec(ROOT / "specs" / "grace-fo-nested.yaml")
+    ns = NestedSystem(spec)
+    for ax, hi in (("h", 0.067), ("v", 0.062)):
+        b = pointing_budget(ns, ax)
+        assert b.rms_band_hz == (3e-3, hi)
+        assert b.rms_rad == pytest.approx(band_limited_rms(b.f_hz, b.total, 3e-3, hi, method="powerlaw"), rel=1e-12)
+    d = yaml.safe_load((ROOT / "specs" / "grace-fo-nested.yaml").read_text())
+    d["requirements"]["pointing"]["rms_band_hz"] = {"h": [3e-3, 0.067]}
+    with pytest.raises(SpecError, match="one per axis"):
+        load_spec_dict(d)

@@ -389,8 +389,9 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
     band = req.mask.band_hz
     lo = band[0]
     hi = band[1]
-    if req.rms_band_hz:
-        lo, hi = min(lo, req.rms_band_hz[0]), max(hi, req.rms_band_hz[1])
+    rms_band = req.rms_band(axis)
+    if rms_band:
+        lo, hi = min(lo, rms_band[0]), max(hi, rms_band[1])
     f = np.geomspace(lo, hi, n_points)
     contributions: dict[str, NDArray] = {}
     lines: dict[str, LineSet] = {}
@@ -422,11 +423,11 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
         margin_db = 20 * np.log10(mask[sel] / np.maximum(total[sel], 1e-300))
     k = int(np.argmin(margin_db))
     rms = None
-    if req.rms_band_hz:
-        rms = band_limited_rms(f, total, *req.rms_band_hz, method="powerlaw")  # exact for power laws
-        rms = math.sqrt(rms**2 + sum(ls.power_in(*req.rms_band_hz) for ls in lines.values()))
+    if rms_band:
+        rms = band_limited_rms(f, total, *rms_band, method="powerlaw")  # exact for power laws
+        rms = math.sqrt(rms**2 + sum(ls.power_in(*rms_band) for ls in lines.values()))
     return PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
-                          rms, None if req.rms_band_hz is None else tuple(req.rms_band_hz), lines)
+                          rms, rms_band, lines)
 
 
 def fsm_only_budgets(spec: Spec, params: Mapping[str, float] | None = None, *,

@@ -110,12 +110,25 @@ class Mask(SpecModel):
 
 
 class Pointing(SpecModel):
-    """Pointing-error requirement: mask, sources and the rms band of the paper's eq. (3)."""
+    """Pointing-error requirement: mask, sources and the rms band of the paper's eq. (3).
+
+    ``rms_band_hz`` is one band for every axis or one per axis (``{h: [3e-3, 0.067], v: [3e-3,
+    0.062]}``: the paper integrates each axis from 3 mHz to its own AOCS UGF).
+    """
 
     mask: Mask
     sources: dict[str, Source] = {}
-    rms_band_hz: Band | None = None
+    rms_band_hz: Band | dict[str, Band] | None = None
     goal: bool = False
+
+    def rms_band(self, axis: str) -> tuple[float, float] | None:
+        """The rms band of ``axis`` (None: no rms requested)."""
+        b = self.rms_band_hz
+        if isinstance(b, dict):
+            if axis not in b:  # the spec's cross-check refuses this at load time
+                raise spec_error(f"found no entry for axis {axis!r} (have {sorted(b)})", "rms_band_hz")
+            b = b[axis]
+        return None if b is None else (float(b[0]), float(b[1]))
 
 
 class TTL(SpecModel):

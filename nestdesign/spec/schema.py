@@ -183,6 +183,10 @@ class Spec(SpecModel):
                         if ps.kind == "loop" and (v not in names or LOOP_ORDER.index(v) >= LOOP_ORDER.index(lname)):
                             raise spec_error(f"found {v!r}, expected an inner loop of axis {ax!r} "
                                              f"(it must be an inner loop; present: {names})", where)
+        pt = self.requirements.pointing
+        if pt is not None and isinstance(pt.rms_band_hz, dict) and set(pt.rms_band_hz) != set(self.axes):
+            raise spec_error(f"found bands for axes {sorted(pt.rms_band_hz)}, expected one per axis "
+                             f"{sorted(self.axes)} (or one band for all)", "requirements.pointing.rms_band_hz")
         return self
 
     def base_dir(self) -> Path:

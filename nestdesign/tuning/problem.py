@@ -240,11 +240,11 @@ def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[st
     if req is None:
         return {}
     ob = spec.tuning.objective
-    band = ob.band_hz or req.rms_band_hz or req.mask.band_hz
-    lo = min(band[0], req.mask.band_hz[0])
-    hi = max(band[1], req.mask.band_hz[1])
     out = {}
     for axis in spec.axes:
+        band = ob.band_hz or req.rms_band(axis) or req.mask.band_hz
+        lo = min(band[0], req.mask.band_hz[0])
+        hi = max(band[1], req.mask.band_hz[1])
         f = np.unique(np.concatenate([np.geomspace(lo, hi, 160), band, req.mask.band_hz]))
         loops = loops_of_axis(spec, axis)
         sources = []

@@ -29,7 +29,11 @@ def pointing_section(inputs, pngs: Mapping[str, bytes]) -> str:
         + (
             ""
             if not req.rms_band_hz
-            else f"; band-limited rms (paper eq. 3) on {hz(req.rms_band_hz[0])} – {hz(req.rms_band_hz[1])}"
+            else "; band-limited rms (paper eq. 3) on "
+            + ", ".join(
+                f"{hz(b[0])} – {hz(b[1])}" + (f" ({escape(a)})" if isinstance(req.rms_band_hz, dict) else "")
+                for a, b in (req.rms_band_hz.items() if isinstance(req.rms_band_hz, dict) else [("", req.rms_band_hz)])
+            )
         )
         + ".</p>",
     ]
