@@ -121,3 +121,18 @@ def test_measured_attitude_is_matrix2_times_the_fsm_angles_and_tracks_the_bench(
     dec = measured_attitude(cfgs, out, None)
     for a in ("h", "v"):
         np.testing.assert_array_equal(dec[a], out[a].phi_m)
+
+
+def test_ttl_uses_the_measured_or_the_bench_attitude():
+    """requirements.ttl.attitude: ``measured`` (the paper: Matrix2 x FSM angles) or ``bench`` (true)."""
+    from nestdesign.sim.core import TtlCoefficients
+
+    for which, field in (("measured", "attitude_meas_rad"), ("bench", "saa_rad")):
+        ttl = TtlCoefficients(attitude=which)
+        r = simulate("paper", duration_s=1200, config="nested", seed=2, inner_rate_hz=FS_LOW, ttl=ttl)
+        for ax in ("h", "v"):
+            run = r.runs["nested"][ax]
+            np.testing.assert_array_equal(run.lps_part_m, ttl.part(ax, getattr(run, field)))
+        assert r.provenance["ttl"]["attitude"] == which
+    with pytest.raises(ValueError, match="measured"):
+        TtlCoefficients(attitude=True)

@@ -141,8 +141,9 @@ class TTL(SpecModel):
     alpha_axis: str = "h"
     beta_axis: str = "v"
     #: ``measured``: the paper's estimate, from the measured attitude (Matrix2 x the ASS-read FSM
-    #: angles); ``true``: from the simulated bench attitude itself.
-    attitude: Literal["measured", "true"] = "measured"
+    #: angles); ``bench``: from the simulated (true) bench attitude itself.  (Not ``true``: YAML
+    #: would read it as a boolean.)
+    attitude: Literal["measured", "bench"] = "measured"
 
     def part(self, axis: str, saa: Any) -> Any:
         """One axis' contribution to the LPS (m) for its attitude angle ``saa`` (rad)."""
