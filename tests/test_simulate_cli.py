@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from nestdesign.cli import main
 
@@ -28,3 +29,13 @@ def test_cli_user_errors_exit_2(tmp_path, capsys):
     assert main(["simulate", "paper", "--duration", "soon", "-o", str(tmp_path / "x")]) == 2
     assert "duration" in capsys.readouterr().err
     assert main(["simulate", str(tmp_path / "missing.yaml"), "-o", str(tmp_path / "y")]) == 2
+
+
+def test_python_dash_m_nestdesign_runs_the_cli():
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "nestdesign", "simulate", "--help"], check=False, capture_output=True,
+                       text=True,
+                       cwd=Path(__file__).resolve().parents[1], timeout=120)
+    assert r.returncode == 0 and "--workers" in r.stdout
