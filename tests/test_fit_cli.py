@@ -63,3 +63,19 @@ def test_fit_matrix_command(tmp_path, capsys):
     cm = load_coupling_matrix(out)
     np.testing.assert_allclose(cm.matrix, m2, atol=5e-4)
     assert cm.name == "matrix2"
+
+
+def test_cli_imports_only_the_named_command():
+    """``nestdesign fit ...`` imports no other sub-command (each costs import time); an unknown
+    word still gets the full list of choices."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom nestdesign.cli import main\n"
+            "try:\n    main(['fit', '--help'])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in sys.modules if m.startswith('nestdesign.commands.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = out.stdout.strip().splitlines()[-1]
+    assert "'nestdesign.commands.fit'" in loaded and "nestdesign.commands.tune" not in loaded
+    with pytest.raises(SystemExit):
+        main(["fitt"])
