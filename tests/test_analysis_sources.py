@@ -176,3 +176,17 @@ def test_rms_band_per_axis():
     d["requirements"]["pointing"]["rms_band_hz"] = {"h": [3e-3, 0.067]}
     with pytest.raises(SpecError, match="one per axis"):
         load_spec_dict(d)
+
+
+def test_dws_offset_coupling_per_axis_needs_every_axis():
+    import yaml
+
+    from nestdesign.spec import load_spec_dict
+
+    d = yaml.safe_load((ROOT / "specs" / "grace-fo-nested.yaml").read_text())
+    d["simulation"]["dws_offset_coupling"] = {"h": 1e-3}
+    with pytest.raises(SpecError, match="expected every axis"):
+        load_spec_dict(d)
+    d["simulation"]["dws_offset_coupling"] = {"h": 1e-3, "v": 2e-3}
+    sim = load_spec_dict(d).simulation
+    assert (sim.dws_offset("h"), sim.dws_offset("v")) == (1e-3, 2e-3)

@@ -114,12 +114,7 @@ def path_factor_value(token: str, axis: str, simulation: Any) -> float:
     if simulation is None:
         raise SpecError(f"path factor {token!r} needs the spec's simulation section")
     if token == "dws_offset":
-        k = simulation.dws_offset_coupling
-        if isinstance(k, dict):
-            if axis not in k:
-                raise SpecError(f"simulation.dws_offset_coupling: no entry for axis {axis!r} (have {sorted(k)})")
-            return float(k[axis])
-        return float(k)
+        return simulation.dws_offset(axis)
     if token == "qpr2_gain":
         return 1.0 + float(simulation.readout.qpr2_gain_error)
     raise SpecError(f"unknown path factor {token!r}")  # pragma: no cover (the schema refuses it)

@@ -193,18 +193,6 @@ def _noise_for(sources: Mapping[str, Any], model: str, axis: str) -> Any:
     return fn if axes is None or axis in axes else None
 
 
-def _per_axis(value: Any, axis: str, spec: Any) -> float:
-    """A per-axis setting given as one number or a mapping axis -> number."""
-    if isinstance(value, Mapping):
-        if axis not in value:
-            raise SimulationError(
-                f"{spec.source_path or 'spec'}: simulation.dws_offset_coupling: no entry for axis {axis!r} "
-                f"(have {sorted(value)})"
-            )
-        return float(value[axis])
-    return float(value or 0.0)
-
-
 def _hexapod_model(tau_m_s: float, delay_s: float, hx: Any) -> HexapodModel:
     """Lag + delay with the spec's nonlinearity (``simulation.hexapod`` / ``jitter_hexapod``)."""
     return HexapodModel(
@@ -268,7 +256,7 @@ def axis_config_from_spec(spec: Any, axis: str, *, inner_rate_hz: float | None =
         aocs_ugf_hz=ugf_hz,
         jitter_update_s=sim.jitter.update_s,
         # optional (not in every spec schema): SAA-dependent DWS offset, rad per rad
-        dws_offset_coupling=_per_axis(sim.dws_offset_coupling, axis, spec),
+        dws_offset_coupling=sim.dws_offset(axis),
         environment_asd=None if ro.environment is None else asd_function(ro.environment, base),
         qpr2_noise_asd=None if ro.qpr2_noise is None else asd_function(ro.qpr2_noise, base),
         qpr2_gain_error=float(ro.qpr2_gain_error),

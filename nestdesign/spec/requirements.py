@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from nestdesign.errors import SpecError
 from nestdesign.spec.base import LOOP_ORDER, Band, Duration, Factor, Hz, Positive, Seconds, Seed, SpecModel, spec_error
 
 __all__ = ["AsdSpec", "Source", "Mask", "Pointing", "TTL", "Requirements", "Hexapod", "Jitter", "Simulation"]
@@ -126,7 +127,7 @@ class Pointing(SpecModel):
         b = self.rms_band_hz
         if isinstance(b, dict):
             if axis not in b:  # the spec's cross-check refuses this at load time
-                raise spec_error(f"found no entry for axis {axis!r} (have {sorted(b)})", "rms_band_hz")
+                raise SpecError(f"requirements.pointing.rms_band_hz: no entry for axis {axis!r} (have {sorted(b)})")
             b = b[axis]
         return None if b is None else (float(b[0]), float(b[1]))
 
@@ -233,5 +234,14 @@ class Simulation(SpecModel):
         if not all(0 <= float(x) <= 1e6 for x in vals):
             raise spec_error(f"found {v!r}, expected a number in [0, 1e6] or a mapping axis -> such a number")
         return v
+
+    def dws_offset(self, axis: str) -> float:
+        """``dws_offset_coupling`` of ``axis`` (the one value, or the axis' entry of the mapping)."""
+        k = self.dws_offset_coupling
+        if isinstance(k, dict):
+            if axis not in k:
+                raise SpecError(f"simulation.dws_offset_coupling: no entry for axis {axis!r} (have {sorted(k)})")
+            return float(k[axis])
+        return float(k)
 
 

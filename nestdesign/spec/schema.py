@@ -187,6 +187,10 @@ class Spec(SpecModel):
         if pt is not None and isinstance(pt.rms_band_hz, dict) and set(pt.rms_band_hz) != set(self.axes):
             raise spec_error(f"found bands for axes {sorted(pt.rms_band_hz)}, expected one per axis "
                              f"{sorted(self.axes)} (or one band for all)", "requirements.pointing.rms_band_hz")
+        k = self.simulation.dws_offset_coupling
+        if isinstance(k, dict) and not set(self.axes) <= set(k):
+            raise spec_error(f"found entries for axes {sorted(k)}, expected every axis {sorted(self.axes)} "
+                             "(or one value for all)", "simulation.dws_offset_coupling")
         return self
 
     def base_dir(self) -> Path:
