@@ -102,3 +102,12 @@ def _read_any(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return read_response(path)
+
+
+def test_forced_relative_degree_survives_simplification():
+    # the stable fit of pdhBoxOLTF above 1 kHz puts a pole pair ~4e4 x above the band; folding it
+    # into the gain (as the free-degree fit may) would break the forced relative degree
+    resp = _read("gautamvenugopalan_labutils_pdhBoxOLTF.dat").band(1000.0, 1.1e5)
+    m, _ = _fit(resp, relative_degree=1, stable=True, accept_failed=True)
+    assert m.poles.size - m.zeros.size == 1
+    assert not any("folded into the gain" in f for f in m.stats.flags)

@@ -222,11 +222,16 @@ def _fit_once(resp: FrequencyResponse, wts: Weights, fz, fp, order, delay, relat
     if order == "auto":
         chosen = repair(prob, chosen, cands, relative_degree, fz.size, fp.size)
     n_fixed = (fz.size, fp.size)
-    prob, chosen, fz, fp = simplify(prob, chosen, fz, fp)
+    n_free = (chosen.result.zeros.size, chosen.result.poles.size)
+    prob, chosen, fz, fp = simplify(prob, chosen, fz, fp, keep_degree=relative_degree is not None)
     reached = reached and chosen.passes and (wts.absolute or wts.kind == "estimated")
+    n_snap = (fz.size - n_fixed[0], fp.size - n_fixed[1])
+    n_fold = (n_free[0] - chosen.result.zeros.size - n_snap[0],
+              n_free[1] - chosen.result.poles.size - n_snap[1])
     snapped = [f"{n} {what} snapped to s = 0 (far below the band)"
-               for n, what in ((fz.size - n_fixed[0], "zero(s)"), (fp.size - n_fixed[1], "pole(s)"))
-               if n]
+               for n, what in ((n_snap[0], "zero(s)"), (n_snap[1], "pole(s)")) if n]
+    snapped += [f"{n} {what} far above the band folded into the gain"
+                for n, what in ((n_fold[0], "zero(s)"), (n_fold[1], "pole(s)")) if n]
     built = build_model(resp, chosen, reached, cands, prob, wts, fz, fp, {
         **settings, "stable": stable,
         "fixed_poles_rad_s": [[float(p.real), float(p.imag)] for p in fp],

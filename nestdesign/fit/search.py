@@ -316,13 +316,16 @@ def _polish(prob: Problem, chosen: Candidate) -> Candidate:
     return candidate(prob, r2, chosen.nz - r2.zeros.size, chosen.np_ - r2.poles.size)
 
 
-def simplify(prob: Problem, chosen: Candidate, fz: NDArray, fp: NDArray):
+def simplify(prob: Problem, chosen: Candidate, fz: NDArray, fp: NDArray,
+             keep_degree: bool = False):
     """Replace roots far below the band by roots at s = 0 and fold roots far above it into the
-    gain, then re-refine; kept only if chi-square does not grow by more than 0.1 %."""
+    gain (not with ``keep_degree``: that would change the relative degree), then re-refine;
+    kept only if chi-square does not grow by more than 0.1 %."""
     res: NlsResult = chosen.result
     x_lo, x_hi = np.abs(prob.s).min(), np.abs(prob.s).max()
-    lz, hz = np.abs(res.zeros) < SNAP_RATIO * x_lo, np.abs(res.zeros) > x_hi / SNAP_RATIO
-    lp, hp = np.abs(res.poles) < SNAP_RATIO * x_lo, np.abs(res.poles) > x_hi / SNAP_RATIO
+    lz, lp = np.abs(res.zeros) < SNAP_RATIO * x_lo, np.abs(res.poles) < SNAP_RATIO * x_lo
+    hz = (np.abs(res.zeros) > x_hi / SNAP_RATIO) & (not keep_degree)
+    hp = (np.abs(res.poles) > x_hi / SNAP_RATIO) & (not keep_degree)
     if not (lz.any() or hz.any() or lp.any() or hp.any()):
         return prob, _polish(prob, chosen), fz, fp
     k = res.k * float(np.real(np.prod(-res.zeros[hz]) / np.prod(-res.poles[hp])))
