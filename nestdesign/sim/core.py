@@ -145,6 +145,20 @@ def measured_attitude(cfgs: Mapping[str, AxisSimConfig], outs: Mapping[str, Axis
     as the AOCS reads it).  With a coupling (coupled run) the attitude is ``B gamma`` with ``B`` the
     AOCS-side matrix (Matrix2 of the paper, FSM -> hexapod frame); without one, the diagonal:
     ``gamma_j / M_jj = phi_m,j``.
+
+    Parameters
+    ----------
+    cfgs : mapping
+        Axis -> :class:`AxisSimConfig` (its ``m_fsm_from_hex`` is ``M_jj``).
+    outs : mapping
+        Axis -> :class:`~nestdesign.sim.engines.AxisOutputs` of one configuration.
+    coupling : AxisCoupling or None
+        The run's couplings (None or without ``B``: the diagonal).
+
+    Returns
+    -------
+    dict
+        Axis -> measured attitude (rad) per AOCS-rate sample.
     """
     if coupling is None or coupling.B is None or not set(coupling.axes) <= set(outs):
         return {ax: np.asarray(o.phi_m, float) for ax, o in outs.items()}
@@ -161,7 +175,19 @@ def ttl_crossover_hz(fsm_only: Spectrum, nested: Spectrum, f_min_hz: float = 6e-
 
     The paper's "increase in TTL coupling above 30 mHz": nesting suppresses the attitude below the
     AOCS bandwidth and amplifies it above; the crossover is where the two ASDs meet (log-log
-    interpolation between the bracketing bins).  None when they do not cross.
+    interpolation between the bracketing bins).
+
+    Parameters
+    ----------
+    fsm_only, nested : Spectrum
+        LPS spectra of the two configurations on the same bins.
+    f_min_hz : float
+        Crossings at or below this frequency are ignored (the low-frequency suppression region).
+
+    Returns
+    -------
+    float or None
+        The crossover frequency (Hz), None when the ASDs do not cross above ``f_min_hz``.
     """
     f = np.asarray(fsm_only.f_hz, float)
     with np.errstate(divide="ignore"):
