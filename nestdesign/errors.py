@@ -8,7 +8,12 @@ expected.
 
 from __future__ import annotations
 
+import re
+from contextlib import contextmanager
+from typing import Iterator
+
 __all__ = [
+    "error_context",
     "NestDesignError",
     "MeasurementFormatError",
     "SpecError",
@@ -86,3 +91,45 @@ class DiscretizationWarning(NestDesignWarning):
 
 class SpecDeprecationWarning(NestDesignWarning, DeprecationWarning):
     """A spec uses a form that still works but will go (the message names the new form)."""
+
+
+#: a message that starts with a spec key path (``axes.h.dws.plant.0: ...``) already locates itself
+_KEY_FIRST = re.compile(r"(axes|matrices|requirements|tuning|simulation)(\.[\w\-\[\]]+)*: ")
+
+
+def _located(msg: str, file: str, key: str) -> str:
+    """``msg`` naming ``file`` and ``key`` (unchanged when it already starts with both)."""
+    where = f"{file}: {key}" if key else file
+    if msg.startswith(where):
+        return msg
+    if file and msg.startswith(f"{file}: "):
+        rest = msg[len(file) + 2:]
+        return msg if _KEY_FIRST.match(rest) else f"{where}: {rest}"
+    if _KEY_FIRST.match(msg):  # the raising code named the key; add the file
+        return f"{file}: {msg}"
+    return f"{where}: {msg}"
+
+
+@contextmanager
+def error_context(file: str | None, key: str = "") -> Iterator[None]:
+    """Make every :class:`NestDesignError` raised inside name ``file: key``.
+
+    Errors raised deep in analysis, tuning or export (a discretisation, a goal check, a block's
+    response) do not know which spec file and key they concern; the caller that does wraps the
+    work in this context.  The message is rewritten in place (type, attributes and traceback
+    kept): ``file: key: message``, unless it already starts with that (an inner context or the
+    raising code named a deeper key, which is kept).
+
+    Parameters
+    ----------
+    file : str or None
+        The spec file (``Spec.source_path``); ``None`` or ``""`` names ``spec``.
+    key : str
+        Dotted key path in the spec, e.g. ``axes.h.dws.compensator.1`` (may be empty).
+    """
+    try:
+        yield
+    except NestDesignError as exc:
+        msg = str(exc.args[0]) if exc.args else ""
+        exc.args = (_located(msg, file or "spec", key), *exc.args[1:])
+        raise

@@ -176,6 +176,16 @@ def _alarm(signum: int, frame: Any) -> None:
 WALL_FACTOR = 10.0
 
 
+def _located(msg: str, p: Path) -> bool:
+    """An analysis error names the spec file and then a key path (issue 17: file and key path)."""
+    from nestdesign.errors import _KEY_FIRST
+
+    for f in (str(p.resolve()), str(p)):
+        if msg.startswith(f + ": ") and _KEY_FIRST.match(msg[len(f) + 2:]):
+            return True
+    return False
+
+
 def run_one(data: dict[str, Any], tmp: Path, *, analyse: bool = True, limit_s: float = 60.0) -> tuple[str, str, float]:
     """Write ``data`` as YAML, load it and (if valid) analyse it; returns (outcome, detail, CPU seconds).
 
@@ -209,6 +219,8 @@ def run_one(data: dict[str, Any], tmp: Path, *, analyse: bool = True, limit_s: f
         bad = [w for w in PYDANTIC_WORDS if w in msg]
         if bad or (stage == "load" and not msg.startswith(str(p))):
             outcome, detail = "escape", f"{stage}: {type(exc).__name__}: wording: {msg[:300]}"
+        elif stage == "analyze" and not _located(msg, p):
+            outcome, detail = "escape", f"analyze: {type(exc).__name__} without file and key path: {msg[:300]}"
         else:
             outcome, detail = f"refused_{stage}", msg[:200]
     except Exception as exc:  # noqa: BLE001 - this is what the fuzzer looks for

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nestdesign.analysis.params import block_labels, param_key, param_value
-from nestdesign.errors import AnalysisError
+from nestdesign.analysis.params import block_labels, loop_key, param_key, param_value
+from nestdesign.errors import AnalysisError, error_context
 from nestdesign.lti.c2d import discretize
 from nestdesign.lti.discrete import DiscreteController
 from nestdesign.lti.hold import hold_and_delay
@@ -66,8 +66,9 @@ class LoopControllers:
         """Continuous compensator of a loop as zpk (rad/s); cached (parameters are fixed)."""
         if lname not in self._comp:
             z = Zpk([], [], 1.0)
-            for _, btype, vals in self.compensator_values(lname):
-                z = z * block_zpk(btype, vals)
+            for i, (_, btype, vals) in enumerate(self.compensator_values(lname)):
+                with error_context(self.spec.source_path, f"{loop_key(lname)}.compensator.{i}"):
+                    z = z * block_zpk(btype, vals)
             self._comp[lname] = z
         return self._comp[lname]
 
@@ -116,9 +117,12 @@ class LoopControllers:
         if lname not in self._dcomp:
             loop = self.spec.loop(lname)
             if loop.fs_hz is None:
-                raise AnalysisError(f"loop {lname} has no fs_hz: it has no discrete controller")
+                raise AnalysisError(f"{self.spec.source_path or 'spec'}: {loop_key(lname)}: loop {lname} has no "
+                                    "fs_hz: it has no discrete controller")
             method, pw = self.discretization(lname)
-            self._dcomp[lname] = discretize(self.compensator(lname), loop.fs_hz, method, prewarp_hz=pw)
+            c = self.compensator(lname)
+            with error_context(self.spec.source_path, f"{loop_key(lname)}.discretization"):
+                self._dcomp[lname] = discretize(c, loop.fs_hz, method, prewarp_hz=pw)
         return self._dcomp[lname]
 
     def controller_response(self, lname: str, f_hz: NDArray, view: str = "sampled") -> NDArray:

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from nestdesign._version import __version__
 from nestdesign.analysis.loops import NestedSystem
 from nestdesign.analysis.margins import Margins, compute_margins
+from nestdesign.analysis.params import loop_key
 from nestdesign.analysis.open_loop_poles import (
     integrators,
     open_loop_unstable_poles,
@@ -41,7 +42,7 @@ from nestdesign.analysis.sources import LineSet, path_factor_value, source_spect
 from nestdesign.analysis.sampled import margin_deltas
 from nestdesign.analysis.stability_verdict import count_start_hz
 from nestdesign.analysis.stage_stability import apply_stage_verdict, stage_verdict
-from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning
+from nestdesign.errors import AnalysisError, DiscretizationWarning, MarginWarning, error_context
 from nestdesign.lti.grid import loop_grid
 from nestdesign.lti.spectra import band_limited_rms
 from nestdesign.spec.requirements import SIMULATION_FACTORS
@@ -305,7 +306,13 @@ def _with_stage_verdict(system: NestedSystem, lname: str, view: str, m: Margins,
 
 def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuous: bool = True) -> LoopAnalysis:
     """Analyse one loop of a :class:`~nestdesign.loops.NestedSystem` (``continuous=False`` skips
-    the continuous-design margins of a sampled loop)."""
+    the continuous-design margins of a sampled loop).  Every :class:`NestDesignError` raised names
+    the spec file and the loop's key path (or a deeper one: block, goals, discretisation)."""
+    with error_context(system.spec.source_path, loop_key(lname)):
+        return _analyze_loop(system, lname, raw=raw, continuous=continuous)
+
+
+def _analyze_loop(system: NestedSystem, lname: str, *, raw: bool, continuous: bool) -> LoopAnalysis:
     loop = system.spec.loop(lname)
     warn_list: list[str] = []
     f = loop_grid_for(system, lname)
@@ -373,7 +380,8 @@ def analyze_loop(system: NestedSystem, lname: str, *, raw: bool = True, continuo
             warn_list.append(msg)
             warnings.warn(msg, MarginWarning, stacklevel=2)
     S = 1.0 / (1.0 + designated_L)
-    goals = check_goals(loop.goals, m, designated_f, S, L=designated_L)
+    with error_context(system.spec.source_path, f"{loop_key(lname)}.goals"):
+        goals = check_goals(loop.goals, m, designated_f, S, L=designated_L)
     return LoopAnalysis(
         name=lname, fs_hz=loop.fs_hz, view=view, margins=m, margins_continuous=m_cont, margins_raw=m_raw,
         goals=goals, f_hz=designated_f, L=designated_L, L_continuous=L_cont, raw_f_hz=raw_f, raw_L=raw_L,
@@ -516,11 +524,12 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
         loops[lname] = la
         all_warnings.extend(la.warnings)
     pointing = {}
-    for axis in spec.axes:
-        pb = pointing_budget(system, axis)
-        if pb is not None:
-            pointing[axis] = pb
-    fsm_only = fsm_only_budgets(spec, params, plants=plants, matrices=matrices, coupling_tol=coupling_tol)
+    with error_context(spec.source_path, "requirements.pointing"):
+        for axis in spec.axes:
+            pb = pointing_budget(system, axis)
+            if pb is not None:
+                pointing[axis] = pb
+        fsm_only = fsm_only_budgets(spec, params, plants=plants, matrices=matrices, coupling_tol=coupling_tol)
     return AnalysisResult(
         spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
         pointing_fsm_only=fsm_only,

@@ -39,7 +39,7 @@ from nestdesign.analysis.controllers import LoopControllers
 from nestdesign.analysis.coupling import coupled_open_loop
 from nestdesign.analysis.open_loop_poles import rational_open_loop
 from nestdesign.analysis.params import tunable_parameters
-from nestdesign.errors import AnalysisError, SpecError
+from nestdesign.errors import AnalysisError, NestDesignError, SpecError, error_context
 from nestdesign.io import read_response
 from nestdesign.lti.discrete import DiscreteController
 from nestdesign.lti.grid import loop_grid, refine_crossings
@@ -130,7 +130,14 @@ class NestedSystem:
         """Fitted plant (cached) from a spec path."""
 
         if path not in self._plants:
-            self._plants[path] = load_plant(str(self.spec.resolve_path(path)))
+            full = str(self.spec.resolve_path(path))
+            try:
+                self._plants[path] = load_plant(full)
+            except NestDesignError as exc:  # name the plant file (a spec may use it in several blocks)
+                msg = str(exc.args[0]) if exc.args else ""
+                if full not in msg and str(path) not in msg:
+                    exc.args = (f"plant file {full}: {msg}", *exc.args[1:])
+                raise
         return self._plants[path]
 
     def measurement(self, path: str):
@@ -227,10 +234,9 @@ class NestedSystem:
                 f"{self._where(lname, i)}: a measurement-only block has no model view; "
                 "add a fitted model (type: model, path: ..., measurement: ...) or analyse the raw view"
             )
-        try:
+        a, _, n = lname.partition(".")
+        with error_context(self.spec.source_path, f"axes.{a}.{n}.plant.{i}"):
             return b.block_type.evaluate(b, f, _ChainEnv(self, lname, i, view, source))
-        except SpecError as exc:
-            raise SpecError(f"{self._where(lname, i)}: {exc}") from None
 
     def _raw_on(self, path: str, f: NDArray, lname: str, i: int) -> NDArray:
         m = self.measurement(path)

@@ -9,7 +9,7 @@ from nestdesign.errors import SpecError
 from nestdesign.spec.compensators import REGISTRY
 from nestdesign.spec.schema import CompBlock, Spec, Tunable
 
-__all__ = ["TunableParam", "block_labels", "param_key", "param_value", "tunable_parameters"]
+__all__ = ["TunableParam", "block_labels", "loop_key", "param_key", "param_value", "tunable_parameters"]
 
 
 def block_labels(blocks: Iterable[CompBlock]) -> list[str]:
@@ -40,6 +40,22 @@ def block_labels(blocks: Iterable[CompBlock]) -> list[str]:
             seen[b.type] = seen.get(b.type, 0) + 1
             labels.append(f"{b.type}{seen[b.type]}")
     return labels
+
+
+def loop_key(loop: str) -> str:
+    """Spec key path of a dotted loop name: ``h.dws`` -> ``axes.h.dws`` (for error messages).
+
+    Parameters
+    ----------
+    loop : str
+        Dotted loop name ``axis.loop``.
+
+    Returns
+    -------
+    str
+    """
+    axis, _, name = loop.partition(".")
+    return f"axes.{axis}.{name}"
 
 
 def param_key(loop: str, block_label: str, param: str) -> str:

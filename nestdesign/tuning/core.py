@@ -30,7 +30,7 @@ import numpy as np
 from nestdesign.analysis.loops import NestedSystem
 from nestdesign.analysis.params import tunable_parameters
 from nestdesign.analysis.requirements import gain_peaks_above
-from nestdesign.errors import TuningError
+from nestdesign.errors import TuningError, error_context
 from nestdesign.spec.load import load_spec
 from nestdesign.spec.schema import LOOP_ORDER, Spec
 from nestdesign.tuning.casadi_backend import CasadiSolver
@@ -275,99 +275,100 @@ def tune(
     t_start = time.perf_counter()
     if not isinstance(spec, Spec):
         spec = load_spec(spec)
-    tcfg = spec.tuning
-    backend = tcfg.backend if backend is None else backend
-    if backend not in BACKENDS:
-        raise TuningError(f"backend={backend!r}: expected one of {BACKENDS}")
-    starts = int(tcfg.starts if starts is None else starts)
-    if starts < 1:
-        raise TuningError(f"starts={starts}: expected at least 1")
-    seed = int(tcfg.seed if seed is None else seed)
-    jobs = max(1, int(os.cpu_count() or 1) if jobs is None else int(jobs))
-    sequential = bool(tcfg.sequential if sequential is None else sequential)
-    tun = tunable_parameters(spec)
-    with_tunables = [k for k in spec.loop_names() if any(t.loop == k for t in tun)]
-    if loops is not None:
-        bad = [k for k in loops if k not in spec.loop_names()]
-        if bad:
-            raise TuningError(f"loops {bad} not in the spec (have {spec.loop_names()})")
-        with_tunables = [k for k in with_tunables if k in loops]
-    if not with_tunables:
-        raise TuningError(f"{spec.source_path or 'spec'}: no tunable parameters (write a compensator parameter "
-                          "as {value, min, max})")
+    with error_context(spec.source_path, "tuning"):  # every error names the spec file and a key path
+        tcfg = spec.tuning
+        backend = tcfg.backend if backend is None else backend
+        if backend not in BACKENDS:
+            raise TuningError(f"backend={backend!r}: expected one of {BACKENDS}")
+        starts = int(tcfg.starts if starts is None else starts)
+        if starts < 1:
+            raise TuningError(f"starts={starts}: expected at least 1")
+        seed = int(tcfg.seed if seed is None else seed)
+        jobs = max(1, int(os.cpu_count() or 1) if jobs is None else int(jobs))
+        sequential = bool(tcfg.sequential if sequential is None else sequential)
+        tun = tunable_parameters(spec)
+        with_tunables = [k for k in spec.loop_names() if any(t.loop == k for t in tun)]
+        if loops is not None:
+            bad = [k for k in loops if k not in spec.loop_names()]
+            if bad:
+                raise TuningError(f"loops {bad} not in the spec (have {spec.loop_names()})")
+            with_tunables = [k for k in with_tunables if k in loops]
+        if not with_tunables:
+            raise TuningError(f"{spec.source_path or 'spec'}: no tunable parameters (write a compensator parameter "
+                              "as {value, min, max})")
 
-    system = NestedSystem(spec, {})
-    init_cvxpy = False
-    if backend == "auto":
-        # raw-only loops: the convex data-driven iteration first, then the casadi polish on the raw data
-        init_cvxpy = not all(system.has_model_view(k) for k in with_tunables)
-        backend = "casadi+cvxpy" if init_cvxpy else "casadi"
-    params = {t.key: t.value for t in tun}
-    history: list[StartRecord] = []
-    stats = SolverStats(backend)
-    pool = StartPool(jobs) if pool is None else pool
-    groups = _groups(spec, with_tunables)
-    if progress:
-        per_stage = starts
-        n_stages = sum((len(g) + 1 if sequential and len(g) > 1 else 1) for g in groups)
-        progress("tuning", 0, per_stage * n_stages)
-    group_ok: dict[str, bool] = {}
-    if backend == "cvxpy" or init_cvxpy:
+        system = NestedSystem(spec, {})
+        init_cvxpy = False
+        if backend == "auto":
+            # raw-only loops: the convex data-driven iteration first, then the casadi polish on the raw data
+            init_cvxpy = not all(system.has_model_view(k) for k in with_tunables)
+            backend = "casadi+cvxpy" if init_cvxpy else "casadi"
+        params = {t.key: t.value for t in tun}
+        history: list[StartRecord] = []
+        stats = SolverStats(backend)
+        pool = StartPool(jobs) if pool is None else pool
+        groups = _groups(spec, with_tunables)
+        if progress:
+            per_stage = starts
+            n_stages = sum((len(g) + 1 if sequential and len(g) > 1 else 1) for g in groups)
+            progress("tuning", 0, per_stage * n_stages)
+        group_ok: dict[str, bool] = {}
+        if backend == "cvxpy" or init_cvxpy:
 
-        params, group_ok = tune_groups_cvxpy(spec, groups, params, history=history, stats=stats, raw=raw,
-                                             progress=progress, extra_plants=extra_plants)
-    if backend != "cvxpy":
-        for gi, group in enumerate(groups):
-            gname = group[0].partition(".")[0]
-            if group_ok.get(gname):
-                continue  # the convex initialisation already verified every goal
-            stages = ([[k] for k in group] + [group]) if sequential and len(group) > 1 else [group]
-            ok = False
-            for si, st in enumerate(stages):
-                label = f"{gname}:{'+'.join(k.partition('.')[2] for k in st)}"
-                rng = np.random.default_rng([seed, gi, si])
-                stage = _Stage(spec, st, label, starts=starts, rng=rng, backend=backend, raw=raw,
-                               max_repairs=max_repairs, ipopt_options=ipopt_options, history=history,
-                               stats=stats, progress=progress, pool=pool)
-                new, ver, ok = stage.run(params)
-                params.update(new)
-            if not ok:
-                rng = np.random.default_rng([seed, gi, 99])
-                stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts), rng=rng,
-                               backend=backend, raw=raw, max_repairs=0, ipopt_options=ipopt_options,
-                               history=history, stats=stats, progress=progress, pool=pool)
-                new, ver, ok = stage.run(params, best_effort=True)
-                params.update(new)
-            group_ok[gname] = ok
-    ver = verify_design(spec, params, None, raw=raw)
+            params, group_ok = tune_groups_cvxpy(spec, groups, params, history=history, stats=stats, raw=raw,
+                                                 progress=progress, extra_plants=extra_plants)
+        if backend != "cvxpy":
+            for gi, group in enumerate(groups):
+                gname = group[0].partition(".")[0]
+                if group_ok.get(gname):
+                    continue  # the convex initialisation already verified every goal
+                stages = ([[k] for k in group] + [group]) if sequential and len(group) > 1 else [group]
+                ok = False
+                for si, st in enumerate(stages):
+                    label = f"{gname}:{'+'.join(k.partition('.')[2] for k in st)}"
+                    rng = np.random.default_rng([seed, gi, si])
+                    stage = _Stage(spec, st, label, starts=starts, rng=rng, backend=backend, raw=raw,
+                                   max_repairs=max_repairs, ipopt_options=ipopt_options, history=history,
+                                   stats=stats, progress=progress, pool=pool)
+                    new, ver, ok = stage.run(params)
+                    params.update(new)
+                if not ok:
+                    rng = np.random.default_rng([seed, gi, 99])
+                    stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts), rng=rng,
+                                   backend=backend, raw=raw, max_repairs=0, ipopt_options=ipopt_options,
+                                   history=history, stats=stats, progress=progress, pool=pool)
+                    new, ver, ok = stage.run(params, best_effort=True)
+                    params.update(new)
+                group_ok[gname] = ok
+        ver = verify_design(spec, params, None, raw=raw)
 
-    goals = _goal_results(ver)
-    diagnosis = None
-    if ver.hard_met:
-        status = "met"
-    else:
-        diagnosis = diagnose(spec, params, ver)
-        status = "infeasible" if diagnosis.proven or any(not np.isfinite(g.normalized) and g.goal == "stable"
-                                                          for g in goals) else "best_effort"
-    src = "model" if all(system.has_model_view(k) for k in with_tunables) else "raw"
-    full = compile_problem(spec, loops=with_tunables, params=params, source=src, objective_only=True)
-    j = float(full.objective_value(full.params(full.z_of(params))))
-    objective = {"type": full.objective, "value": full.objective_display(j), "sense": full.objective_sense,
-                 "loops": full.objective_loops,
-                 "unit": {"max_low_freq_gain": "1 (|L| at f_hz)" if spec.tuning.objective.max_gain_at
-                          else "1 (geometric-mean |L| over the band)",
-                          "min_pointing_rms": "rad (band-limited rms, root-sum-square over axes)",
-                          "min_ttl": "m (band-limited rms of the linear TTL path length)"}[full.objective]}
-    if full.objective == "max_low_freq_gain" and spec.tuning.objective.max_gain_at is not None:
-        objective["f_hz"] = float(spec.tuning.objective.max_gain_at.f_hz)
-    elif full.objective == "max_low_freq_gain":
-        objective["band_hz"] = {k: [float(full.plans[k].low_band.f_hz[0]), float(full.plans[k].low_band.f_hz[-1])]
-                                for k in full.objective_loops}
-    elif full.objective == "min_pointing_rms" and ver.pointing:
-        objective["verified_rms_rad"] = {a: pb.rms_rad for a, pb in ver.pointing.items()}
-    return TuningResult(
-        status=status, params=dict(params), goals=goals,
-        active_goals=[f"{g.loop}:{g.goal}" for g in goals if g.active],
-        objective=objective, history=history, solver=stats, wall_s=time.perf_counter() - t_start, seed=seed,
-        starts=starts, backend=backend, diagnosis=diagnosis, warnings=list(dict.fromkeys(ver.warnings)), analysis=ver,
-    )
+        goals = _goal_results(ver)
+        diagnosis = None
+        if ver.hard_met:
+            status = "met"
+        else:
+            diagnosis = diagnose(spec, params, ver)
+            status = "infeasible" if diagnosis.proven or any(not np.isfinite(g.normalized) and g.goal == "stable"
+                                                              for g in goals) else "best_effort"
+        src = "model" if all(system.has_model_view(k) for k in with_tunables) else "raw"
+        full = compile_problem(spec, loops=with_tunables, params=params, source=src, objective_only=True)
+        j = float(full.objective_value(full.params(full.z_of(params))))
+        objective = {"type": full.objective, "value": full.objective_display(j), "sense": full.objective_sense,
+                     "loops": full.objective_loops,
+                     "unit": {"max_low_freq_gain": "1 (|L| at f_hz)" if spec.tuning.objective.max_gain_at
+                              else "1 (geometric-mean |L| over the band)",
+                              "min_pointing_rms": "rad (band-limited rms, root-sum-square over axes)",
+                              "min_ttl": "m (band-limited rms of the linear TTL path length)"}[full.objective]}
+        if full.objective == "max_low_freq_gain" and spec.tuning.objective.max_gain_at is not None:
+            objective["f_hz"] = float(spec.tuning.objective.max_gain_at.f_hz)
+        elif full.objective == "max_low_freq_gain":
+            objective["band_hz"] = {k: [float(full.plans[k].low_band.f_hz[0]), float(full.plans[k].low_band.f_hz[-1])]
+                                    for k in full.objective_loops}
+        elif full.objective == "min_pointing_rms" and ver.pointing:
+            objective["verified_rms_rad"] = {a: pb.rms_rad for a, pb in ver.pointing.items()}
+        return TuningResult(
+            status=status, params=dict(params), goals=goals,
+            active_goals=[f"{g.loop}:{g.goal}" for g in goals if g.active],
+            objective=objective, history=history, solver=stats, wall_s=time.perf_counter() - t_start, seed=seed,
+            starts=starts, backend=backend, diagnosis=diagnosis, warnings=list(dict.fromkeys(ver.warnings)), analysis=ver,
+        )

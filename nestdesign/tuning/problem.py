@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nestdesign.analysis.loops import NestedSystem, loops_of_axis
-from nestdesign.analysis.params import TunableParam, tunable_parameters
+from nestdesign.analysis.params import TunableParam, loop_key, tunable_parameters
 from nestdesign.analysis.requirements import mask_asd
 from nestdesign.analysis.sources import LineSet, path_factor_value, source_spectrum
 from nestdesign.errors import TuningError
@@ -157,8 +157,8 @@ def _ugf_band(system: NestedSystem, lname: str) -> tuple[float, float] | None:
     lo = max(lo, f_min * 1.01)
     hi = min(hi, f_max * 0.98 if loop.fs_hz is None else 0.45 * loop.fs_hz)
     if not lo < hi:
-        raise TuningError(f"{lname}: UGF goal {loop.goals.ugf_hz.bounds()} Hz is outside the loop band "
-                          f"{f_min:.4g}-{f_max:.4g} Hz")
+        raise TuningError(f"{loop_key(lname)}.goals.ugf_hz: UGF goal {loop.goals.ugf_hz.bounds()} Hz is outside "
+                          f"the loop band {f_min:.4g}-{f_max:.4g} Hz")
     return lo, hi
 
 
@@ -227,7 +227,7 @@ def _raw_grid(system: NestedSystem, lname: str) -> NDArray:
     """The measured frequencies of a loop's raw view (up to Nyquist for sampled loops)."""
     f = system.raw_grid(lname)
     if f is None:
-        raise TuningError(f"{lname}: no measurement in the plant chain for the raw-data view")
+        raise TuningError(f"{loop_key(lname)}.plant: no measurement in the plant chain for the raw-data view")
     fs = system.spec.loop(lname).fs_hz
     if fs is not None:
         f = f[f < fs / 2.0]
@@ -270,7 +270,7 @@ def _pointing_data(system: NestedSystem, objective: str, source: str) -> dict[st
         if objective == "min_ttl":
             ttl = spec.requirements.ttl
             if ttl is None:
-                raise TuningError("objective min_ttl needs requirements.ttl")
+                raise TuningError("tuning.objective.type: objective min_ttl needs requirements.ttl")
             ttl2 = (ttl.a1_m_per_rad if axis == ttl.alpha_axis else ttl.b1_m_per_rad if axis == ttl.beta_axis
                     else 0.0) ** 2
         msk = mask_asd(req.mask, f)
@@ -359,7 +359,7 @@ def compile_problem(
         if objective == "max_low_freq_gain" and lname in ob_loops and gain_at is not None:
             fa = gain_at.f_hz
             if not f[0] <= fa <= f[-1]:
-                raise TuningError(f"{lname}: tuning.objective.max_gain_at.f_hz {fa} Hz is outside the loop's "
+                raise TuningError(f"tuning.objective.max_gain_at.f_hz: {fa} Hz is outside loop {lname}'s "
                                   f"{'measured data' if source == 'raw' else 'band'} {f[0]:.4g}-{f[-1]:.4g} Hz")
             low = freq_set(system, ch, np.array([fa]), source)
         elif objective == "max_low_freq_gain" and lname in ob_loops:
@@ -368,12 +368,12 @@ def compile_problem(
             elif band is not None:
                 lb = (band[0] / 20.0, band[0] / 2.0)
             else:
-                raise TuningError(f"{lname}: objective max_low_freq_gain needs tuning.objective.band_hz or a "
+                raise TuningError(f"tuning.objective.band_hz: objective max_low_freq_gain of {lname} needs it or a "
                                   "UGF goal (the default band is the decade below the UGF range)")
             if source == "raw":
                 lb = (max(lb[0], f[0]), min(lb[1], f[-1]))
                 if not lb[0] < lb[1]:
-                    raise TuningError(f"{lname}: the objective band is outside the measured data "
+                    raise TuningError(f"tuning.objective.band_hz: the objective band of {lname} is outside the measured data "
                                       f"{f[0]:.4g}-{f[-1]:.4g} Hz")
             low = freq_set(system, ch, np.geomspace(lb[0], lb[1], 24), source)
         grid = freq_set(system, ch, f, source) if not objective_only else None
@@ -381,7 +381,7 @@ def compile_problem(
                                 spec.loop(lname).goals, dict((tighten or {}).get(lname, {})))
     pointing = _pointing_data(system, objective, source) if spec.requirements.pointing else {}
     if objective in ("min_pointing_rms", "min_ttl") and not pointing:
-        raise TuningError(f"objective {objective} needs requirements.pointing with sources")
+        raise TuningError(f"tuning.objective.type: objective {objective} needs requirements.pointing with sources")
     prob = TuningProblem(spec, system, loops, variables, fixed, plans, closures, pointing, objective, ob_loops, source)
     if not objective_only:
         for plan in plans.values():
