@@ -110,6 +110,16 @@ def test_stable_true_never_returns_rhp_poles_on_unstable_data():
     np.testing.assert_allclose(np.sort_complex(auto.poles), np.sort_complex(free.poles), rtol=1e-9)
     assert auto.stats.verdict != "failed" and "allowed because" in auto.stats.verdict_detail
     assert auto.provenance["settings"]["stable"] is False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from nestdesign.report.plots.fit import plot_fit
+
+    fig = plot_fit(resp, auto)  # the title says so too
+    assert "1 right-half-plane pole(s)" in fig._suptitle.get_text()
+    plt.close(fig)
 
 
 def test_auto_stability_keeps_a_stable_fit_and_refuses_unknown_values():

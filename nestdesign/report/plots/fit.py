@@ -91,6 +91,9 @@ def plot_fit(resp: FrequencyResponse, model: PlantModel, *, fig=None, title: str
         title = model.name or (resp.source.path if resp.source else "fit")
         if st is not None and st.verdict_detail:
             detail = st.verdict_detail.split(" (chi2/dof")[0]
+            n_rhp = int(np.sum(model.poles.real > 0))
+            if n_rhp:
+                detail += f"; {n_rhp} right-half-plane pole(s)"
             title = f"{title}\n{detail.upper() if st.verdict == 'failed' else detail}"
     fig.suptitle(title, fontsize=10)
     for a in axes:
