@@ -352,3 +352,93 @@ def test_robust_tune_meets_every_scenario_and_raises_the_yield(tmp_path):
     assert la.hard_goals_met and la.margins.ugf_hz <= 0.07
     d = r.to_dict()
     assert d["schema"] == "nestdesign-robust-tuning" and d["verification"]["samples"] == 60
+    # the round history: the nominal design fails scenarios, the last design meets them all and its
+    # augmentation draws (seed + 2, never the verification's seed + 1) reach the aim 1 - (1 - 0.9)/2
+    h = d["history"]
+    assert h[0]["scenarios_failed"] > 0 and h[-1]["scenarios_failed"] == 0
+    assert h[-1]["augment_yield"]["n"] == 64 and h[-1]["augment_yield"]["value"] >= 0.95
+    assert d["verification"]["seed"] == 5 and d["design_s"] + d["verify_s"] == pytest.approx(d["wall_s"])
+
+
+# ------------------------------------------------------------------------ speed path, raw sweeps, back-off
+def test_a_draw_on_the_nominal_sibling_equals_a_fresh_analysis(small):
+    # the fast path (controllers and nominal files shared, no FSM-only budget) gives the numbers
+    # of a plain analyze() of the drawn plant set
+    from nestdesign.analysis import analyze
+    from nestdesign.robust.evaluate import COUPLING_TOL, evaluate, metrics_of
+
+    unc = build_uncertainty(small)
+    job = Job(small, unc, 3, {}, {})
+    for i in range(3):
+        ps = unc.draw(3, i)
+        ref, _ = metrics_of(analyze(small, raw=False, continuous=False, plants=ps.plants, matrices=ps.matrices,
+                                    coupling_tol=COUPLING_TOL))
+        got = evaluate(job, ps).metrics
+        for g in ref:
+            for k in ref[g]:
+                assert got[g][k] == ref[g][k] or (np.isnan(got[g][k]) and np.isnan(ref[g][k])), (i, g, k)
+    import pickle
+
+    assert "system" in job.__dict__ and "system" not in pickle.loads(pickle.dumps(job)).__dict__
+
+
+def _shifted_sweep(src: Path, dst: Path, gain_db: float) -> Path:
+    """A copy of an SR785 text sweep with every magnitude raised by ``gain_db`` (a second sweep
+    of the same plant, on another day)."""
+    out = []
+    for line in src.read_text().splitlines():
+        if line.startswith(("+", "-")) and len(line.split()) == 3:
+            f, db, ph = line.split()
+            line = f"{f}    {float(db) + gain_db:+.7e}    {ph}"
+        out.append(line)
+    dst.write_text("\n".join(out) + "\n")
+    return dst
+
+
+def test_raw_sweeps_are_judged_on_the_raw_view_with_the_sweep_in_place(tmp_path):
+    from nestdesign.analysis import analyze
+    from nestdesign.robust.evaluate import evaluate
+
+    alt = _shifted_sweep(PLANTS / "hexapod_h.txt", tmp_path / "hexapod_h_day2.txt", 20 * np.log10(1.3))
+    p = tmp_path / "raw.yaml"
+    p.write_text(small_spec_text(f"uncertainty: {{sweeps: raw}}, measurements: [{alt}]"))
+    spec = load_spec(p)
+    unc = build_uncertainty(spec)
+    assert unc.plants[0].n_sweeps == 2 and unc.describe()["plants"][unc.plants[0].path]["sweeps"] == 2
+    sets = unc.scenarios_over_measurements()
+    assert len(sets) == 2 and not sets[0].measurements and list(sets[1].measurements) == [spec.loop("h.aocs").plant[0].measurement]
+    out = evaluate(Job(spec, unc, 0, {}, {}), sets[1])
+    # reference: the same loop with the day-2 file as its measurement, raw view of a plain analysis
+    q = tmp_path / "ref.yaml"
+    q.write_text(small_spec_text().replace(str(PLANTS / "hexapod_h.txt"), str(alt)))
+    ref = analyze(load_spec(q), raw=True).loops["h.aocs"].margins_raw
+    assert out.error is None
+    assert out.metrics["h.aocs"]["ugf_hz"] == pytest.approx(ref.ugf_hz, rel=1e-12)
+    assert out.metrics["h.aocs"]["phase_margin_deg"] == pytest.approx(ref.phase_margin_deg, abs=1e-9)
+    nominal = analyze(spec, raw=False).loops["h.aocs"].margins
+    assert out.metrics["h.aocs"]["ugf_hz"] > 1.1 * nominal.ugf_hz  # 30 % more gain: a higher crossover
+    # draws pick either sweep, reproducibly; the raw one carries the sweep's file name
+    picks = [unc.draw(0, i) for i in range(40)]
+    raw_picks = [ps for ps in picks if ps.measurements]
+    assert 5 < len(raw_picks) < 35
+    assert all(ps.parameters[unc.plants[0].path]["raw"] == str(alt) for ps in raw_picks)
+    with pytest.raises(SpecError, match=r"sweeps: raw needs measurements"):
+        p.write_text(small_spec_text("uncertainty: {sweeps: raw}"))
+        build_uncertainty(load_spec(p))
+
+
+def test_prediction_shortfall_covers_its_probability():
+    # reference: the empirical coverage of the bound of one more normal draw from n = 16 draws
+    from nestdesign.robust.tuning import prediction_shortfall
+
+    rng = np.random.default_rng(0)
+    q, n, trials = 0.99, 16, 4000
+    hits = 0
+    for _ in range(trials):
+        x = rng.normal(0.3, 2.0, n + 1)
+        hits += x[-1] <= prediction_shortfall(list(x[:-1]), [], q)
+    # the exact coverage of a Student-t prediction bound is q; binomial sd sqrt(q(1-q)/trials) = 0.0016
+    assert abs(hits / trials - q) < 0.006
+    assert prediction_shortfall([0.1, 0.2], [], 0.99) == 0.2  # n < 3: the worst seen
+    assert prediction_shortfall([0.0, 0.0, 0.0], [5.0], 0.99) == 5.0  # a selected failure counts as seen
+    assert prediction_shortfall([-1.0, -2.0, -1.5], [], 0.9) == 0.0  # never negative

@@ -480,7 +480,8 @@ def fsm_only_budgets(spec: Spec, params: Mapping[str, float] | None = None, *,
 
 def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool = True,
             continuous: bool = True, plants: Mapping[str, Any] | None = None,
-            matrices: Mapping[str, Any] | None = None, coupling_tol: float = 1e-12) -> AnalysisResult:
+            matrices: Mapping[str, Any] | None = None, coupling_tol: float = 1e-12,
+            system: NestedSystem | None = None, fsm_only: bool = True) -> AnalysisResult:
     """Analyse every loop of a spec and its pointing budgets.
 
     Parameters
@@ -498,13 +499,22 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
         files (a drawn plant set; see :class:`~nestdesign.analysis.loops.NestedSystem`).
     coupling_tol : float
         Matrices diagonal to this relative tolerance leave a stage per axis (NestedSystem).
+    system : NestedSystem, optional
+        The system to analyse, built by the caller (e.g. :meth:`NestedSystem.sibling` of a
+        nominal system, a Monte-Carlo draw); ``params``, ``plants``, ``matrices`` and
+        ``coupling_tol`` must then be its own (they are used for the FSM-only budgets only).
+    fsm_only : bool
+        Also compute the FSM-only pointing budgets (``pointing_fsm_only``).
 
     Returns
     -------
     AnalysisResult
     """
-    system = NestedSystem(spec, dict(params or {}), plants=dict(plants or {}), matrices=dict(matrices or {}),
-                          coupling_tol=coupling_tol)
+    if system is None:
+        system = NestedSystem(spec, dict(params or {}), plants=dict(plants or {}), matrices=dict(matrices or {}),
+                              coupling_tol=coupling_tol)
+    elif system.spec is not spec:
+        raise AnalysisError("analyze: system= must be a NestedSystem of the same spec")
     all_warnings: list[str] = []
     loops: dict[str, LoopAnalysis] = {}
     for lname in spec.loop_names():
@@ -529,11 +539,12 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
             pb = pointing_budget(system, axis)
             if pb is not None:
                 pointing[axis] = pb
-        fsm_only = fsm_only_budgets(spec, params, plants=plants, matrices=matrices, coupling_tol=coupling_tol)
+        fsm = (fsm_only_budgets(spec, params, plants=plants, matrices=matrices, coupling_tol=coupling_tol)
+               if fsm_only else {})
     return AnalysisResult(
         spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
-        pointing_fsm_only=fsm_only,
-        params=dict(params or {}), warnings=all_warnings,
+        pointing_fsm_only=fsm,
+        params=dict(system.params), warnings=all_warnings,
         date=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         pointing_is_goal=bool(spec.requirements.pointing and spec.requirements.pointing.goal),
     )

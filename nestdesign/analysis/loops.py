@@ -121,6 +121,41 @@ class NestedSystem:
         if unknown:
             raise SpecError(f"unknown matrix name(s) {sorted(unknown)}; the spec has {sorted(self.spec.matrices)}")
 
+    def sibling(self, plants: Mapping[str, Any] | None = None, matrices: Mapping[str, Any] | None = None,
+                coupling_tol: float | None = None, measurements: Mapping[str, Any] | None = None
+                ) -> "NestedSystem":
+        """The same design on other plants: a Monte-Carlo draw of this (nominal) system.
+
+        The new system shares this one's controllers (compensators, prewarp frequencies, discrete
+        controllers: the implemented controller does not change with the true plant) and starts
+        from its loaded files (plant models, measurements, the spec's nominal matrices, their
+        inverses), so only what ``plants`` and ``matrices`` replace is evaluated anew.
+
+        Parameters
+        ----------
+        plants, matrices : mapping, optional
+            As the constructor's (drawn plant models by spec path, physical matrix values by name).
+        coupling_tol : float, optional
+            Default this system's.
+        measurements : mapping, optional
+            Raw responses (:class:`~nestdesign.response.FrequencyResponse`) by the spec path of the
+            measurement file they replace in the raw-data view (an alternative sweep).
+
+        Returns
+        -------
+        NestedSystem
+        """
+        for name in self.spec.matrices:
+            self.matrix(name)
+        s = NestedSystem(self.spec, self.params, plants=dict(plants or {}), matrices=dict(matrices or {}),
+                         coupling_tol=self.coupling_tol if coupling_tol is None else coupling_tol)
+        s._plants = {**self._plants, **s._plants}
+        s._meas = {**self._meas, **{str(self.spec.resolve_path(k)): v for k, v in (measurements or {}).items()}}
+        s._mats = self._mats
+        s._matinv = self._matinv
+        s.__dict__["controllers"] = self.controllers
+        return s
+
     # ---------------------------------------------------------------- data loading (cached)
     def _where(self, lname: str, i: int) -> str:
         a, _, n = lname.partition(".")

@@ -11,14 +11,16 @@ import math
 import time
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nestdesign.analysis.core import AnalysisResult, analyze
+from nestdesign.analysis.requirements import check_goals
 from nestdesign.analysis.loops import NestedSystem
-from nestdesign.errors import NestDesignError
+from nestdesign.errors import AnalysisError, NestDesignError
 from nestdesign.robust.uncertainty import SIM_STREAM, PlantSet, Uncertainty, draw_seed
 from nestdesign.sim.core import simulate
 from nestdesign.sim.from_spec import configs_from_spec, jitter_from_spec, ttl_from_spec
@@ -63,6 +65,19 @@ class Job:
     envelope_hz: Mapping[str, NDArray] = field(default_factory=dict)
     simulate_s: float | None = None
 
+    @cached_property
+    def system(self) -> NestedSystem:
+        """The nominal system at the job's parameters, built once per process: every draw is a
+        :meth:`~nestdesign.analysis.loops.NestedSystem.sibling` of it (same controllers, nominal
+        files loaded once); not shipped to workers."""
+        return NestedSystem(self.spec, dict(self.params), coupling_tol=COUPLING_TOL)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "system"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
 
 @dataclass
 class DrawOutcome:
@@ -94,19 +109,43 @@ def _num(x: Any) -> float:
     return float(x)
 
 
-def metrics_of(result: AnalysisResult) -> tuple[dict[str, dict[str, float]], list[str]]:
-    """Per-loop and per-axis figures of an analysis and the names of failed hard goals."""
+def metrics_of(result: AnalysisResult, spec: Spec | None = None, raw_loops: Sequence[str] = ()
+               ) -> tuple[dict[str, dict[str, float]], list[str]]:
+    """Per-loop and per-axis figures of an analysis and the names of failed hard goals.
+
+    Loops in ``raw_loops`` (goals from ``spec``) are judged on their raw-data view (margins and
+    goals of the measured open loop: a raw sweep stands in for one of their blocks); the others on
+    their designated view.
+    """
     out: dict[str, dict[str, float]] = {}
     failed: list[str] = []
     for lname, la in result.loops.items():
-        out[lname] = {k: _num(getattr(la.margins, k)) for k in LOOP_METRICS}
-        out[lname]["hard_goals_met"] = 1.0 if la.hard_goals_met else 0.0
-        failed += [f"{lname}.{g.goal}" for g in la.goals if g.hard and not g.met]
+        margins, goals = la.margins, la.goals
+        if lname in raw_loops:
+            if la.margins_raw is None:
+                raise AnalysisError(f"{lname}: a raw sweep stands in for one of its blocks but the loop has no "
+                                    "raw-data view")
+            margins = la.margins_raw
+            goals = check_goals(spec.loop(lname).goals, margins, la.raw_f_hz, 1.0 / (1.0 + la.raw_L),
+                                L=la.raw_L)
+        out[lname] = {k: _num(getattr(margins, k)) for k in LOOP_METRICS}
+        hard_met = all(g.met for g in goals if g.hard)
+        out[lname]["hard_goals_met"] = 1.0 if hard_met else 0.0
+        failed += [f"{lname}.{g.goal}" for g in goals if g.hard and not g.met]
     for axis, pb in result.pointing.items():
         out[f"pointing.{axis}"] = {k: _num(getattr(pb, k)) for k in POINTING_METRICS}
         if result.pointing_is_goal and not pb.meets_mask:
             failed.append(f"pointing.{axis}")
     return out, failed
+
+
+def _raw_loops(spec: Spec, ps: PlantSet) -> list[str]:
+    """Loops with a model block whose ``measurement`` a raw sweep of ``ps`` replaces."""
+    if not ps.measurements:
+        return []
+    return [lname for lname in spec.loop_names()
+            if any(b.block_type.model_path(b) is not None and b.block_type.raw_path(b) in ps.measurements
+                   for b in spec.loop(lname).plant)]
 
 
 def _simulate(job: Job, ps: PlantSet, system: NestedSystem) -> dict[str, dict[str, float]]:
@@ -124,12 +163,12 @@ def evaluate(job: Job, ps: PlantSet) -> DrawOutcome:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a draw's suspect margins are counted, not printed
-            res = analyze(job.spec, params=job.params, raw=False, continuous=False, plants=ps.plants,
-                          matrices=ps.matrices, coupling_tol=COUPLING_TOL)
-            metrics, failed = metrics_of(res)
+            system = job.system.sibling(ps.plants, ps.matrices, measurements=ps.measurements)
+            raw_loops = _raw_loops(job.spec, ps)
+            res = analyze(job.spec, params=job.params, raw=bool(raw_loops), continuous=False, plants=ps.plants,
+                          matrices=ps.matrices, coupling_tol=COUPLING_TOL, system=system, fsm_only=False)
+            metrics, failed = metrics_of(res, job.spec, raw_loops)
             asd = {a: pb.total.astype(np.float32) for a, pb in res.pointing.items()}
-            system = NestedSystem(job.spec, dict(job.params), plants=ps.plants, matrices=ps.matrices,
-                                  coupling_tol=COUPLING_TOL)
             for key, f in job.envelope_hz.items():  # "<loop>" and "<loop>@raw" (raw-data grid)
                 lname = key.partition("@")[0]
                 view = "sampled" if job.spec.loop(lname).fs_hz is not None else "continuous"

@@ -3,17 +3,27 @@
 ``tuning.robust: {samples: M, yield: 0.95}`` (see :mod:`nestdesign.spec.uncertainty`):
 
 1. tune the nominal spec (:func:`nestdesign.tuning.tune`);
-2. analyse the design on ``M`` scenario plant sets (draws ``0..M-1`` of seed ``robust.seed``, or,
-   with ``source: measurements``, one plant set per listed sweep);
-3. where a hard goal fails on some scenario, back off its limit by the shortfall seen over the
-   scenarios (x1.25; PM/GM/modulus limits raised, a UGF range shrunk by the worst ratio) and
-   re-tune the nominal spec with the tightened goals; repeat (at most ``MAX_ROUNDS``) until every
-   scenario meets every original hard goal;
-4. verify both designs, nominal and robust, by the Monte-Carlo yield on ``verify_samples`` fresh
-   draws (seed ``robust.seed + 1``), with its binomial interval.
+2. analyse the design on its nominal plants and on ``M`` scenario plant sets (draws ``0..M-1`` of
+   seed ``robust.seed``, or, with ``source: measurements``, one plant set per listed sweep);
+3. margin back-off: per hard goal, the scenarios' departures from the design's own nominal value
+   (``delta = nominal - scenario`` for a PM/GM/modulus limit, ``log(ugf / ugf_nominal)`` for a UGF
+   range) give the shortfall to guard against, the larger of the worst departure seen and a
+   one-sided normal prediction bound ``mean + t_{q, M-1} sqrt(1 + 1/M) sd`` at the per-goal
+   quantile ``q = 1 - (1 - aim) / k`` (``k`` goals at risk, ``aim = 1 - (1 - yield) / 2``, half the
+   allowed failures kept for the verification's own sampling spread); a goal whose nominal value
+   is closer to its limit than that is tightened by ``BACKOFF_FACTOR`` x the gap and the nominal
+   spec re-tuned with the tightened goals, warm-started from the previous design
+   (``retune_starts`` local solves; the spec's ``starts`` when that fails);
+4. scenario augmentation: a design that meets every scenario is analysed on ``augment`` fresh
+   draws (seed ``robust.seed + 2``, a new block of indices each time); when their yield is below
+   the aim, the failed draws join the scenarios (their departures count in the worst case, not in
+   the normal bound) and step 3 repeats; at most ``MAX_ROUNDS`` re-tunes;
+5. verify both designs, nominal and robust, by the Monte-Carlo yield on ``verify_samples`` fresh
+   draws (seed ``robust.seed + 1``, used by nothing else), with its binomial interval.
 
-The tuner itself is unchanged (a scenario-constrained problem with back-off, not a new solver):
-the tightened goals are an ordinary spec, so verification, repairs and raw-data checks all apply.
+The tuner itself is unchanged (a scenario-constrained problem solved by back-off, not a new
+solver): the tightened goals are an ordinary spec, so verification, repairs and raw-data checks
+all apply.
 """
 
 from __future__ import annotations
@@ -24,6 +34,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+import numpy as np
+from scipy.stats import t as student_t
+
+from nestdesign.analysis.params import block_labels, param_key, tunable_parameters
 from nestdesign.errors import TuningError
 from nestdesign.robust.engine import local_scheduler, run_draws
 from nestdesign.robust.evaluate import DrawOutcome, Job, evaluate
@@ -35,7 +49,7 @@ from nestdesign.spec.schema import Spec
 from nestdesign.tuning.core import tune
 from nestdesign.tuning.result import TuningResult
 
-__all__ = ["RobustTuneResult", "robust_tune", "MAX_ROUNDS"]
+__all__ = ["RobustTuneResult", "robust_tune", "MAX_ROUNDS", "BACKOFF_FACTOR", "prediction_shortfall"]
 
 MAX_ROUNDS = 4
 BACKOFF_FACTOR = 1.25
@@ -64,6 +78,11 @@ class RobustTuneResult:
     tune_s: float
     failed_nominal: dict[str, int] = field(default_factory=dict)
     failed_robust: dict[str, int] = field(default_factory=dict)
+    augmented: int = 0
+    augment_yield: dict[str, Any] | None = None
+    design_s: float = 0.0
+    verify_s: float = 0.0
+    history: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def status(self) -> str:
@@ -78,20 +97,33 @@ class RobustTuneResult:
             "schema": "nestdesign-robust-tuning", "schema_version": 1,
             "status": self.status, "rounds": self.rounds, "scenarios": self.scenarios,
             "scenario_source": self.scenario_source, "scenarios_met": self.scenarios_met,
-            "backoff": self.backoff, "target_yield": self.target_yield,
+            "augmented_scenarios": self.augmented, "augment_yield": self.augment_yield,
+            "backoff": self.backoff, "target_yield": self.target_yield, "history": self.history,
             "verification": {"samples": self.verify_samples, "seed": self.verify_seed,
                              "nominal": {"yield": self.yield_nominal, "failed_goals": self.failed_nominal,
                                          "params": self.nominal.params},
                              "robust": {"yield": self.yield_robust, "failed_goals": self.failed_robust,
                                         "params": self.robust.params}},
-            "wall_s": self.wall_s, "tune_s": self.tune_s,
+            "wall_s": self.wall_s, "tune_s": self.tune_s, "design_s": self.design_s, "verify_s": self.verify_s,
         }
 
 
-def _tightened(spec: Spec, backoff: Mapping[str, Mapping[str, Any]]) -> Spec:
-    """The spec with each loop's goals tightened by ``backoff`` and no ``tuning.robust``."""
+def _tightened(spec: Spec, backoff: Mapping[str, Mapping[str, Any]],
+               start: Mapping[str, float] | None = None) -> Spec:
+    """The spec with each loop's goals tightened by ``backoff``, no ``tuning.robust``, and (with
+    ``start``) every tunable parameter starting from ``start`` (clipped into its bounds)."""
     d = spec.to_yaml_dict()
     d["tuning"].pop("robust", None)
+    if start:
+        tun = {t.key: t for t in tunable_parameters(spec)}
+        for lname in spec.loop_names():
+            a, _, n = lname.partition(".")
+            blocks = d["axes"][a][n].get("compensator", [])
+            for label, bd in zip(block_labels(spec.loop(lname).compensator), blocks, strict=True):
+                for pname, v in bd.items():
+                    key = param_key(lname, label, pname)
+                    if isinstance(v, dict) and key in start and key in tun:
+                        v["value"] = float(np.clip(start[key], tun[key].lower, tun[key].upper))
     for lname, b in backoff.items():
         a, _, n = lname.partition(".")
         g = d["axes"][a][n]["goals"]
@@ -104,44 +136,94 @@ def _tightened(spec: Spec, backoff: Mapping[str, Mapping[str, Any]]) -> Spec:
     return load_spec_dict(d, where=f"{spec.source_path or 'spec'} (robust back-off)", source_path=spec.source_path)
 
 
-def _update_backoff(spec: Spec, backoff: dict[str, dict[str, Any]], outcomes: list[DrawOutcome]) -> bool:
-    """Grow the back-off where a scenario fails a hard goal; True when something changed."""
-    changed = False
-    for lname in spec.loop_names():
-        goals = spec.loop(lname).goals
-        for key, (metric, kind) in _GOALS.items():
-            limit = getattr(goals, key, None)
-            if limit is None:
-                continue
-            vals = [o.metrics.get(lname, {}).get(metric, math.nan) for o in outcomes if o.error is None]
-            vals = [v for v in vals if math.isfinite(v)]
-            if not vals:
-                continue
-            b = backoff.setdefault(lname, {})
-            if kind == "min":
-                short = float(limit) - min(vals)
-                if short > 0:
-                    b[key] = b.get(key, 0.0) + BACKOFF_FACTOR * short + 1e-3
-                    changed = True
-            else:
-                lo, hi = limit.bounds()
-                cur_lo, cur_hi = b.get(key, (lo, hi))
-                up, down = max(vals) / hi, min(vals) / lo
-                if up <= 1 and down >= 1:
+def prediction_shortfall(unbiased: list[float], extra: list[float], q: float) -> float:
+    """The departure to guard against: the larger of the worst one seen (``unbiased`` and ``extra``)
+    and the one-sided normal prediction bound of one more draw at probability ``q`` from the
+    unbiased sample, ``mean + t_{q, n-1} sqrt(1 + 1/n) sd`` (n >= 3); never below 0.
+
+    Parameters
+    ----------
+    unbiased : list of float
+        Departures on the scenario draws (a random sample).
+    extra : list of float
+        Departures on added failed draws (a selected tail: worst case only).
+    q : float
+        Probability that one more draw departs by less.
+    """
+    seen = unbiased + extra
+    worst = max(seen) if seen else 0.0
+    x = np.asarray(unbiased, dtype=float)
+    bound = -math.inf
+    if x.size >= 3:
+        bound = float(x.mean() + student_t.ppf(q, x.size - 1) * math.sqrt(1.0 + 1.0 / x.size) * x.std(ddof=1))
+    return max(worst, bound, 0.0)
+
+
+def _metric(o: DrawOutcome, lname: str, metric: str) -> float:
+    v = o.metrics.get(lname, {}).get(metric, math.nan) if o.error is None else math.nan
+    return float(v) if v is not None and math.isfinite(v) else math.nan
+
+
+def _departures(nom: DrawOutcome, outs: list[DrawOutcome], lname: str, metric: str, sign: float,
+                log: bool) -> list[float]:
+    """Per scenario, how much worse than the design's nominal value (``sign`` picks the side)."""
+    v0 = _metric(nom, lname, metric)
+    out = []
+    for o in outs:
+        v = _metric(o, lname, metric)
+        if math.isfinite(v) and math.isfinite(v0) and (not log or (v > 0 and v0 > 0)):
+            out.append(sign * (math.log(v / v0) if log else v0 - v))
+    return out
+
+
+def _update_backoff(spec: Spec, backoff: dict[str, dict[str, Any]], nom: DrawOutcome,
+                    unbiased: list[DrawOutcome], extra: list[DrawOutcome], aim: float) -> bool:
+    """Grow the back-off of every goal whose nominal value is closer to its limit than the
+    shortfall to guard against (module docstring, step 3); True when something changed."""
+    risks: list[tuple[str, str, str, float, float]] = []  # (loop, key, side, gap, limit)
+    for _ in range(2):  # pass 1 counts the goals at risk (k), pass 2 sizes them with q(k)
+        k = max(len(risks), 1)
+        q = 1.0 - (1.0 - aim) / k
+        risks = []
+        for lname in spec.loop_names():
+            goals = spec.loop(lname).goals
+            for key, (metric, kind) in _GOALS.items():
+                limit = getattr(goals, key, None)
+                v0 = _metric(nom, lname, metric)
+                if limit is None or not math.isfinite(v0):
                     continue
-                if up > 1:
-                    cur_hi = cur_hi / up ** BACKOFF_FACTOR
-                if down < 1:
-                    cur_lo = cur_lo / down ** BACKOFF_FACTOR
-                changed = True
-                if cur_lo >= cur_hi:
-                    raise TuningError(f"{lname}: the UGF range {lo:g}-{hi:g} Hz is narrower than the UGF spread "
-                                      f"over the scenarios ({min(vals):g}-{max(vals):g} Hz): no robust design "
-                                      "meets it")
-                b[key] = (cur_lo, cur_hi)
-        if not backoff.get(lname):
-            backoff.pop(lname, None)
-    return changed
+                if kind == "min":
+                    need = prediction_shortfall(_departures(nom, unbiased, lname, metric, 1.0, False),
+                                                _departures(nom, extra, lname, metric, 1.0, False), q)
+                    gap = float(limit) + need - v0
+                    if gap > 0:
+                        risks.append((lname, key, "min", gap, float(limit)))
+                    continue
+                lo, hi = limit.bounds()
+                for side, sign, bound in (("hi", 1.0, hi), ("lo", -1.0, lo)):
+                    if not (math.isfinite(bound) and bound > 0):
+                        continue
+                    need = prediction_shortfall(_departures(nom, unbiased, lname, metric, sign, True),
+                                                _departures(nom, extra, lname, metric, sign, True), q)
+                    gap = sign * math.log(v0 / bound) + need
+                    if gap > 0:
+                        risks.append((lname, key, side, gap, bound))
+    for lname, key, side, gap, _limit in risks:
+        b = backoff.setdefault(lname, {})
+        if side == "min":
+            b[key] = b.get(key, 0.0) + BACKOFF_FACTOR * gap + 1e-6
+            continue
+        lo, hi = spec.loop(lname).goals.ugf_hz.bounds()
+        cur_lo, cur_hi = b.get(key, (lo, hi))
+        if side == "hi":
+            cur_hi = cur_hi * math.exp(-BACKOFF_FACTOR * gap)
+        else:
+            cur_lo = cur_lo * math.exp(BACKOFF_FACTOR * gap)
+        if cur_lo >= cur_hi:
+            raise TuningError(f"{lname}: the UGF range {lo:g}-{hi:g} Hz is narrower than the UGF spread over "
+                              "the scenarios: no robust design meets it")
+        b[key] = (cur_lo, cur_hi)
+    return bool(risks)
 
 
 def _evaluate_all(job: Job, indices: list[int], engine: str, workers: int | None, scheduler: str | None
@@ -156,6 +238,10 @@ def _failed(outcomes: list[DrawOutcome]) -> dict[str, int]:
         for g in o.failed:
             out[g] = out.get(g, 0) + 1
     return dict(sorted(out.items()))
+
+
+def _yield(outcomes: list[DrawOutcome]) -> dict[str, Any]:
+    return yield_interval(sum(o.hard_goals_met for o in outcomes), len(outcomes))
 
 
 def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None, scheduler: str | None = None,
@@ -191,13 +277,30 @@ def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None,
         raise TuningError(f"{spec.source_path or 'spec'}: tuning.robust needs uncertain plants or matrices "
                           "(uncertainty: fit, ranges or measurements on a model block)")
     n_verify = int(verify_samples or rb.verify_samples)
+    aim = 1.0 - (1.0 - rb.yield_) / 2.0
+    aug_seed, vseed = rb.seed + 2, rb.seed + 1
     grid, _ = envelope_grids(spec)
-    base = _tightened(spec, {})
     tune_s = 0.0
+    history: list[dict[str, Any]] = []
     with local_scheduler(engine, workers, scheduler) as (eng, address):
-        t = time.perf_counter()
-        nominal = tune(base, **tune_kwargs)
-        tune_s += time.perf_counter() - t
+
+        def run_tune(s: Spec, warm: bool) -> TuningResult:
+            nonlocal tune_s
+            t = time.perf_counter()
+            kw = dict(tune_kwargs)
+            if warm:
+                kw["starts"] = rb.retune_starts
+            r = tune(s, **kw)
+            if warm and r.status != "met" and rb.retune_starts < int(tune_kwargs.get("starts") or s.tuning.starts):
+                r = tune(s, **tune_kwargs)  # the warm start missed: the spec's own multistart
+            tune_s += time.perf_counter() - t
+            return r
+
+        def draws(params: Mapping[str, float], seed: int, indices: list[int], env: Mapping | None = None
+                  ) -> list[DrawOutcome]:
+            return _evaluate_all(Job(spec, unc, seed, dict(params), dict(env or {})), indices, eng, workers, address)
+
+        nominal = run_tune(_tightened(spec, {}), False)
         if nominal.status != "met":
             raise TuningError(f"{spec.source_path or 'spec'}: the nominal design does not meet its goals "
                               f"({nominal.status}); robust tuning starts from a nominal design that does")
@@ -212,29 +315,47 @@ def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None,
                 return [evaluate(job, ps) for ps in sets]
         else:
             def scenarios(params: Mapping[str, float]) -> list[DrawOutcome]:
-                job = Job(spec, unc, rb.seed, dict(params), {})
-                return _evaluate_all(job, list(range(rb.samples)), eng, workers, address)
+                return draws(params, rb.seed, list(range(rb.samples)))
+
+        def nominal_outcome(params: Mapping[str, float]) -> DrawOutcome:
+            return evaluate(Job(spec, unc, rb.seed, dict(params), {}), unc.nominal())
 
         backoff: dict[str, dict[str, Any]] = {}
-        design, outs, rounds = nominal, scenarios(nominal.params), 0
-        while not all(o.hard_goals_met for o in outs) and rounds < MAX_ROUNDS:
-            if not _update_backoff(spec, backoff, outs):
-                break  # failures that back-off of the margins cannot address (stability, bounds)
-            rounds += 1
-            t = time.perf_counter()
-            design = tune(_tightened(spec, backoff), **tune_kwargs)
-            tune_s += time.perf_counter() - t
+        extra_idx: list[int] = []  # failed augmentation draws (seed aug_seed) kept as scenarios
+        aug_next, aug_y = 0, None
+        design, rounds = nominal, 0
+        while True:
             outs = scenarios(design.params)
-        met = all(o.hard_goals_met for o in outs)
-        vseed = rb.seed + 1
+            extra = draws(design.params, aug_seed, extra_idx) if extra_idx else []
+            met = all(o.hard_goals_met for o in outs + extra)
+            step: dict[str, Any] = {"round": rounds, "scenarios": len(outs) + len(extra),
+                                    "scenarios_failed": sum(not o.hard_goals_met for o in outs + extra)}
+            if met and rb.augment and rb.source == "draws":
+                aug = draws(design.params, aug_seed, list(range(aug_next, aug_next + rb.augment)))
+                aug_next += rb.augment
+                aug_y = _yield(aug)
+                step["augment_yield"] = aug_y
+                if aug_y["value"] < aim:
+                    met = False
+                    extra_idx += [o.index for o in aug if not o.hard_goals_met]
+                    extra += [o for o in aug if not o.hard_goals_met]
+            history.append(step)
+            if met or rounds >= MAX_ROUNDS:
+                break
+            if not _update_backoff(spec, backoff, nominal_outcome(design.params), outs, extra, aim):
+                break  # failures that back-off of the margins cannot address (stability, pointing, bounds)
+            rounds += 1
+            design = run_tune(_tightened(spec, backoff, design.params), True)
+        scen_met = all(o.hard_goals_met for o in outs + extra)
+        design_s = time.perf_counter() - t0
         fresh = list(range(n_verify))
-        ver_nom = _evaluate_all(Job(spec, unc, vseed, dict(nominal.params), grid), fresh, eng, workers, address)
-        ver_rob = ver_nom if design is nominal else _evaluate_all(
-            Job(spec, unc, vseed, dict(design.params), grid), fresh, eng, workers, address)
-    yn = yield_interval(sum(o.hard_goals_met for o in ver_nom), n_verify)
-    yr = yield_interval(sum(o.hard_goals_met for o in ver_rob), n_verify)
-    return RobustTuneResult(nominal, design, rounds, len(outs), rb.source, met,
+        ver_nom = draws(nominal.params, vseed, fresh, grid)
+        ver_rob = ver_nom if design is nominal else draws(design.params, vseed, fresh, grid)
+    wall_s = time.perf_counter() - t0
+    return RobustTuneResult(nominal, design, rounds, len(outs) + len(extra), rb.source, scen_met,
                             {k: {g: (list(v) if isinstance(v, tuple) else v) for g, v in b.items()}
                              for k, b in backoff.items()},
-                            yn, yr, rb.yield_, n_verify, vseed, time.perf_counter() - t0, tune_s,
-                            _failed(ver_nom), _failed(ver_rob))
+                            _yield(ver_nom), _yield(ver_rob), rb.yield_, n_verify, vseed,
+                            wall_s, tune_s, _failed(ver_nom), _failed(ver_rob),
+                            augmented=len(extra_idx), augment_yield=aug_y, design_s=design_s,
+                            verify_s=wall_s - design_s, history=history)

@@ -28,6 +28,7 @@ from nestdesign.fit.nls import Structure, roots_from_parameters
 from nestdesign.io import read_response
 from nestdesign.lti.zpk import root_to_hz_q
 from nestdesign.plant import PlantModel, load_coupling_matrix, load_plant
+from nestdesign.response import FrequencyResponse
 from nestdesign.spec.schema import Spec
 from nestdesign.spec.uncertainty import MatrixUncertainty, PlantUncertainty, Range
 
@@ -49,13 +50,17 @@ class PlantSet:
 
     ``index`` is None for the nominal set; ``plants`` are keyed by the spec path of the model
     block, ``matrices`` (physical values) by matrix name; ``parameters`` holds the drawn values
-    readably (gain, delay, roots as f_hz/q; which sweep; matrix elements).
+    readably (gain, delay, roots as f_hz/q; which sweep; matrix elements); ``measurements`` the raw
+    sweeps a draw uses in place of a block's ``measurement`` (the loops holding that block are then
+    judged on their raw-data view).
     """
 
     index: int | None
     plants: dict[str, PlantModel]
     matrices: dict[str, NDArray]
     parameters: dict[str, Any] = field(default_factory=dict)
+    #: raw sweeps used as measured (``sweeps: raw``), by the ``measurement`` path they replace
+    measurements: dict[str, FrequencyResponse] = field(default_factory=dict)
 
 
 def plant_parameters(m: PlantModel, sweep: int | None = None) -> dict[str, Any]:
@@ -159,10 +164,22 @@ class UncertainPlant:
     models: tuple[PlantModel, ...]
     uncertainty: PlantUncertainty | None
     samplers: tuple[FitSampler, ...] = ()
+    #: ``sweeps: raw``: the block's ``measurement`` path and the alternative sweeps as read
+    measurement: str | None = None
+    raw: tuple[FrequencyResponse, ...] = ()
 
-    def draw(self, rng: np.random.Generator) -> tuple[PlantModel, dict[str, Any]]:
-        """One plant and its readable parameters."""
-        k = int(rng.integers(len(self.models))) if len(self.models) > 1 else 0
+    @property
+    def n_sweeps(self) -> int:
+        """The nominal sweep and every alternative one."""
+        return len(self.models) + len(self.raw)
+
+    def draw(self, rng: np.random.Generator) -> tuple[PlantModel, dict[str, Any], FrequencyResponse | None]:
+        """One plant, its readable parameters, and the raw sweep it stands for (or None)."""
+        n = self.n_sweeps
+        k = int(rng.integers(n)) if n > 1 else 0
+        if k >= len(self.models):  # a raw sweep: the loops holding the block see it as measured
+            resp = self.raw[k - len(self.models)]
+            return self.models[0], {"sweep": k, "raw": resp.source.path if resp.source else None}, resp
         u = self.uncertainty
         m = self.samplers[k].draw(rng) if u is not None and u.fit else self.models[k]
         if u is not None and (u.gain or u.delay_s or u.f_hz or u.q):
@@ -173,7 +190,7 @@ class UncertainPlant:
                 zeros = _scale_roots(m.zeros, u.f_hz, u.q, rng)
                 poles = _scale_roots(m.poles, u.f_hz, u.q, rng)
             m = PlantModel(zeros=zeros, poles=poles, k=gain, delay_s=delay, band_hz=m.band_hz, name=m.name)
-        return m, plant_parameters(m, k if len(self.models) > 1 else None)
+        return m, plant_parameters(m, k if n > 1 else None), None
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,7 +230,7 @@ class Uncertainty:
         return {
             "plants": {p.path: {"uncertainty": None if p.uncertainty is None else
                                 p.uncertainty.model_dump(exclude_none=True, exclude_defaults=True),
-                                "sweeps": len(p.models)} for p in self.plants},
+                                "sweeps": p.n_sweeps} for p in self.plants},
             "matrices": {m.name: m.uncertainty.model_dump(exclude_none=True, exclude_defaults=True)
                          for m in self.matrices},
         }
@@ -227,24 +244,43 @@ class Uncertainty:
         plants: dict[str, PlantModel] = {}
         mats: dict[str, NDArray] = {}
         par: dict[str, Any] = {}
+        meas: dict[str, FrequencyResponse] = {}
         for i, p in enumerate(self.plants):
             rng = np.random.default_rng(draw_seed(seed, index, i))
-            plants[p.path], par[p.path] = p.draw(rng)
+            plants[p.path], par[p.path], resp = p.draw(rng)
+            if resp is not None:
+                meas[p.measurement] = resp
         for j, m in enumerate(self.matrices):
             rng = np.random.default_rng(draw_seed(seed, index, len(self.plants) + j))
             mats[m.name] = m.draw(rng)
             par[f"matrices.{m.name}"] = mats[m.name].tolist()
-        return PlantSet(index, plants, mats, par)
+        return PlantSet(index, plants, mats, par, meas)
 
     def scenarios_over_measurements(self) -> list[PlantSet]:
         """One plant set per listed sweep (sweep k of every plant together; plants with fewer
         sweeps keep their last one): the scenarios of ``tuning.robust.source: measurements``."""
-        n = max((len(p.models) for p in self.plants), default=1)
+        n = max((p.n_sweeps for p in self.plants), default=1)
         out = []
         for k in range(n):
-            plants = {p.path: p.models[min(k, len(p.models) - 1)] for p in self.plants}
-            out.append(PlantSet(k, plants, {}, {p: plant_parameters(m, k) for p, m in plants.items()}))
+            plants, par, meas = {}, {}, {}
+            for p in self.plants:
+                kk = min(k, p.n_sweeps - 1)
+                if kk < len(p.models):
+                    plants[p.path] = p.models[kk]
+                    par[p.path] = plant_parameters(p.models[kk], kk)
+                else:
+                    resp = p.raw[kk - len(p.models)]
+                    plants[p.path], meas[p.measurement] = p.models[0], resp
+                    par[p.path] = {"sweep": kk, "raw": resp.source.path if resp.source else None}
+            out.append(PlantSet(k, plants, {}, par, meas))
         return out
+
+
+def _read_sweep(path: str, where: str) -> FrequencyResponse:
+    try:
+        return read_response(path)
+    except FileNotFoundError:
+        raise SpecError(f"{where}.measurements: {path}: file not found") from None
 
 
 def _fit_like(nominal: PlantModel, path: str, where: str) -> PlantModel:
@@ -291,11 +327,24 @@ def build_uncertainty(spec: Spec) -> Uncertainty:
                 continue
             where = f"{src}: axes.{a}.{n}.plant.{i}"
             nominal = load_plant(spec.resolve_path(path))
-            models = [nominal] + [_fit_like(nominal, str(spec.resolve_path(p)), where) for p in b.measurements or ()]
+            raw: tuple[FrequencyResponse, ...] = ()
+            raw_file = b.block_type.raw_path(b)
+            if b.uncertainty is not None and b.uncertainty.sweeps == "raw":
+                if not raw_file:
+                    raise SpecError(f"{where}: uncertainty.sweeps: raw needs the block's own measurement: "
+                                    "(the raw file the alternative sweeps stand in for)")
+                if not b.measurements:
+                    raise SpecError(f"{where}: uncertainty.sweeps: raw needs measurements: [...] (the sweeps)")
+                models = [nominal]
+                raw = tuple(_read_sweep(str(spec.resolve_path(p)), where) for p in b.measurements)
+            else:
+                models = [nominal] + [_fit_like(nominal, str(spec.resolve_path(p)), where)
+                                      for p in b.measurements or ()]
             samplers: tuple[FitSampler, ...] = ()
             if b.uncertainty is not None and b.uncertainty.fit:
                 samplers = tuple(FitSampler.of(m, where) for m in models)
-            plants[path] = UncertainPlant(path, where, tuple(models), b.uncertainty, samplers)
+            plants[path] = UncertainPlant(path, where, tuple(models), b.uncertainty, samplers,
+                                          raw_file if raw else None, raw)
     mats = []
     for name, ms in spec.matrices.items():
         if ms.uncertainty is None:

@@ -9,7 +9,10 @@ Per ``model`` plant block::
 
 A draw picks one of the sweeps (the nominal file and each alternative, fitted at the nominal
 model's order), then, with ``fit``, draws its parameters from that fit's covariance, then applies
-the ranges.  A range is a half-width around the nominal: ``rel`` (relative) or ``abs`` (units of
+the ranges.  With ``uncertainty: {sweeps: raw}`` the alternative sweeps are used as measured (no
+fit): a draw that picks one analyses the loops whose chain holds the block on their raw-data view
+with that sweep in place of the block's ``measurement`` (which the block must have); a draw that
+picks the nominal model applies ``fit`` and the ranges as above.  A range is a half-width around the nominal: ``rel`` (relative) or ``abs`` (units of
 the key), uniform by default or ``distribution: normal`` (the half-width is then 1 sigma); a
 ``value`` replaces the nominal value where the key is one number (``gain``, ``delay_s``).
 
@@ -25,6 +28,11 @@ Robust tuning (``tuning.robust``)::
 
     robust: {samples: 16, yield: 0.95, seed: 1}     # scenario constraints over 16 draws
     robust: {source: measurements}                   # worst case over the listed sweeps
+
+``augment`` fresh draws (seed ``seed + 2``) test each design that meets its scenarios; when their
+yield is below the aim, the failed ones join the scenarios.  ``retune_starts`` local solves
+re-tune from the previous design after each back-off.  The yield is verified on
+``verify_samples`` further draws (seed ``seed + 1``), never used in the tuning.
 """
 
 from __future__ import annotations
@@ -73,6 +81,7 @@ class PlantUncertainty(SpecModel):
     delay_s: Range | None = None
     f_hz: Range | None = None
     q: Range | None = None
+    sweeps: Literal["fit", "raw"] = "fit"
 
     @model_validator(mode="before")
     @classmethod
@@ -86,8 +95,8 @@ class PlantUncertainty(SpecModel):
             if r is not None and r.value is not None:
                 raise ValueError(f"{key}.value: a root range applies to every root around its own nominal; "
                                  "give rel or abs only")
-        if not (self.fit or self.gain or self.delay_s or self.f_hz or self.q):
-            raise ValueError("says nothing is uncertain: give fit: true or at least one range")
+        if not (self.fit or self.gain or self.delay_s or self.f_hz or self.q or self.sweeps == "raw"):
+            raise ValueError("says nothing is uncertain: give fit: true, a range or sweeps: raw")
         return self
 
 
@@ -119,3 +128,5 @@ class RobustTuning(SpecModel):
     yield_: float = Field(default=0.95, gt=0, le=1, alias="yield")
     seed: int = 1
     verify_samples: int = Field(default=200, ge=10, le=100000)
+    augment: int = Field(default=64, ge=0, le=100000)
+    retune_starts: int = Field(default=1, ge=1, le=64)
