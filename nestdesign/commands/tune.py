@@ -27,6 +27,12 @@ def add_arguments(p) -> None:
                    help="coefficient formats for the exporter (json,csv,c,foton,fixed or all; 'none' skips)")
     p.add_argument("--no-raw", action="store_true", help="verify on the models only, not on raw data")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    g = p.add_argument_group("robust tuning (a spec with tuning.robust)")
+    g.add_argument("--workers", type=pos_int, default=None, metavar="N",
+                   help="local dask workers of the scenario and verification draws (default: cores)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing dask scheduler instead")
+    g.add_argument("--engine", choices=("dask", "processes", "serial"), default="dask",
+                   help="where the draws run (default dask)")
 
 
 def print_result(result, out=None) -> None:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import math
+import multiprocessing
 import os
 import uuid
 import warnings
@@ -131,9 +132,32 @@ def _run_dask(job: Job, parts: list[list[int]], workers: int, scheduler: str | N
             cluster.close()
 
 
+#: one BLAS thread per worker process, as dask's nanny sets by default: a draw's matrices are tiny
+#: (<= 10x10), and a multithreaded OpenBLAS spends ~100x the CPU of the work on them (a 7x7 expm:
+#: 2.5 ms against 0.026 ms on this machine) on thread wake-ups, all the more on a loaded machine
+SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextmanager
+def _single_thread_env():
+    """Environment of newly spawned worker processes: one BLAS thread each."""
+    old = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+    os.environ.update(SINGLE_THREAD_ENV)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def _run_processes(job: Job, parts: list[list[int]], workers: int, bar: Any, task: Any,
                    results: dict[int, DrawOutcome]) -> None:
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # spawned (not forked) so that each worker loads BLAS with SINGLE_THREAD_ENV
+    with _single_thread_env(), ProcessPoolExecutor(max_workers=workers,
+                                                   mp_context=multiprocessing.get_context("spawn")) as pool:
         futs = [pool.submit(evaluate_batch, job, p) for p in parts]
         try:
             for fut in as_completed(futs):
