@@ -158,3 +158,15 @@ def test_repair_removes_a_duplicate_pole_zero_pair_the_data_do_not_need():
     assert not degenerate(fixed.result.poles, x_band, None)
     np.testing.assert_allclose(np.sort_complex(fixed.result.poles * w0), np.sort_complex(poles),
                                rtol=2e-3)
+
+
+def test_gap_flags_name_a_resonance_between_sparse_points_only():
+    from nestdesign.fit.result import gap_flags
+
+    p = np.array(pair(100.0, 30.0) + [-TWO_PI * 5.0])
+    k = (TWO_PI * 100.0) ** 2 * TWO_PI * 5.0
+    sparse = np.array([10.0, 20.0, 50.0, 90.0, 115.0, 200.0, 400.0])  # the peak (+29.5 dB) between 90 and 115
+    (flag,) = gap_flags([], p, k, 0.0, sparse)
+    assert "90-115 Hz" in flag and "not constrained by the data" in flag
+    dense = np.geomspace(10.0, 400.0, 400)  # 1 % spacing resolves Q 30 (3 % wide)
+    assert gap_flags([], p, k, 0.0, dense) == []

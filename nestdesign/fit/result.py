@@ -17,11 +17,16 @@ from nestdesign.fit.problem import Problem
 from nestdesign.fit.repair import degenerate
 from nestdesign.fit.verdict import judge
 from nestdesign.fit.weights import Weights
-from nestdesign.lti.zpk import root_to_hz_q
+from nestdesign.lti.zpk import root_to_hz_q, zpk_response
 from nestdesign.plant import FitCovariance, FitStats, PlantModel
 from nestdesign.provenance import provenance_record
 
-__all__ = ["Built", "announce", "build_model", "root_flags", "best_per_order"]
+__all__ = ["Built", "announce", "build_model", "root_flags", "gap_flags", "best_per_order",
+           "GAP_TOL"]
+
+#: Largest |log(H / H_path)| (6 dB or 40 deg) of the model between two neighbouring points
+#: from the straight log-log path between its values at them before it is named.
+GAP_TOL = float(np.log(2.0))
 
 def best_per_order(cands: list[Candidate]) -> list[Candidate]:
     """One candidate per (nz, np): the lowest chi2, in the order first tried."""
@@ -55,6 +60,39 @@ def root_flags(zeros: NDArray, poles: NDArray, band_hz, q_max: float,
             out += [text[why].format(name) for b, why in bad if b == r]
             if label == "pole" and r.real > 0:
                 out.append(f"right-half-plane {name}")
+    return out
+
+
+def gap_flags(zeros: NDArray, poles: NDArray, k: float, delay_s: float,
+              f_hz: NDArray, n: int = 17) -> list[str]:
+    """Bands between neighbouring points where the model leaves the straight path (log |H| and
+    phase linear in log f) between its own values at the points by more than :data:`GAP_TOL`:
+    a resonance, notch or roll-off the points do not resolve, i.e. not constrained by the data
+    (consecutive such gaps are merged into one band)."""
+    f = np.asarray(f_hz, float)
+    if f.size < 2:
+        return []
+    t = np.linspace(0.0, 1.0, n)
+    grid = f[:-1, None] * (f[1:, None] / f[:-1, None]) ** t[None, :]
+    h = zpk_response(zeros, poles, k, grid.ravel(), delay_s).reshape(grid.shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        L = np.log(np.abs(h)) + 1j * np.unwrap(np.angle(h), axis=1)
+    dev = L - (L[:, :1] + (L[:, -1:] - L[:, :1]) * t[None, :])
+    bad = np.abs(dev).max(axis=1) > GAP_TOL
+    out, i = [], 0
+    while i < bad.size:
+        if not bad[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < bad.size and bad[j + 1]:
+            j += 1
+        d = dev[i : j + 1]
+        out.append(f"between the points at {f[i]:.4g}-{f[j + 1]:.4g} Hz the model departs up to "
+                   f"{20 / np.log(10) * np.abs(d.real).max():.1f} dB / "
+                   f"{np.degrees(np.abs(d.imag).max()):.0f} deg from a smooth path between its "
+                   "values at the points: not constrained by the data there")
+        i = j + 1
     return out
 
 
@@ -151,6 +189,8 @@ def build_model(resp, chosen: Candidate, reached: bool, cands, prob: Problem, wt
                     whiteness_z=chosen.white_z)
     flags = list(extra_flags) + root_flags(zeros, poles, resp.band_hz, prob.q_max,
                                            n_fixed=(fz.size, fp.size))
+    flags += gap_flags(zeros, poles, res.k * gain_scale, res.tau / w0,
+                       resp.f_hz)
     where = f"{label}: {chosen.nz} zeros / {chosen.np_} poles"
     notes = ()
     if verdict.weights_too_large_by is not None:
