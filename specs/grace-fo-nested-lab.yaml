@@ -10,8 +10,9 @@
 #       100 nrad/rtHz except 2-3 mHz", "limited by thermal fluctuations below 3 mHz", in air
 #   qpr2_noise 5 nrad/rtHz white, gain error 1 %      [E] <- [P] "out-of-loop DWS signals from QPR2";
 #       QPR1/QPR2 "nearly identical"
-#   dws_offset_coupling h 1.6e-3 / v 1.05e-3           [E] <- [P] nested gain 6.9 dB (h) / 4.9 dB (v)
-#       over 3 mHz..UGF
+#   dws_offset_coupling h 1.49e-3 / v 1.10e-3          [E] <- [P] nested gain 6.9 dB (h) / 4.9 dB (v)
+#       over 3 mHz..UGF (solved on the analysis budget, which agrees with the simulation to ~3 %;
+#       24 h, seeds 0-4: 6.92 / 4.90 dB median)
 #   hexapod (HXP1, the AOCS) 5 urad steps, 20 urad backlash  [E] <- [P] "attitude angles ...
 #       suppressed by SAA-AOCS loops within a range of +-40 urad, constrained by the hexapod's
 #       motion precision"; it also sets the TTL crossover ([P] "increase in TTL coupling above 30 mHz")
@@ -61,7 +62,7 @@ requirements:
         asd: {model: simulation, part: qpr2_noise}
         through: []
 simulation:
-  dws_offset_coupling: {h: 1.6e-3, v: 1.05e-3}
+  dws_offset_coupling: {h: 1.49e-3, v: 1.10e-3}
   hexapod: {quantum_rad: 5.0e-6, backlash_rad: 2.0e-5, rate_limit_rad_s: 1.0e-2}
   jitter_hexapod: {quantum_rad: 1.0e-6, backlash_rad: 2.0e-6, rate_limit_rad_s: 1.0e-2, enabled: true}
   readout:
