@@ -22,7 +22,12 @@ def test_cli_writes_simulation_json_and_figures(tmp_path, capsys):
     assert len(doc["provenance"]["inputs_sha256"]) == 64
     for name in ("attitude.png", "pointing_asd.png", "lps.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
-    assert "improvement" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "improvement" in printed
+    tt = doc["ttl_total"]
+    assert f"nested max {tt['ttl_nested_max_m_rthz'] * 1e12:.3g} pm/rtHz" in printed
+    assert ("crossover none" if tt["ttl_crossover_hz"] is None
+            else f"crossover {tt['ttl_crossover_hz'] * 1e3:.3g} mHz") in printed
 
 
 def test_cli_user_errors_exit_2(tmp_path, capsys):

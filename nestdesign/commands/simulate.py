@@ -109,6 +109,13 @@ def run(args) -> int:
         if g:
             print(f"{ax}: over {g['n']} seeds, improvement median {g['median']:.2f} dB, 16-84 % "
                   f"[{g['p16']:.2f}, {g['p84']:.2f}] dB")
+    tt = doc.get("ttl_total") or {}
+    if tt.get("ttl_nested_max_m_rthz") is not None:
+        cross = tt.get("ttl_crossover_hz")
+        print(f"TTL (total LPS): suppression <6 mHz {fmt(tt.get('ttl_suppression_below_6mhz'), '.3g')}x, <0.45 mHz "
+              f"{fmt(tt.get('ttl_suppression_below_0p45mhz'), '.3g')}x; nested max "
+              f"{tt['ttl_nested_max_m_rthz'] * 1e12:.3g} pm/rtHz; crossover "
+              + ("none" if cross is None else f"{cross * 1e3:.3g} mHz"))
     print(f"wrote {out / 'simulation.json'} ({elapsed:.1f} s)")
     return 0
 
