@@ -66,6 +66,14 @@ def test_judge_good_usable_failed_and_low_chi2():
     v = judge(f, r + 0.5 * (f > 300), sig, chi2_dof=900.0, passes=False,
               weights_kind="coherence", meaningful=True, stat_dominates=True)
     assert v.verdict == "failed"
+    # where the model still serves is named: below 300 Hz (one bad point in a 5-point mean of
+    # 0.5 / 5 = 10 % stays within 20 %)
+    n_ok = int(np.sum(f < 300))
+    assert f"within 20% only at 1-{f[n_ok - 1]:.4g} Hz ({n_ok} of 60 points)" in v.detail
+    # ... but not where the noise could hide a 20 % error
+    v = judge(f, r + 0.5 * (f > 300), np.where(f < 300, 0.5, 0.01), chi2_dof=900.0,
+              passes=False, weights_kind="coherence", meaningful=True, stat_dominates=True)
+    assert v.verdict == "failed" and "within 20%" not in v.detail
     v = judge(f, r, sig, chi2_dof=0.04, passes=True, weights_kind="coherence", meaningful=True,
               stat_dominates=True)
     assert v.weights_too_large_by == pytest.approx(5.0)

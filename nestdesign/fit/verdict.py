@@ -33,6 +33,8 @@ __all__ = ["Verdict", "judge", "systematic_error", "worst_band", "USABLE_LEVEL",
 USABLE_LEVEL = 0.2
 #: chi2/dof below this says the weights are too large.
 LOW_CHI2 = 0.25
+#: Fewest consecutive points a failed fit's usable part (named in its detail) must span.
+MIN_USABLE_RUN = 10
 #: Points averaged to separate a systematic misfit from noise.
 SMOOTH = 5
 #: Noise allowance of the average, in its standard deviations (the maximum over a band of
@@ -59,13 +61,17 @@ def systematic_error(r: NDArray, sigma: NDArray, n: int = SMOOTH) -> NDArray[np.
     """Per-point systematic |dH/H|: the inverse-variance weighted mean of the complex
     log-residual ``r`` over ``n`` neighbouring points (so de-weighted points hardly count), less
     NOISE_K times the noise of that mean, mapped to a relative error (>= 0)."""
-    sig = np.asarray(sigma, float)
     n = max(1, min(n, r.size))
-    w = 1.0 / sig**2
+    w = 1.0 / np.asarray(sigma, float) ** 2
     sw = _window_sum(w, n)
     rbar = (_window_sum(w * r.real, n) + 1j * _window_sum(w * r.imag, n)) / sw
-    noise = np.sqrt(2.0 / sw)  # rms modulus of the weighted mean of complex noise
-    return np.expm1(np.maximum(np.abs(rbar) - NOISE_K * noise, 0.0))
+    return np.expm1(np.maximum(np.abs(rbar) - NOISE_K * _mean_noise(sigma, n), 0.0))
+
+
+def _mean_noise(sigma: NDArray, n: int = SMOOTH) -> NDArray[np.float64]:
+    """rms modulus of the inverse-variance weighted mean of complex noise over ``n`` points."""
+    n = max(1, min(n, np.size(sigma)))
+    return np.sqrt(2.0 / _window_sum(1.0 / np.asarray(sigma, float) ** 2, n))
 
 
 def worst_band(f_hz: NDArray, sys_err: NDArray) -> tuple[float, float] | None:
@@ -87,6 +93,22 @@ def _band_text(band: tuple[float, float] | None) -> str:
         return ""
     a, b = band
     return f" at {a:.4g} Hz" if a == b else f" at {a:.4g}-{b:.4g} Hz"
+
+
+def _usable_part(f_hz: NDArray, sys_err: NDArray, sigma: NDArray) -> str:
+    """For a failed fit: the widest run of at least :data:`MIN_USABLE_RUN` points whose
+    systematic error stays within :data:`USABLE_LEVEL` where the data resolve that level (the
+    noise allowance of the running mean below it), i.e. where this model could still serve."""
+    resolved = NOISE_K * _mean_noise(sigma) < np.log1p(USABLE_LEVEL)
+    ok = np.concatenate([[False], (sys_err <= USABLE_LEVEL) & resolved, [False]])
+    edges = np.flatnonzero(np.diff(ok.astype(int)))
+    runs = [(a, b - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)
+            if b - a >= MIN_USABLE_RUN]
+    if not runs:
+        return ""
+    a, b = max(runs, key=lambda r: np.log(f_hz[r[1]] / f_hz[r[0]]))
+    return (f"; within {USABLE_LEVEL:.0%} only at {f_hz[a]:.4g}-{f_hz[b]:.4g} Hz "
+            f"({b - a + 1} of {f_hz.size} points)")
 
 
 def judge(f_hz: NDArray, r: NDArray, sigma: NDArray, *, chi2_dof: float, passes: bool,
@@ -133,5 +155,5 @@ def judge(f_hz: NDArray, r: NDArray, sigma: NDArray, *, chi2_dof: float, passes:
             head += " (uniform weights: no noise statement)"
     else:
         verdict = "failed"
-        head = f"systematic |dH/H| up to {smax:.0%}{_band_text(band)}"
+        head = f"systematic |dH/H| up to {smax:.0%}{_band_text(band)}" + _usable_part(f_hz, sys_err, sigma)
     return Verdict(verdict, f"{verdict}: {head} ({stats})", band, smax, low)
