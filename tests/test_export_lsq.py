@@ -63,21 +63,13 @@ def test_tustin_prewarp_misses_the_target_on_tuned_h_dws(tuned_lsq):
     assert db_lsq < 0.1 < db_tp
 
 
-class _WithControllers(NestedSystem):
-    """The spec's loops with given discrete controllers in place of its own discretisation."""
-
-    controllers: dict = {}
-
-    def discrete_compensator(self, lname):
-        return self.controllers[lname]
-
-
 def test_sampled_data_margins_still_pass_on_the_tuned_loops(tuned_lsq):
     d = Design.load(TUNED)
     spec = load_spec(TUNE_SPEC)
     params = dict(d.tuning["params"])
-    system = _WithControllers(spec, params)
-    system.controllers = tuned_lsq.loops
+    system = NestedSystem(spec, params)
+    for lname, controller in tuned_lsq.loops.items():
+        system.controllers.use_discrete_compensator(lname, controller)
     reference = NestedSystem(spec, params)
     for lname in spec.loop_names():
         a = analyze_loop(system, lname, raw=False, continuous=False)

@@ -112,6 +112,25 @@ class LoopControllers:
         pw = self.prewarp_hz(lname)
         return ("tustin", None) if pw is None else (method, pw)
 
+    def use_discrete_compensator(self, lname: str, controller: DiscreteController) -> None:
+        """Use ``controller`` as loop ``lname``'s discrete compensator instead of the spec's
+        discretisation (e.g. coefficients exported with another method, to verify them).
+
+        Call it before any response of the loop is evaluated (responses are cached).
+
+        Parameters
+        ----------
+        lname : str
+            Dotted loop name.
+        controller : DiscreteController
+            Its rate must be the loop's ``fs_hz``.
+        """
+        loop = self.spec.loop(lname)
+        if loop.fs_hz is None or controller.fs_hz != loop.fs_hz:
+            raise AnalysisError(f"{self.spec.source_path or 'spec'}: {loop_key(lname)}: a controller at "
+                                f"{controller.fs_hz} Hz given for a loop at fs_hz = {loop.fs_hz}")
+        self._dcomp[lname] = controller
+
     def discrete_compensator(self, lname: str) -> DiscreteController:
         """The loop's compensator discretised at its ``fs_hz``; cached."""
         if lname not in self._dcomp:
