@@ -79,3 +79,34 @@ def test_analysis_verdict_agrees_with_lifted_poles(factor):
         warnings.simplefilter("ignore")
         analyze_loop(system, "h.aocs", raw=False, continuous=False)
     assert system.stage_verdicts[("aocs", "sampled")].unstable_poles == n_bad
+
+
+def _rhp_spec(a_hz: float):
+    """The hexapod with an unstable factor ``(s + a)/(s - a)`` (|.| = 1, one RHP pole per axis at
+    ``a_hz``), unit high-frequency gain, its 0.1 s delay: stabilised by the shipped loops up to
+    a ~ 0.02 Hz, not at 0.03 Hz and above (the 1 s of delay in the AOCS chain)."""
+    w = 2 * np.pi * 0.2055
+    blk = f"{{type: zpk, zeros_hz: [{a_hz}], poles_hz: [-{a_hz}, 0.2055], k: {w}, delay_s: 0.0996}}"
+    return load_spec(SPEC, overrides=[f"axes.{ax}.aocs.plant.1={blk}" for ax in ("h", "v")])
+
+
+@pytest.mark.parametrize("a_hz,expect_stable", [(0.002, True), (0.02, True), (0.03, False), (0.05, False)])
+def test_rhp_plant_in_the_multirate_stage(a_hz, expect_stable):
+    """Open-loop unstable stage (P = 2): the per-loop count of a coupled stage has no P, so the
+    stage's det(I + L) count (P = 2 from the blocks) decides; it agrees with the lifted poles,
+    stable and unstable, with Z equal to the number of lifted poles outside the unit circle."""
+    spec = _rhp_spec(a_hz)
+    n_bad = multirate_unstable_count(spec, "aocs")
+    assert (n_bad == 0) == expect_stable
+    res = _analysis(spec)
+    for a in ("h", "v"):
+        m = res.loops[f"{a}.aocs"].margins
+        assert m.stable == expect_stable and m.stability_method == "stage det(I + L)", m.stability_detail
+    from nestdesign.analysis.core import analyze_loop
+
+    system = NestedSystem(spec, {})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        analyze_loop(system, "h.aocs", raw=False, continuous=False)
+    sv = system.stage_verdicts[("aocs", "sampled")]
+    assert sv.open_loop_rhp_poles == 2 and sv.unstable_poles == n_bad

@@ -104,7 +104,16 @@ def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: A
 
 
 def apply_stage_verdict(m: Margins, sv: StageVerdict) -> Margins:
-    """The loop's margins with the stage verdict folded in (stable only if both say so)."""
+    """The loop's margins with the stage verdict folded in.
+
+    Stable only if both say so -- except when the loop's own count has no ``P`` (a coupled stage
+    with open-loop unstable blocks: the other axes' closed loops enter ``L_k``) and the stage's
+    count is a proof either way (``P`` known, reliable): then the stage's count decides.
+    """
+    if not m.open_loop_poles_known and sv.unstable_poles is not None and "not a proof" not in sv.detail:
+        return replace(m, stable=sv.stable, stability_method="stage det(I + L)",
+                       stability_detail=(f"{sv.detail}: decides (the loop's own count lacks P in a coupled "
+                                         "stage)" + ("" if sv.stable else "; reporting unstable")))
     if sv.stable and m.stable:
         return m
     if not sv.stable and not m.stable:
