@@ -51,7 +51,7 @@ def _cpu_children() -> float:
 def _run(cmd: list[str]) -> tuple[float, float, str, int]:
     """(wall s, CPU s of the command and its children, load average at the end, exit code)."""
     c0, t0 = _cpu_children(), time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    p = subprocess.run(cmd, check=False, capture_output=True, text=True)
     wall, cpu = time.perf_counter() - t0, _cpu_children() - c0
     if p.returncode not in (0, 1):
         sys.stderr.write(p.stdout + p.stderr)

@@ -86,3 +86,50 @@ def test_accepts_a_response_matrix_object():
 
     cm = fit_coupling_matrix(RM(_elements(M2, seed=3)))
     assert np.all(np.abs(cm.matrix - M2) < 4 * cm.sigma)
+
+
+def _correlated_elements(m, rho, *, sigma=1e-3, rng):
+    """Elements (0, 0) and (1, 0) read in one sweep of input 0 with noise correlation ``rho``;
+    input 1's sweep on a different grid."""
+    f1 = np.geomspace(1.1e-3, 0.3, 70)
+    out = {}
+    z0 = rng.standard_normal((2, F.size))
+    z1 = rng.standard_normal((2, F.size))
+    shared = {(0, 0): z0, (1, 0): rho * z0 + np.sqrt(1 - rho**2) * z1}
+    for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)]:
+        f = F if j == 0 else f1
+        z = shared[(i, j)] if j == 0 else rng.standard_normal((2, f.size))
+        h = m[i, j] + sigma * (z[0] + 1j * z[1])
+        out[(i, j)] = FrequencyResponse(f, h, variance=np.full(f.size, 2 * sigma**2))
+    return out
+
+
+def test_element_covariance_matches_the_spread_of_repeated_fits():
+    # reference: the sample covariance of the estimates over 200 independent noise realisations
+    rng = np.random.default_rng(3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitQualityWarning)  # chi2/dof ~1.2 in a few of 200 realisations
+        fits = [fit_coupling_matrix(_correlated_elements(M2, 0.7, rng=rng)) for _ in range(200)]
+    est = np.array([cm.matrix.ravel() for cm in fits])
+    emp = np.cov(est.T)
+    pred = np.mean([cm.covariance for cm in fits], axis=0)
+    assert pred.shape == (4, 4) and np.allclose(pred, pred.T)
+    np.testing.assert_allclose(np.diag(pred), np.mean([cm.sigma.ravel() ** 2 for cm in fits], axis=0), rtol=1e-12)
+    # m00 and m10 share the sweep: their predicted correlation is the noise's, and the spread agrees
+    corr = pred[0, 2] / np.sqrt(pred[0, 0] * pred[2, 2])
+    assert corr == pytest.approx(0.7, abs=0.03)
+    assert pred[0, 2] == pytest.approx(emp[0, 2], rel=0.25)  # 200 fits: ~9 % sd of the covariance estimate
+    assert emp[0, 2] / np.sqrt(emp[0, 0] * emp[2, 2]) == pytest.approx(0.7, abs=0.1)
+    # different grids (separate sweeps): uncorrelated by construction; one grid, independent noise:
+    # an estimated correlation that averages to ~0 (sd of one estimate ~ 1/sqrt(70))
+    assert pred[0, 1] == pred[0, 3] == pred[1, 2] == pred[2, 3] == 0
+    assert abs(pred[1, 3] / np.sqrt(pred[1, 1] * pred[3, 3])) < 0.03
+    # the file keeps it
+    import tempfile
+    from pathlib import Path
+
+    from nestdesign.plant import load_coupling_matrix
+
+    with tempfile.TemporaryDirectory() as d:
+        back = load_coupling_matrix(fits[0].save(Path(d) / "m.yaml"))
+    np.testing.assert_allclose(back.covariance, fits[0].covariance, rtol=1e-12)

@@ -389,8 +389,9 @@ def _shifted_sweep(src: Path, dst: Path, gain_db: float) -> Path:
     for line in src.read_text().splitlines():
         if line.startswith(("+", "-")) and len(line.split()) == 3:
             f, db, ph = line.split()
-            line = f"{f}    {float(db) + gain_db:+.7e}    {ph}"
-        out.append(line)
+            out.append(f"{f}    {float(db) + gain_db:+.7e}    {ph}")
+        else:
+            out.append(line)
     dst.write_text("\n".join(out) + "\n")
     return dst
 
@@ -442,3 +443,30 @@ def test_prediction_shortfall_covers_its_probability():
     assert prediction_shortfall([0.1, 0.2], [], 0.99) == 0.2  # n < 3: the worst seen
     assert prediction_shortfall([0.0, 0.0, 0.0], [5.0], 0.99) == 5.0  # a selected failure counts as seen
     assert prediction_shortfall([-1.0, -2.0, -1.5], [], 0.9) == 0.0  # never negative
+
+
+def test_matrix_draws_follow_the_fitted_element_covariance(tmp_path):
+    # a matrix file with the element covariance (elements m00 and m10 read in one sweep) is drawn
+    # from it; the reference is the stored covariance itself
+    import yaml
+
+    d = yaml.safe_load((PLANTS / "matrix1_dws.yaml").read_text())
+    s = np.array(d["sigma"], dtype=float).ravel()
+    corr = np.eye(4)
+    corr[0, 2] = corr[2, 0] = 0.8
+    corr[1, 3] = corr[3, 1] = -0.5
+    d["covariance"] = (corr * np.outer(s, s)).tolist()
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
+    spec_d = load_spec(ROOT / "specs" / "grace-fo-nested.yaml").to_yaml_dict()
+    spec_d["matrices"]["m_dws"]["path"] = str(tmp_path / "m.yaml")
+    spec = load_spec_dict(spec_d, where="s.yaml")
+    um = {m.name: m for m in build_uncertainty(spec).matrices}["m_dws"]
+    rng = np.random.default_rng(2)
+    M = np.array([um.draw(rng).ravel() for _ in range(6000)])
+    C = np.cov(M.T)
+    np.testing.assert_allclose(np.sqrt(np.diag(C)) / s, 1, atol=0.04)
+    got = C / np.outer(np.sqrt(np.diag(C)), np.sqrt(np.diag(C)))
+    assert np.max(np.abs(got - corr)) < 0.04  # sd of a correlation estimate from 6000 draws <= 0.013
+    # without the key (older files) the elements stay independent with the fitted sigma
+    um0 = {m.name: m for m in build_uncertainty(load_spec(ROOT / "specs" / "grace-fo-nested.yaml")).matrices}["m_dws"]
+    assert um0.covariance is None

@@ -5,6 +5,13 @@ Each element is a real static gain ``m_ij`` estimated by weighted least squares 
 figures (uniform otherwise); its 1-sigma is ``1/sqrt(sum w)`` inflated by sqrt(chi2/dof) when
 the scatter exceeds the stated noise, or the standard error of the mean without quality figures.
 
+Two elements measured on the same frequency grid (one sweep reading both outputs of a driven
+input) can share noise; their covariance is ``rho sum(sqrt(w_a w_b)) / (W_a W_b)`` (each factor
+inflated like its sigma), with ``rho`` the correlation of the normalised real residuals
+``Re(h - m) sqrt(w)`` over the common points (the sample covariance of ``Re h`` over ``n`` without
+quality figures); elements on different grids are uncorrelated.  The 4x4 ``covariance`` (row-major
+elements) is what ``uncertainty: fit`` draws from.
+
 The matrix is decomposed as ``M = R(theta) S`` (polar decomposition via the SVD, S symmetric
 positive definite): rotation angle theta, mean gain sqrt|det M|, gain mismatch
 (s1 - s2)/(s1 + s2) of the singular values, and whether det M < 0 (a reflection).
@@ -25,7 +32,7 @@ from nestdesign.plant import CouplingMatrix
 from nestdesign.provenance import provenance_record
 from nestdesign.response import FrequencyResponse
 
-__all__ = ["fit_coupling_matrix", "polar_decomposition", "FLAT_TOLERANCE"]
+__all__ = ["fit_coupling_matrix", "polar_decomposition", "element_covariance", "FLAT_TOLERANCE"]
 
 #: Largest departure of any element from the flat estimate, relative to the largest element,
 #: accepted without a warning.
@@ -104,6 +111,7 @@ def fit_coupling_matrix(
     m = np.zeros((2, 2))
     sig = np.zeros((2, 2))
     resid: dict[tuple[int, int], NDArray] = {}
+    parts: dict[tuple[int, int], tuple[NDArray, NDArray, NDArray | None, float]] = {}  # f, Re resid, w, inflation
     chi2s: list[tuple[float, int]] = []
     bands = []
     for (i, j), r in sorted(elems.items()):
@@ -120,9 +128,11 @@ def fit_coupling_matrix(
             dof = 2 * h.size - 1
             chi2s.append((chi2 / dof, dof))
             sig[i, j] = np.sqrt(1.0 / np.sum(w) * max(1.0, chi2 / dof))
+            parts[(i, j)] = (rb.f_hz, h.real - est, w, float(np.sqrt(max(1.0, chi2 / dof))))
         else:
             est = float(np.mean(h.real))
             sig[i, j] = float(np.std(h.real, ddof=1) / np.sqrt(h.size))
+            parts[(i, j)] = (rb.f_hz, h.real - est, None, 1.0)
         m[i, j] = est
         resid[(i, j)] = h - est
     scale = float(np.max(np.abs(m)))
@@ -148,6 +158,7 @@ def fit_coupling_matrix(
                 f"coupling matrix: data scatter exceeds the stated noise, chi2/dof = {chi2_dof:.3g} "
                 "(not flat, or the quality figures are optimistic)", FitQualityWarning, stacklevel=2,
             )
+    cov = element_covariance(parts, sig)
     theta, gain, mismatch, refl = polar_decomposition(m)
     lo = max(b[0] for b in bands)
     hi = min(b[1] for b in bands)
@@ -157,5 +168,41 @@ def fit_coupling_matrix(
     return CouplingMatrix(
         matrix=m, sigma=sig, band_hz=(lo, hi), rotation_deg=theta, gain=gain,
         gain_mismatch=mismatch, reflection=refl, inverse=np.linalg.inv(m), flatness=flat,
-        chi2_dof=chi2_dof, provenance=prov, name=name,
+        chi2_dof=chi2_dof, provenance=prov, name=name, covariance=cov,
     )
+
+
+def element_covariance(parts: Mapping[tuple[int, int], tuple[NDArray, NDArray, NDArray | None, float]],
+                       sigma: NDArray) -> NDArray:
+    """The 4x4 covariance of the estimated elements (module docstring).
+
+    Parameters
+    ----------
+    parts : mapping
+        Per element ``(i, j)``: its in-band frequencies, real residuals ``Re h - m``, weights (None
+        without quality figures) and sigma inflation ``sqrt(max(1, chi2/dof))``.
+    sigma : ndarray (2, 2)
+        The elements' 1-sigma (the diagonal).
+
+    Returns
+    -------
+    ndarray (4, 4)
+        Row-major element order ``(m00, m01, m10, m11)``.
+    """
+    keys = [(0, 0), (0, 1), (1, 0), (1, 1)]
+    cov = np.diag([float(sigma[k]) ** 2 for k in keys])
+    for a in range(4):
+        for b in range(a + 1, 4):
+            fa, ra, wa, ia = parts[keys[a]]
+            fb, rb, wb, ib = parts[keys[b]]
+            if fa.shape != fb.shape or not np.array_equal(fa, fb) or fa.size < 3:
+                continue
+            if wa is None or wb is None:
+                c = float(np.sum(ra * rb) / (ra.size - 1) / ra.size)
+            else:
+                za, zb = ra * np.sqrt(wa), rb * np.sqrt(wb)
+                den = float(np.sqrt(np.sum(za**2) * np.sum(zb**2)))
+                rho = float(np.sum(za * zb) / den) if den > 0 else 0.0
+                c = rho * float(np.sum(np.sqrt(wa * wb))) / float(np.sum(wa) * np.sum(wb)) * ia * ib
+            cov[a, b] = cov[b, a] = c
+    return cov

@@ -45,6 +45,11 @@ class CouplingMatrix:
         Against the data's own uncertainties when available.
     provenance : dict
         Sources, settings, version, date.
+    covariance : ndarray (4, 4) or None
+        Covariance of the elements in row-major order ``(m00, m01, m10, m11)``: ``sigma**2`` on the
+        diagonal, and between two elements measured on the same frequency grid (one sweep reading
+        both outputs) the correlation of their residuals; None in files written before it was
+        stored (the elements are then drawn independently).
     """
 
     matrix: NDArray[np.float64]
@@ -59,6 +64,7 @@ class CouplingMatrix:
     chi2_dof: float | None = None
     provenance: Mapping[str, Any] = field(default_factory=dict)
     name: str = ""
+    covariance: NDArray[np.float64] | None = None
 
     def __str__(self) -> str:
         m, s = self.matrix, self.sigma
@@ -92,6 +98,7 @@ class CouplingMatrix:
             "inverse": self.inverse,
             "flatness": self.flatness,
             "chi2_dof": self.chi2_dof,
+            **({} if self.covariance is None else {"covariance": self.covariance}),
             "provenance": dict(self.provenance),
         })
 
@@ -126,8 +133,20 @@ class CouplingMatrix:
                 raise SpecError(f"{where}: {key}: expected a finite 2x2 matrix, got shape {a.shape}")
             return a
 
+        cov = None
+        if d.get("covariance") is not None:
+            try:
+                cov = np.asarray(d["covariance"], dtype=float)
+            except (TypeError, ValueError):
+                raise SpecError(f"{where}: covariance: expected a 4x4 list of numbers") from None
+            if cov.shape != (4, 4) or not np.all(np.isfinite(cov)):
+                raise SpecError(f"{where}: covariance: expected a finite 4x4 matrix (elements m00 m01 m10 m11), "
+                                f"got shape {cov.shape}")
+            if not np.allclose(cov, cov.T, rtol=1e-9, atol=0.0):
+                raise SpecError(f"{where}: covariance: expected a symmetric matrix")
         try:
             return cls(
+                covariance=cov,
                 matrix=mat("matrix"),
                 sigma=mat("sigma"),
                 band_hz=(float(d["band_hz"][0]), float(d["band_hz"][1])),

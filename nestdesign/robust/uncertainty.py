@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -201,12 +202,24 @@ class UncertainMatrix:
     nominal: NDArray
     sigma: NDArray | None
     uncertainty: MatrixUncertainty
+    #: the fit's element covariance (row-major elements), None: independent elements of ``sigma``
+    covariance: NDArray | None = None
+
+    @cached_property
+    def factor(self) -> NDArray | None:
+        """``A`` with ``A A^T = covariance`` (eigen-decomposition, negative eigenvalues clipped at 0)."""
+        if self.covariance is None:
+            return None
+        w, v = np.linalg.eigh(0.5 * (self.covariance + self.covariance.T))
+        return v * np.sqrt(np.clip(w, 0.0, None))[None, :]
 
     def draw(self, rng: np.random.Generator) -> NDArray:
         """One physical matrix."""
         u = self.uncertainty
         shape = self.nominal.shape
         if u.fit:
+            if self.covariance is not None:
+                return self.nominal + (self.factor @ rng.standard_normal(self.nominal.size)).reshape(shape)
             return self.nominal + self.sigma * rng.standard_normal(shape)
         half = np.full(shape, u.abs) if u.abs is not None else u.rel * np.abs(self.nominal)
         z = rng.uniform(-1.0, 1.0, shape) if u.distribution == "uniform" else rng.standard_normal(shape)
@@ -351,9 +364,9 @@ def build_uncertainty(spec: Spec) -> Uncertainty:
             continue
         if ms.path is not None:
             cm = load_coupling_matrix(spec.resolve_path(ms.path))
-            nominal, sigma = np.asarray(cm.matrix, float), np.asarray(cm.sigma, float)
+            nominal, sigma, cov = np.asarray(cm.matrix, float), np.asarray(cm.sigma, float), cm.covariance
         else:
-            nominal, sigma = np.array(ms.value, dtype=float), None
-        mats.append(UncertainMatrix(name, nominal, sigma, ms.uncertainty))
+            nominal, sigma, cov = np.array(ms.value, dtype=float), None, None
+        mats.append(UncertainMatrix(name, nominal, sigma, ms.uncertainty, cov))
     return Uncertainty(tuple(plants.values()), tuple(mats))
 
