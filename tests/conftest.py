@@ -12,7 +12,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 
 #: met designs of this session and their loops confirmed by independent poles
-MET_CHECKED = {"designs": 0, "loops": 0}
+MET_CHECKED = {"designs": 0, "loops": 0, "skipped": []}
 
 
 def _confirm_met_designs() -> None:
@@ -34,7 +34,7 @@ def _confirm_met_designs() -> None:
         if getattr(result, "status", None) == "met":
             s = spec if hasattr(spec, "loop_names") else load_spec(spec)
             MET_CHECKED["designs"] += 1
-            MET_CHECKED["loops"] += assert_met_designs_stable(s, result.params)
+            MET_CHECKED["loops"] += assert_met_designs_stable(s, result.params, MET_CHECKED["skipped"])
         return result
 
     tuning_core.tune = tuning_pkg.tune = tune
@@ -48,3 +48,7 @@ def pytest_terminal_summary(terminalreporter) -> None:
         terminalreporter.write_line(
             f"met designs confirmed by independent closed-loop poles: {MET_CHECKED['designs']} designs, "
             f"{MET_CHECKED['loops']} loops (tests/stability_oracle.py, tests/multirate_oracle.py)")
+        if MET_CHECKED["skipped"]:
+            names = sorted(set(MET_CHECKED["skipped"]))
+            terminalreporter.write_line(f"  not checkable independently ({len(MET_CHECKED['skipped'])}): "
+                                        + ", ".join(names))

@@ -143,12 +143,13 @@ def independent_unstable_count(spec, lname: str, params=None) -> int | None:
     return int(np.sum(np.abs(p) >= 1.0 - 1e-9)) if discrete else int(np.sum(p.real >= -1e-9))
 
 
-def assert_met_designs_stable(spec, params=None) -> int:
+def assert_met_designs_stable(spec, params=None, skipped: list | None = None) -> int:
     """Assert every checkable loop of a (met) design is closed-loop stable by independent poles.
 
     Rational loops by their closed-loop poles; loops of a multirate stage (an outer sampled loop
     around inner closed loops, e.g. AOCS) by the eigenvalues of the lifted stage
-    (:mod:`multirate_oracle`).  Returns the number of loops checked (others are skipped).
+    (:mod:`multirate_oracle`).  Returns the number of loops checked; the others (raw-data-only
+    chains, unsupported multirate shapes) are appended to ``skipped`` as ``spec name: loop``.
     """
     from multirate_oracle import multirate_unstable_count  # it builds on this module (import cycle)
 
@@ -164,6 +165,8 @@ def assert_met_designs_stable(spec, params=None) -> int:
     for stage in sorted(stages):
         n = multirate_unstable_count(spec, stage, params)
         if n is None:
+            if skipped is not None:
+                skipped.extend(f"{spec.name}: {ln}" for ln in spec.loop_names() if ln.partition(".")[2] == stage)
             continue
         assert n == 0, f"stage {stage}: a 'met' design has {n} unstable lifted closed-loop poles (independent check)"
         checked += sum(1 for ln in spec.loop_names() if ln.partition(".")[2] == stage)
