@@ -18,7 +18,9 @@ outer controllers (their exported SOS as discrete state space) the lifted loop i
 ``F``; the stage is stable iff every eigenvalue of ``F`` has ``|lambda| < 1``.
 
 :func:`stage_open_loop_response` gives the lifted plant's frequency response broken at one
-axis's command (other axes closed), to check that this model is the loop the analysis describes.
+axis's command (other axes closed), to check that this model is the loop the analysis describes;
+:func:`brute_force_outputs` simulates the same components sample by sample at the inner rate, to
+check the lifting's algebra (:func:`lifted_outputs` must give the same readings).
 """
 
 from __future__ import annotations
@@ -48,6 +50,8 @@ class LiftedStage:
     ctrl: tuple
     fs_hz: float
     axes: list
+    #: the component models the lifting was built from (for :func:`brute_force_outputs`)
+    parts: dict
 
 
 def _scalar_sys(system: NestedSystem, b, i: int):
@@ -338,25 +342,99 @@ def lifted_stage(spec, stage: str, params=None) -> LiftedStage | None:
     Bc = _blockdiag([c[1] for c in ctrls])
     Cc = _blockdiag([c[2] for c in ctrls])
     Dc = _blockdiag([c[3] for c in ctrls])
-    return LiftedStage(F, Bu, P, Q, (Ac, Bc, Cc, Dc), fs2, list(axes))
+    parts = {"R": R, "T1": T1, "m_in": m_in, "m_out": m_out, "gs": gs, "inner": inner, "h": h}
+    return LiftedStage(F, Bu, P, Q, (Ac, Bc, Cc, Dc), fs2, list(axes), parts)
+
+
+def lifted_closed_loop(ls: LiftedStage):
+    """``(Fcl, Bcl, Ccl, Dcl)``: the closed loop with a command disturbance ``d`` added to ``u``,
+    state ``[S, x_c]``, output the decimator readings ``c[n]``.
+
+    Negative feedback on every axis: ``e = -c``, ``u = C_d e + d``.
+    """
+    Ac, Bc, Cc, Dc = ls.ctrl
+    # u = Cc xc - Dc (P S + Q u) + d  ->  u = X (Cc xc - Dc P S + d)
+    X = np.linalg.inv(np.eye(Dc.shape[0]) + Dc @ ls.Q)
+    uS, uc, ud = -X @ Dc @ ls.P, X @ Cc, X
+    cS, cc, cd = ls.P + ls.Q @ uS, ls.Q @ uc, ls.Q @ ud
+    top = np.hstack([ls.F + ls.B @ uS, ls.B @ uc])
+    bot = np.hstack([-Bc @ cS, Ac - Bc @ cc])
+    return (np.vstack([top, bot]), np.vstack([ls.B @ ud, -Bc @ cd]), np.hstack([cS, cc]), cd)
 
 
 def multirate_stage_poles(spec, stage: str, params=None) -> np.ndarray | None:
-    """Eigenvalues of the lifted closed loop (z-plane, outer rate), or None (unsupported shape).
-
-    Negative feedback on every axis: ``e = -c``, ``u = C_d e``.
-    """
+    """Eigenvalues of the lifted closed loop (z-plane, outer rate), or None (unsupported shape)."""
     ls = lifted_stage(spec, stage, params)
     if ls is None:
         return None
+    return np.linalg.eigvals(lifted_closed_loop(ls)[0])
+
+
+def lifted_outputs(ls: LiftedStage, d: np.ndarray) -> np.ndarray:
+    """Decimator readings ``c[n]`` (n, axes) of the lifted closed loop from rest, command
+    disturbance ``d`` (n, axes)."""
+    F, B, C, D = lifted_closed_loop(ls)
+    x = np.zeros(F.shape[0])
+    out = []
+    for dn in d:
+        out.append(C @ x + D @ dn)
+        x = F @ x + B @ dn
+    return np.asarray(out)
+
+
+def brute_force_outputs(ls: LiftedStage, d: np.ndarray) -> np.ndarray:
+    """The same readings by direct simulation at the inner rate, sample by sample, from rest.
+
+    Shares only the component models with the lifting (plants ``g_j`` in continuous state space,
+    the inner closed loops, the FIR, the controllers), not its algebra: every fast step is taken
+    (exact ZOH of ``g_j``, split where its delayed command switches), the FIR is a dot product
+    with the stored fast-rate outputs, the controllers run at every ``R``-th step.  Plants with
+    a direct feedthrough are not supported here.
+    """
+    pr = ls.parts
+    R, T1, m_in, m_out, gs, inner, h = (pr[k] for k in ("R", "T1", "m_in", "m_out", "gs", "inner", "h"))
     Ac, Bc, Cc, Dc = ls.ctrl
-    # u = Cc xc - Dc (P S + Q u)  ->  u = X (Cc xc - Dc P S)
-    X = np.linalg.inv(np.eye(Dc.shape[0]) + Dc @ ls.Q)
-    uS, uc = -X @ Dc @ ls.P, X @ Cc
-    eS, ec = -(ls.P + ls.Q @ uS), -(ls.Q @ uc)  # e = -c
-    top = np.hstack([ls.F + ls.B @ uS, ls.B @ uc])
-    bot = np.hstack([Bc @ eS, Ac + Bc @ ec])
-    return np.linalg.eigvals(np.vstack([top, bot]))
+    na = len(gs)
+    if any(abs(float(g[3][0, 0])) > 0 for g in gs):
+        raise ValueError("brute_force_outputs: a plant with direct feedthrough")
+    steps = []
+    for A, B, C, _, Dj, i_s, phi in gs:
+        E, G = _zoh(A, B, T1)
+        Ea, Ga = _zoh(A, B, phi * T1)
+        Eb, Gb = _zoh(A, B, (1 - phi) * T1)
+        steps.append((E, G, Ea, Ga, Eb, Gb, C, Dj, i_s, phi))
+    xh = [np.zeros(g[0].shape[0]) for g in gs]
+    xd = [np.zeros(x[0].shape[0]) for x in inner]
+    xc = np.zeros(Ac.shape[0])
+    n_per = len(d)
+    Y = np.zeros((n_per * R + 1, na))
+    u = np.zeros((n_per, na))
+    out = []
+    hr = h[::-1]
+    for n in range(n_per):
+        for i in range(R):
+            k = n * R + i
+            a = m_out @ np.array([(st[6] @ x)[0] for st, x in zip(steps, xh, strict=True)])
+            Y[k] = [(x[2] @ z)[0] + x[3][0, 0] * a[j] for j, (x, z) in enumerate(zip(inner, xd, strict=True))]
+            if i == 0:
+                lo = max(0, k - h.size + 1)
+                c = hr[h.size - (k - lo + 1):] @ Y[lo:k + 1]
+                out.append(c)
+                e = -c
+                u[n] = Cc @ xc + Dc @ e + d[n]
+                xc = Ac @ xc + Bc @ e
+            for j, (st, x) in enumerate(zip(steps, xh, strict=True)):
+                E, G, Ea, Ga, Eb, Gb, _, Dj, i_s, phi = st
+                old = (m_in @ u[n - Dj - 1])[j] if n - Dj - 1 >= 0 else 0.0
+                new = (m_in @ u[n - Dj])[j] if n - Dj >= 0 else 0.0
+                if i < i_s:
+                    xh[j] = E @ x + G[:, 0] * old
+                elif i == i_s and phi > 0:
+                    xh[j] = Eb @ (Ea @ x + Ga[:, 0] * old) + Gb[:, 0] * new
+                else:
+                    xh[j] = E @ x + G[:, 0] * new
+            xd = [x[0] @ z + x[1][:, 0] * a[j] for j, (x, z) in enumerate(zip(inner, xd, strict=True))]
+    return np.asarray(out)
 
 
 def stage_open_loop_response(spec, stage: str, axis: str, f_hz, params=None) -> np.ndarray:

@@ -15,7 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from multirate_oracle import multirate_stage_poles, multirate_unstable_count, stage_open_loop_response
+from multirate_oracle import (
+    brute_force_outputs,
+    lifted_outputs,
+    lifted_stage,
+    multirate_stage_poles,
+    multirate_unstable_count,
+    stage_open_loop_response,
+)
 from nestdesign.analysis import analyze
 from nestdesign.analysis.loops import NestedSystem
 from nestdesign.spec import load_spec
@@ -47,6 +54,17 @@ def test_lifted_model_is_the_analysed_loop():
         lifted = stage_open_loop_response(spec, "aocs", axis, f)
         analysed = system.loop_response(f"{axis}.aocs", f, view="sampled").L
         assert np.max(np.abs(lifted / analysed - 1)) < 1e-3
+
+
+def test_lifting_matches_a_sample_by_sample_simulation():
+    """The lifted map's algebra (FIR spanning 4 outer periods, the command switching inside a fast
+    step, the controller closure) against a direct simulation of every 19.5 kHz sample: the
+    decimator readings after command kicks on both axes agree to 1e-10 (measured 2e-13)."""
+    ls = lifted_stage(_spec(3.0), "aocs")
+    d = np.zeros((8, 2))
+    d[0, 0], d[3, 1] = 1.0, -0.5
+    lifted = lifted_outputs(ls, d)
+    assert np.max(np.abs(brute_force_outputs(ls, d) - lifted)) < 1e-10 * np.max(np.abs(lifted))
 
 
 def test_shipped_nested_spec_is_stable_by_lifted_poles():
