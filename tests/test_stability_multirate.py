@@ -128,3 +128,15 @@ def test_rhp_plant_in_the_multirate_stage(a_hz, expect_stable):
         analyze_loop(system, "h.aocs", raw=False, continuous=False)
     sv = system.stage_verdicts[("aocs", "sampled")]
     assert sv.open_loop_rhp_poles == 2 and sv.unstable_poles == n_bad
+
+
+@pytest.mark.parametrize("factor", [1.0, CRITICAL * 1.03])
+def test_raw_view_of_the_coupled_stage_gets_the_stage_verdict(factor):
+    """The raw-data view (measured hexapod FRDs) of both AOCS loops is stable exactly when the
+    lifted model is: just above the critical gain v.aocs alone used to read stable on raw data."""
+    spec = _spec(factor)
+    n_bad = multirate_unstable_count(spec, "aocs")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = analyze(spec, continuous=False)
+    assert [res.loops[f"{a}.aocs"].margins_raw.stable for a in ("h", "v")] == [n_bad == 0] * 2

@@ -286,21 +286,42 @@ def _remember(system: NestedSystem, lname: str, view: str, source: str, m: Margi
         warn_list.append(f"{lname}: {m.stability_detail}")
 
 
+def _stage_raw_grid(system: NestedSystem, stage: str) -> NDArray | None:
+    """The stage's loops' raw grids merged, within their common range (None: an axis has none)."""
+    grids = [system.raw_grid(f"{a}.{stage}") for a in system.axis_names]
+    if any(g is None or g.size == 0 for g in grids):
+        return None
+    lo, hi = max(g[0] for g in grids), min(g[-1] for g in grids)
+    fs = system.spec.loop(f"{system.axis_names[0]}.{stage}").fs_hz
+    if fs is not None:
+        hi = min(hi, fs / 2.0)
+    f = np.unique(np.concatenate(grids))
+    f = f[(f >= lo) & (f <= hi)]
+    return f if f.size >= 2 else None
+
+
 def _with_stage_verdict(system: NestedSystem, lname: str, view: str, m: Margins, inner,
-                        warn_list: list[str]) -> Margins:
-    """Fold the coupled stage's generalised Nyquist verdict into a loop's (model-view) margins."""
+                        warn_list: list[str] | None, source: str = "model") -> Margins:
+    """Fold the coupled stage's generalised Nyquist verdict into a loop's margins (model or raw
+    view; the raw view on the stage's merged measurement grid)."""
     stage = lname.partition(".")[2]
     if not system._stage_is_coupled(stage):
         return m
-    key = (stage, view)
+    key = (stage, view) if source == "model" else (stage, view, source)
     if key not in system.stage_verdicts:
-        grids = [loop_grid_for(system, f"{a}.{stage}") for a in system.axis_names]
-        system.stage_verdicts[key] = stage_verdict(system, stage, np.unique(np.concatenate(grids)), view=view,
-                                                   inner=inner)
+        if source == "model":
+            grids = [loop_grid_for(system, f"{a}.{stage}") for a in system.axis_names]
+            f = np.unique(np.concatenate(grids))
+        else:
+            f = _stage_raw_grid(system, stage)
+        system.stage_verdicts[key] = None if f is None else stage_verdict(
+            system, stage, f, view=view, inner=inner, source=source)
     sv = system.stage_verdicts[key]
+    if sv is None:
+        return m
     out = apply_stage_verdict(m, sv)
-    if out is not m and out.stable != m.stable:
-        warn_list.append(f"{lname}: {out.stability_detail}")
+    if warn_list is not None and out is not m and out.stable != m.stable:
+        warn_list.append(f"{lname}{'' if source == 'model' else ' (raw data)'}: {out.stability_detail}")
     return out
 
 
@@ -362,6 +383,8 @@ def _analyze_loop(system: NestedSystem, lname: str, *, raw: bool, continuous: bo
             warnings.simplefilter("always")
             m_raw = compute_margins(raw_f, raw_L, ugf_hint_hz=ugf_hint, integrators=n_int,
                                     open_loop_rhp_poles=count_r.count)
+            m_raw = _with_stage_verdict(system, lname, view, m_raw, inner, warn_list if m is None else None,
+                                        source="raw")
         warn_list.extend(f"{lname} (raw data): {w.message}" for w in caught)
         _remember(system, lname, view, "raw", m_raw, count_r, warn_list if m is None else None)
     if m is None:

@@ -12,7 +12,8 @@ multivariable Nyquist criterion on ``det(I + L(f))`` over the loop grid::
 
 with the contour indented around the ``sum`` of the axes' integrators (``det L`` falls like their
 product).  Every loop of the stage is then reported stable only when both its own verdict and the
-stage's say so (:func:`apply_stage_verdict`).  A test compares this with the eigenvalues of the
+stage's say so (:func:`apply_stage_verdict`); the raw-data view gets the same count on the stage's
+merged measurement grid.  A test compares this with the eigenvalues of the
 lifted multirate model of the shipped AOCS stage (``tests/multirate_oracle.py``).
 """
 
@@ -59,8 +60,9 @@ class StageVerdict:
     detail: str
 
 
-def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: Any) -> StageVerdict:
-    """Generalised Nyquist verdict of a coupled ``stage`` on the grid ``f_hz`` (model source).
+def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: Any,
+                  source: str = "model") -> StageVerdict:
+    """Generalised Nyquist verdict of a coupled ``stage`` on the grid ``f_hz``.
 
     Parameters
     ----------
@@ -72,13 +74,15 @@ def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: A
     view : {"sampled", "continuous"}
     inner : callable
         Inner-loop closed-loop unstable counter (:func:`~nestdesign.analysis.core._inner_counter`).
+    source : {"model", "raw"}
+        Plant data of the open-loop matrix (and of the pole count).
     """
     names = [f"{a}.{stage}" for a in system.axis_names]
     discrete = view == "sampled" and system.spec.loop(names[0]).fs_hz is not None
     P: int | None = 0
     unknown: list[str] = []
     for ln in names:
-        c = open_loop_unstable_poles(system, ln, view=view, inner=inner, per_axis=True)
+        c = open_loop_unstable_poles(system, ln, view=view, source=source, inner=inner, per_axis=True)
         if c.count is None:
             unknown.extend(f"{ln} {u}" for u in c.unknown)
         else:
@@ -86,7 +90,7 @@ def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: A
     if unknown:
         P = None
     n_int = sum(integrators(system, ln) for ln in names)
-    Lm = system.stage_matrix(stage, f_hz, view=view)
+    Lm = system.stage_matrix(stage, f_hz, view=view, source=source)
     n = Lm.shape[1]
     d = np.linalg.det(np.eye(n)[None] + Lm)
     n_ccw, unreliable = _grid_count(np.asarray(f_hz, float), d - 1.0, n_int, discrete)
