@@ -3,8 +3,10 @@
 :class:`StartPool` is created and owned by the caller (:func:`nestdesign.tuning.tune`) and handed
 to every stage.  With ``jobs > 1`` (and the ``fork`` start method available) each :meth:`map`
 forks up to ``jobs`` processes that inherit the solver object as it is: nothing of the solver is
-pickled, only the results travel back through a pipe.  Results are returned in input order and
-do not depend on ``jobs`` (every solve is deterministic and independent).
+pickled, only the results travel back through a pipe.  The workers take the items one at a time
+from a shared counter (a worker that finishes a short local solve takes the next start instead of
+idling while another works through a fixed share).  Results are returned in input order and do
+not depend on ``jobs`` or on which worker ran what (every solve is deterministic and independent).
 """
 
 from __future__ import annotations
@@ -21,10 +23,19 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
-def _run_chunk(fn: Callable[[Any], Any], items: list[tuple[int, Any]], conn: Any) -> None:
-    """Child process: run ``fn`` on its share of the items and send ``(index, result)`` pairs back."""
+def _run_queue(fn: Callable[[Any], Any], items: Sequence[Any], counter: Any, conn: Any) -> None:
+    """Child process: take the next unclaimed item index from ``counter`` until none is left, run
+    ``fn`` on each, and send the ``(index, result)`` pairs back."""
     try:
-        conn.send(("ok", [(i, fn(x)) for i, x in items]))
+        out = []
+        while True:
+            with counter.get_lock():
+                i = counter.value
+                counter.value += 1
+            if i >= len(items):
+                break
+            out.append((i, fn(items[i])))
+        conn.send(("ok", out))
     except BaseException:  # noqa: BLE001 - any failure in the child is reported to the parent
         conn.send(("error", traceback.format_exc()))
     finally:
@@ -52,7 +63,8 @@ class StartPool:
         return self.jobs > 1 and self._ctx is not None
 
     def map(self, fn: Callable[[T], R], items: Sequence[T]) -> list[R]:
-        """``[fn(x) for x in items]``, shared round-robin over at most ``jobs`` forked workers.
+        """``[fn(x) for x in items]``, shared over at most ``jobs`` forked workers (each takes the next
+        unclaimed item when it is free).
 
         Raises
         ------
@@ -63,11 +75,11 @@ class StartPool:
         n = min(self.jobs, len(items))
         if n <= 1 or self._ctx is None:
             return [fn(x) for x in items]
-        chunks = [[(i, items[i]) for i in range(w, len(items), n)] for w in range(n)]
+        counter = self._ctx.Value("i", 0)
         workers = []
-        for chunk in chunks:
+        for _ in range(n):
             recv, send = self._ctx.Pipe(duplex=False)
-            proc = self._ctx.Process(target=_run_chunk, args=(fn, chunk, send), daemon=True)
+            proc = self._ctx.Process(target=_run_queue, args=(fn, items, counter, send), daemon=True)
             proc.start()
             send.close()
             workers.append((proc, recv))
