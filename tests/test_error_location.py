@@ -92,3 +92,22 @@ def test_error_context_keeps_type_and_deeper_keys():
     with pytest.raises(KeyError):  # other exceptions pass untouched
         with error_context("f.yaml", "axes.h.dws"):
             raise KeyError("x")
+
+
+def _raise_located(x):
+    if x == 2:
+        raise SpecError("f.yaml: axes.h.dws.compensator.0: bad value")
+    return x
+
+
+def test_errors_in_tuning_workers_come_back_as_raised():
+    """A NestDesignError in a forked start worker reaches the caller with its type and its
+    located message (it used to become 'a tuning worker process failed' with a traceback)."""
+    from nestdesign.tuning.pool import StartPool
+
+    pool = StartPool(2)
+    if not pool.parallel:
+        pytest.skip("no fork start method")
+    with pytest.raises(SpecError, match=r"^f\.yaml: axes\.h\.dws\.compensator\.0: bad value$"):
+        pool.map(_raise_located, [0, 1, 2, 3])
+    assert pool.map(_raise_located, [0, 1, 3]) == [0, 1, 3]

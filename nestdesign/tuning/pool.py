@@ -15,7 +15,7 @@ import multiprocessing
 import traceback
 from typing import Any, Callable, Sequence, TypeVar
 
-from nestdesign.errors import TuningError
+from nestdesign.errors import NestDesignError, TuningError
 
 __all__ = ["StartPool"]
 
@@ -36,6 +36,8 @@ def _run_queue(fn: Callable[[Any], Any], items: Sequence[Any], counter: Any, con
                 break
             out.append((i, fn(items[i])))
         conn.send(("ok", out))
+    except NestDesignError as exc:  # a user-facing error: re-raised as such in the parent
+        conn.send(("raise", exc))
     except BaseException:  # noqa: BLE001 - any failure in the child is reported to the parent
         conn.send(("error", traceback.format_exc()))
     finally:
@@ -68,8 +70,10 @@ class StartPool:
 
         Raises
         ------
+        NestDesignError
+            A worker raised one (re-raised here as it was, so it names its file and key path).
         TuningError
-            A worker failed (the message carries its traceback).
+            A worker failed otherwise (the message carries its traceback).
         """
         items = list(items)
         n = min(self.jobs, len(items))
@@ -85,7 +89,8 @@ class StartPool:
             workers.append((proc, recv))
             self.forks += 1
         out: dict[int, Any] = {}
-        errors = []
+        errors: list[str] = []
+        raised: list[NestDesignError] = []
         for proc, recv in workers:
             try:
                 kind, payload = recv.recv()
@@ -95,8 +100,12 @@ class StartPool:
             proc.join()
             if kind == "ok":
                 out.update(payload)
+            elif kind == "raise":
+                raised.append(payload)
             else:
                 errors.append(payload)
+        if raised:  # the same error (file, key path and type) as a run in this process would raise
+            raise raised[0]
         if errors:
             raise TuningError("a tuning worker process failed:\n" + errors[0])
         return [out[i] for i in range(len(items))]
