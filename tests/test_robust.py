@@ -470,3 +470,18 @@ def test_matrix_draws_follow_the_fitted_element_covariance(tmp_path):
     # without the key (older files) the elements stay independent with the fitted sigma
     um0 = {m.name: m for m in build_uncertainty(load_spec(ROOT / "specs" / "grace-fo-nested.yaml")).matrices}["m_dws"]
     assert um0.covariance is None
+
+
+@pytest.mark.slow
+def test_robust_tune_of_the_shipped_example_reaches_its_yield():
+    # issue 16's done-when on specs/grace-fo-nested-robust.yaml (~90 s wall, ~170 CPU s on 2 workers):
+    # the robust design's Monte-Carlo yield on 200 fresh draws reaches 0.95 where the nominal one's
+    # does not; the verification draws (seed 2) are none of the scenarios (seed 1) or augmentation
+    # draws (seed 3)
+    from nestdesign.robust.tuning import robust_tune
+
+    spec = load_spec(ROOT / "specs" / "grace-fo-nested-robust.yaml")
+    r = robust_tune(spec, engine="dask", workers=2)
+    assert r.status == "met" and r.scenarios_met
+    assert r.yield_robust["value"] >= 0.95 > r.yield_nominal["ci_high"]
+    assert r.verify_seed == 2 and r.history[-1]["augment_yield"]["value"] >= 0.975
