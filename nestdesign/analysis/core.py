@@ -427,6 +427,14 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
     contributions: dict[str, NDArray] = {}
     lines: dict[str, LineSet] = {}
     sim = system.spec.simulation
+    on_grid: dict[str, NDArray] = {}  # closed-loop factors on f, shared by the sources' paths
+
+    def loop_factor(factor: str, ff: NDArray) -> NDArray:
+        if ff is not f:
+            return system.closed_loop_factor(axis, factor, ff, view="sampled")
+        if factor not in on_grid:
+            on_grid[factor] = system.closed_loop_factor(axis, factor, f, view="sampled")
+        return on_grid[factor]
 
     def path(through: tuple, ff: NDArray) -> NDArray:
         gain = np.ones(ff.shape, complex)
@@ -434,7 +442,7 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
             if factor in SIMULATION_FACTORS:
                 gain = gain * path_factor_value(factor, axis, sim)
             elif isinstance(factor, str):
-                gain = gain * system.closed_loop_factor(axis, factor, ff, view="sampled")
+                gain = gain * loop_factor(factor, ff)
             else:
                 gain = gain * float(factor)
         return gain
