@@ -485,3 +485,14 @@ def test_robust_tune_of_the_shipped_example_reaches_its_yield():
     assert r.status == "met" and r.scenarios_met
     assert r.yield_robust["value"] >= 0.95 > r.yield_nominal["ci_high"]
     assert r.verify_seed == 2 and r.history[-1]["augment_yield"]["value"] >= 0.975
+
+
+def test_process_pool_workers_get_one_blas_thread(monkeypatch):
+    # the environment a spawned worker starts with (read by BLAS when numpy loads), restored after
+    from nestdesign.robust import engine
+
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "8")
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    with engine._single_thread_env():
+        assert all(os.environ[k] == "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"))
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "8" and "MKL_NUM_THREADS" not in os.environ
