@@ -41,7 +41,6 @@ from nestdesign.analysis.params import block_labels, param_key, tunable_paramete
 from nestdesign.errors import TuningError
 from nestdesign.robust.engine import local_scheduler, run_draws
 from nestdesign.robust.evaluate import DrawOutcome, Job, evaluate
-from nestdesign.robust.montecarlo import envelope_grids
 from nestdesign.robust.stats import yield_interval
 from nestdesign.robust.uncertainty import Uncertainty, build_uncertainty
 from nestdesign.spec.load import load_spec_dict
@@ -279,7 +278,6 @@ def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None,
     n_verify = int(verify_samples or rb.verify_samples)
     aim = 1.0 - (1.0 - rb.yield_) / 2.0
     aug_seed, vseed = rb.seed + 2, rb.seed + 1
-    grid, _ = envelope_grids(spec)
     tune_s = 0.0
     history: list[dict[str, Any]] = []
     with local_scheduler(engine, workers, scheduler) as (eng, address):
@@ -349,8 +347,8 @@ def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None,
         scen_met = all(o.hard_goals_met for o in outs + extra)
         design_s = time.perf_counter() - t0
         fresh = list(range(n_verify))
-        ver_nom = draws(nominal.params, vseed, fresh, grid)
-        ver_rob = ver_nom if design is nominal else draws(design.params, vseed, fresh, grid)
+        ver_nom = draws(nominal.params, vseed, fresh)  # verdicts only: no envelopes
+        ver_rob = ver_nom if design is nominal else draws(design.params, vseed, fresh)
     wall_s = time.perf_counter() - t0
     return RobustTuneResult(nominal, design, rounds, len(outs) + len(extra), rb.source, scen_met,
                             {k: {g: (list(v) if isinstance(v, tuple) else v) for g, v in b.items()}
