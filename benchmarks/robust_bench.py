@@ -34,6 +34,7 @@ from nestdesign.robust.evaluate import Job, evaluate_batch
 from nestdesign.robust.montecarlo import envelope_grids
 from nestdesign.robust.uncertainty import build_uncertainty
 from nestdesign.spec import load_spec
+from nestdesign.atomic import atomic_write_text
 
 
 def _load() -> str:
@@ -60,6 +61,17 @@ def _overhead(job: Job, n_tasks: int = 200) -> float:
         c.gather(c.map(evaluate_batch, [jf] * n_tasks, [[]] * n_tasks, pure=False))
         return (time.perf_counter() - t) / n_tasks
 
+
+
+def emit_table(title: str, lines: list[str], md: str | None) -> int:
+    """Print ``lines`` under a ``# title (machine, cores, Python, numpy)`` heading; write it to ``md``."""
+    head = [f"# {title} ({platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}, "
+            f"numpy {np.__version__})", ""]
+    text = "\n".join(head + lines) + "\n"
+    print(text)
+    if md:
+        atomic_write_text(md, text)
+    return 0
 
 def main() -> int:
     ap = argparse.ArgumentParser()
@@ -101,22 +113,14 @@ def main() -> int:
 
     sim_cost = 1 / s1
     campaign = 1e4 * sim_cost * 4 / 100  # 24 h = 4 x 6 h; 100 workers
-    lines = [f"# robust_bench ({platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}, "
-             f"numpy {np.__version__})", "",
-             f"`python benchmarks/robust_bench.py --draws {args.draws} --sim-draws {args.sim_draws}` on "
+    lines = [f"`python benchmarks/robust_bench.py --draws {args.draws} --sim-draws {args.sim_draws}` on "
              f"`{args.spec}`", "",
              "| configuration | rate | note | load avg |", "| --- | --- | --- | --- |"]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     lines += ["", f"Campaign estimate: 10^4 draws x 24 h simulation at the measured {sim_cost:.3g} s per "
                   f"6 h draw on one worker (x4 for 24 h, linear in the simulated time) on 100 workers: "
                   f"{campaign / 3600:.3g} h wall ({1e4 * sim_cost * 4 / 3600:.3g} worker-hours)."]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if args.md:
-        from nestdesign.atomic import atomic_write_text
-
-        atomic_write_text(args.md, text)
-    return 0
+    return emit_table("robust_bench", lines, args.md)
 
 
 if __name__ == "__main__":

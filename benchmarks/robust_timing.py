@@ -28,7 +28,6 @@ import os
 for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_k, "1")  # before numpy loads BLAS: the dask workers' setting
 
-import platform  # noqa: E402
 import resource  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -36,7 +35,9 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from robust_bench import emit_table  # noqa: E402
 
 
 def _load() -> str:
@@ -123,17 +124,10 @@ def main() -> int:
         rows.append((f"  of which the verification ({v['samples']} fresh draws x 2 designs)", f"{r['verify_s']:.0f}",
                      "", "", f"nominal yield {yn['value']:.3f} [{yn['ci_low']:.3f}, {yn['ci_high']:.3f}], "
                      f"robust {yr['value']:.3f} [{yr['ci_low']:.3f}, {yr['ci_high']:.3f}]"))
-    lines = [f"# robust_timing ({platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}, "
-             f"numpy {np.__version__})", "", "`python benchmarks/robust_timing.py`", "",
+    lines = ["`python benchmarks/robust_timing.py`", "",
              "| what | wall s | CPU s | load avg | result |", "| --- | --- | --- | --- | --- |"]
     lines += [f"| {a} | {b} | {c_} | {d} | {e} |" for a, b, c_, d, e in rows]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if args.md:
-        from nestdesign.atomic import atomic_write_text
-
-        atomic_write_text(args.md, text)
-    return 0
+    return emit_table("robust_timing", lines, args.md)
 
 
 if __name__ == "__main__":

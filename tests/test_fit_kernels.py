@@ -39,6 +39,21 @@ def test_vector_fit_and_numerator_are_exact_on_noise_free_data():
     assert kn * W0**2 == pytest.approx(k, rel=1e-7)
 
 
+
+def _residual_of(st, h, sig):
+    """The weighted log residual of ``refine`` written out again from nls' own pieces (unpack, roots,
+    log_residual): an independent reference for its Jacobian and its bounded solution."""
+    from nestdesign.fit import nls
+
+    def fun(xx):
+        zr, zc, pr, pc, g, t = nls._unpack(xx, st)
+        ze, po = nls._roots(zr, zc, pr, pc)
+        r = nls.log_residual(S, np.log(h), ze, po, np.exp(g), t) / sig
+        return np.concatenate([r.real, r.imag])
+
+    return fun
+
+
 def test_nls_jacobian_matches_finite_differences_and_recovers_delay():
     z, p, k = _truth()
     tau = 1e-5
@@ -51,16 +66,10 @@ def test_nls_jacobian_matches_finite_differences_and_recovers_delay():
     assert res.tau / W0 == pytest.approx(tau, rel=1e-6)
     np.testing.assert_allclose(np.sort_complex(res.poles * W0), np.sort_complex(p), rtol=1e-6)
     # analytic Jacobian at the optimum vs central differences of the residual
-    from nestdesign.fit import nls
-
     x = res.x
     st = res.structure
 
-    def fun(xx):
-        zr, zc, pr, pc, g, t = nls._unpack(xx, st)
-        ze, po = nls._roots(zr, zc, pr, pc)
-        r = nls.log_residual(S, np.log(h), ze, po, np.exp(g), t) / sig
-        return np.concatenate([r.real, r.imag])
+    fun = _residual_of(st, h, sig)
 
     eps = 1e-6
     num = np.column_stack([(fun(x + eps * e) - fun(x - eps * e)) / (2 * eps) for e in np.eye(x.size)])
@@ -83,11 +92,7 @@ def test_nls_delay_held_at_its_bound_matches_the_bounded_trust_region_solution()
     assert res.tau == pytest.approx(hi, rel=1e-12)
     st = res.structure
 
-    def fun(xx):
-        zr, zc, pr, pc, g, t = nls._unpack(xx, st)
-        ze, po = nls._roots(zr, zc, pr, pc)
-        r = nls.log_residual(S, np.log(h), ze, po, np.exp(g), t) / sig
-        return np.concatenate([r.real, r.imag])
+    fun = _residual_of(st, h, sig)
 
     x0 = nls._pack(z / W0, p / W0, k / W0, 0.5 * hi, st)
     lo_b, hi_b = np.full(x0.size, -np.inf), np.full(x0.size, np.inf)
