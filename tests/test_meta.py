@@ -58,7 +58,7 @@ FUNCTIONS = {k: v for k, v in PUBLIC.items() if inspect.isfunction(v)}
 #: shrink: a name that becomes documented, or goes away, fails ``test_todo_list_is_current``)
 PARAMETERS_TODO = frozenset(
     """
-    nestdesign.analysis.core.analyze_loop nestdesign.analysis.core.pointing_budget
+    nestdesign.analysis.core.analyze_loop
     nestdesign.analysis.loops.loops_of_axis nestdesign.analysis.margins.disk_margin_ranges
     nestdesign.analysis.requirements.asd_function nestdesign.analysis.requirements.gain_peaks_above
     nestdesign.analysis.requirements.goal_names nestdesign.analysis.requirements.mask_asd
