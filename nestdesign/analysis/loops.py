@@ -35,6 +35,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from nestdesign.analysis.chain_env import ChainEnv
 from nestdesign.analysis.controllers import LoopControllers
 from nestdesign.analysis.coupling import coupled_open_loop
 from nestdesign.analysis.open_loop_poles import rational_open_loop
@@ -271,7 +272,7 @@ class NestedSystem:
             )
         a, _, n = lname.partition(".")
         with error_context(self.spec.source_path, f"axes.{a}.{n}.plant.{i}"):
-            return b.block_type.evaluate(b, f, _ChainEnv(self, lname, i, view, source))
+            return b.block_type.evaluate(b, f, ChainEnv(self, lname, i, view, source))
 
     def _raw_on(self, path: str, f: NDArray, lname: str, i: int) -> NDArray:
         m = self.measurement(path)
@@ -500,31 +501,6 @@ class NestedSystem:
                 if abs(r) > 0 and abs(r.imag) > 0.2 * abs(r.real):
                     feats.append(abs(r) / TWO_PI)
         return feats
-
-
-@dataclass(frozen=True)
-class _ChainEnv:
-    """What a plant block may ask while one loop's chain is evaluated (plant-block registry env)."""
-
-    system: NestedSystem
-    lname: str
-    index: int
-    view: str
-    source: str
-
-    def plant_model(self, path: str) -> Any:
-        return self.system.plant_model(path)
-
-    def raw_response(self, path: str, f: NDArray) -> NDArray:
-        return self.system._raw_on(path, f, self.lname, self.index)
-
-    def inner_loop(self, loop: str, function: str, f: NDArray) -> NDArray:
-        # an inner loop enters the raw view of an outer loop through its model when it has one:
-        # its measurements cover its own band, not the outer loop's
-        inner_name = f"{self.lname.partition('.')[0]}.{loop}"
-        source = "model" if self.system.has_model_view(inner_name) else self.source
-        inner = self.system.loop_response(inner_name, f, view=self.view, source=source)
-        return inner.T if function == "T" else inner.S
 
 
 def loops_of_axis(spec: Spec, axis: str) -> list[str]:
