@@ -163,10 +163,6 @@ class GridLoop:
         uq = np.log(fq)
         return np.exp(np.interp(uq, self._u, self.logmag) + 1j * np.interp(uq, self._u, self.phase))
 
-    def scalar(self, g: Callable[[complex], float]) -> Callable[[float], float] | None:
-        """``f -> g(L(f))`` on the model, or None without a model (grid values only)."""
-        return (lambda fq: g(eval_at(self.model, fq))) if self.model is not None else None
-
     def vector(self, g: Callable[[NDArray], NDArray]) -> Callable[[NDArray], NDArray] | None:
         """``f -> g(L(f))`` for an array of frequencies (one model call), or None without a model."""
         if self.model is None:

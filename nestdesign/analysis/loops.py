@@ -238,19 +238,18 @@ class NestedSystem:
 
     def _continuous_ugf(self, lname: str) -> float | None:
         """Gain crossover of the continuous view nearest the UGF goal (highest one without a goal)."""
-
         if not self.has_model_view(lname):
             return self.ugf_goal_centre_hz(lname)
         f_min, f_max = self.loop_band(lname)
         f = loop_grid(f_min, f_max, points_per_decade=40)
 
-        def log_mag(ff: float) -> float:
-            return float(np.log(np.abs(self.loop_response(lname, np.array([ff]), view="continuous").L[0])))
+        def log_mag(ff: NDArray) -> NDArray:
+            return np.log(np.abs(self.loop_response(lname, np.asarray(ff, dtype=float), view="continuous").L))
 
         with np.errstate(divide="ignore"):
             v = np.log(np.abs(self.loop_response(lname, f, view="continuous").L))
         v = np.where(np.isfinite(v), v, -700.0)
-        crossings = refine_crossings(log_mag, f, v, xtol=1e-10)
+        crossings = refine_crossings(log_mag, f, v, xtol=1e-10, vectorized=True)
         fs = self.spec.loop(lname).fs_hz
         crossings = [c for c in crossings if fs is None or c < fs / 2]
         if not crossings:
