@@ -1,5 +1,6 @@
 """Strict JSON output: numpy scalars/arrays, complex numbers and paths serialised, non-finite
-floats written as ``null``, files replaced atomically."""
+floats written as ``null``, files replaced atomically; and the checked reading of a nestdesign JSON
+document (an object, optionally of a given ``schema``)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ from typing import Any
 import numpy as np
 
 from nestdesign.atomic import atomic_write_text
+from nestdesign.errors import NestDesignError
 
-__all__ = ["dumps_json", "write_json"]
+__all__ = ["dumps_json", "write_json", "read_json_object"]
 
 
 def _json_default(o: Any) -> Any:
@@ -45,3 +47,36 @@ def dumps_json(doc: Any) -> str:
 def write_json(path: str | Path, doc: Any) -> Path:
     """Write strict JSON atomically."""
     return atomic_write_text(path, dumps_json(doc) + "\n")
+
+
+def read_json_object(path: str | Path, what: str, schema: str | None = None) -> dict[str, Any]:
+    """Read a JSON file that must hold an object (of ``schema`` when given).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file should be, for the error (``"the output of nestdesign montecarlo"``).
+    schema : str, optional
+        The required value of its ``schema`` key.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    NestDesignError
+        Naming the file: not JSON, not an object, or another schema.
+    """
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise NestDesignError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); expected {what}") from None
+    if not isinstance(doc, dict):
+        raise NestDesignError(f"{path}: found a JSON {type(doc).__name__}, expected an object ({what})")
+    if schema is not None and doc.get("schema") != schema:
+        raise NestDesignError(f"{path}: schema: found {doc.get('schema')!r}, expected {schema!r} ({what})")
+    return doc

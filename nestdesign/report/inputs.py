@@ -9,7 +9,6 @@ need; stages whose output is absent are listed as skipped.
 
 from __future__ import annotations
 
-import json
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -19,6 +18,7 @@ from typing import Any
 from nestdesign.analysis.core import analyze, fsm_only_budgets
 from nestdesign.errors import NestDesignError
 from nestdesign.io import read_response
+from nestdesign.jsonio import read_json_object
 from nestdesign.plant import load_plant
 from nestdesign.spec.load import load_spec
 
@@ -104,20 +104,6 @@ class ReportInputs:
             except ValueError:
                 pass
         return str(p)
-
-
-def _read_json(path: Path, what: str) -> dict:
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise NestDesignError(
-            f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); expected the {what}"
-        ) from None
-    if not isinstance(doc, dict):
-        raise NestDesignError(
-            f"{path}: expected a JSON object (the {what}), found {type(doc).__name__}"
-        )
-    return doc
 
 
 def _locate(source: str | Path) -> tuple[Path, Path | None, Path | None]:
@@ -231,10 +217,10 @@ def collect_inputs(
     files = {"spec": str(spec_path)}
     design = coefficients = None
     if design_path is not None:
-        design = _read_json(design_path, "tuner's design.json")
+        design = read_json_object(design_path, "the tuner's design.json")
         files["design"] = str(design_path)
     if coeff_path is not None:
-        coefficients = _read_json(coeff_path, "exporter's coefficients.json")
+        coefficients = read_json_object(coeff_path, "the exporter's coefficients.json")
         files["coefficients"] = str(coeff_path)
     return assemble_inputs(
         spec,

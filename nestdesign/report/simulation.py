@@ -8,16 +8,16 @@ its ``simulation.json`` (``pointing_asd.png``, ``lps.png``, ``attitude.png``) ar
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 from nestdesign.errors import NestDesignError
+from nestdesign.jsonio import read_json_object
+from nestdesign.sim.result import SCHEMA
 
 __all__ = ["SIMULATION_FIGURES", "attach_simulation", "read_simulation", "simulation_summary"]
 
-SIMULATION_SCHEMA = "nestdesign-simulation"
 #: figures of ``nestdesign simulate`` the report embeds (as ``simulation.<name>``) when present
 SIMULATION_FIGURES = ("pointing_asd.png", "lps.png", "attitude.png")
 #: per-axis metrics shown, in order
@@ -36,14 +36,9 @@ def read_simulation(path: str | Path) -> dict[str, Any]:
         If the file is not JSON or not a nestdesign simulation result.
     """
     p = Path(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise NestDesignError(f"{p}: not valid JSON ({exc.msg} at line {exc.lineno}); expected the "
-                              "simulation.json of 'nestdesign simulate'") from None
-    if not isinstance(doc, dict) or doc.get("schema") != SIMULATION_SCHEMA or not isinstance(doc.get("axes"), dict):
-        found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
-        raise NestDesignError(f"{p}: schema {found!r}, expected {SIMULATION_SCHEMA!r} "
+    doc = read_json_object(p, "the simulation.json of 'nestdesign simulate'", SCHEMA)
+    if not isinstance(doc.get("axes"), dict):
+        raise NestDesignError(f"{p}: axes: found {type(doc.get('axes')).__name__}, expected an object of axes "
                               "(the simulation.json of 'nestdesign simulate')")
     return doc
 
