@@ -103,14 +103,16 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
     contributions: dict[str, NDArray] = {}
     lines: dict[str, LineSet] = {}
     sim = system.spec.simulation
-    on_grid: dict[str, NDArray] = {}  # closed-loop factors on f, shared by the sources' paths
+    on_grid: dict[str, Any] = {}  # each loop's response on f, shared by the sources' S and T factors
 
     def loop_factor(factor: str, ff: NDArray) -> NDArray:
-        if ff is not f:
+        fn, _, loop_name = factor.partition(".")
+        if ff is not f or getattr(system.spec.axes[axis], loop_name) is None:
             return system.closed_loop_factor(axis, factor, ff, view="sampled")
-        if factor not in on_grid:
-            on_grid[factor] = system.closed_loop_factor(axis, factor, f, view="sampled")
-        return on_grid[factor]
+        if loop_name not in on_grid:
+            on_grid[loop_name] = system.loop_response(f"{axis}.{loop_name}", f, view="sampled")
+        r = on_grid[loop_name]
+        return r.S if fn == "S" else r.T
 
     def path(through: tuple, ff: NDArray) -> NDArray:
         gain = np.ones(ff.shape, complex)
@@ -137,12 +139,11 @@ def pointing_budget(system: NestedSystem, axis: str, *, n_points: int = 400) -> 
     with np.errstate(divide="ignore"):
         margin_db = 20 * np.log10(mask[sel] / np.maximum(total[sel], 1e-300))
     k = int(np.argmin(margin_db))
-    rms = None
+    pb = PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
+                        None, rms_band, lines)
     if rms_band:
-        rms = band_limited_rms(f, total, *rms_band, method="powerlaw")  # exact for power laws
-        rms = math.sqrt(rms**2 + sum(ls.power_in(*rms_band) for ls in lines.values()))
-    return PointingBudget(axis, f, contributions, total, mask, tuple(band), float(margin_db[k]), float(f[sel][k]),
-                          rms, rms_band, lines)
+        pb.rms_rad = pb.band_rms(*rms_band)  # power-law integration, exact for power laws, plus the lines
+    return pb
 
 
 def fsm_only_budgets(spec: Spec, params: Mapping[str, float] | None = None, *,

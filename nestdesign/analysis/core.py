@@ -389,7 +389,7 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
     system : NestedSystem, optional
         The system to analyse, built by the caller (e.g. :meth:`NestedSystem.sibling` of a
         nominal system, a Monte-Carlo draw); ``params``, ``plants``, ``matrices`` and
-        ``coupling_tol`` must then be its own (they are used for the FSM-only budgets only).
+        ``coupling_tol`` are then ignored (the system's own are used, the FSM-only budgets included).
     fsm_only : bool
         Also compute the FSM-only pointing budgets (``pointing_fsm_only``).
 
@@ -426,8 +426,8 @@ def analyze(spec: Spec, *, params: Mapping[str, float] | None = None, raw: bool 
             pb = pointing_budget(system, axis)
             if pb is not None:
                 pointing[axis] = pb
-        fsm = (fsm_only_budgets(spec, params, plants=plants, matrices=matrices, coupling_tol=coupling_tol)
-               if fsm_only else {})
+        fsm = (fsm_only_budgets(spec, system.params, plants=system.plants, matrices=system.matrices,
+                                coupling_tol=system.coupling_tol) if fsm_only else {})
     return AnalysisResult(
         spec_name=spec.name, spec_sha256=spec.resolved_sha256, loops=loops, pointing=pointing,
         pointing_fsm_only=fsm,

@@ -145,16 +145,9 @@ class GridLoop:
         self.logmag = np.log(np.abs(h))
         self.phase = np.unwrap(np.angle(h))
 
-    def at(self, fq: float) -> complex:
-        """L at one frequency: the model, or ln|L| and unwrapped phase linear in ln f."""
-        if self.model is not None:
-            return eval_at(self.model, fq)
-        uq = math.log(fq)
-        return complex(np.exp(np.interp(uq, self._u, self.logmag)
-                              + 1j * np.interp(uq, self._u, self.phase)))
-
     def at_many(self, fq: ArrayLike) -> NDArray:
-        """L at several frequencies (one model call): :meth:`at` for an array."""
+        """L at several frequencies (one model call): the model, or ln|L| and unwrapped phase linear in
+        ln f."""
         fq = np.asarray(fq, dtype=float)
         if fq.size == 0:
             return np.zeros(0, dtype=complex)

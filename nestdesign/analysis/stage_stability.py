@@ -50,6 +50,8 @@ class StageVerdict:
         ``N``.
     detail : str
         One line: what the count found, or why it is not a proof.
+    proof : bool
+        ``P`` known and the count reliable: the verdict holds either way.
     """
 
     stage: str
@@ -58,6 +60,7 @@ class StageVerdict:
     open_loop_rhp_poles: int | None
     encirclements: int
     detail: str
+    proof: bool = False
 
 
 def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: Any,
@@ -86,7 +89,7 @@ def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: A
         if c.count is None:
             unknown.extend(f"{ln} {u}" for u in c.unknown)
         else:
-            P = None if P is None else P + c.count
+            P += c.count
     if unknown:
         P = None
     n_int = sum(integrators(system, ln) for ln in names)
@@ -104,7 +107,7 @@ def stage_verdict(system: Any, stage: str, f_hz: NDArray, *, view: str, inner: A
         unreliable.append("Z < 0 is impossible: the encirclement count is wrong")
     if unreliable:
         return StageVerdict(stage, False, Z, P, n_ccw, text + ": not a proof (" + "; ".join(unreliable) + ")")
-    return StageVerdict(stage, Z == 0, Z, P, n_ccw, text)
+    return StageVerdict(stage, Z == 0, Z, P, n_ccw, text, proof=True)
 
 
 def apply_stage_verdict(m: Margins, sv: StageVerdict) -> Margins:
@@ -114,7 +117,7 @@ def apply_stage_verdict(m: Margins, sv: StageVerdict) -> Margins:
     with open-loop unstable blocks: the other axes' closed loops enter ``L_k``) and the stage's
     count is a proof either way (``P`` known, reliable): then the stage's count decides.
     """
-    if not m.open_loop_poles_known and sv.unstable_poles is not None and "not a proof" not in sv.detail:
+    if not m.open_loop_poles_known and sv.proof:
         return replace(m, stable=sv.stable, stability_method="stage det(I + L)",
                        stability_detail=(f"{sv.detail}: decides (the loop's own count lacks P in a coupled "
                                          "stage)" + ("" if sv.stable else "; reporting unstable")))
