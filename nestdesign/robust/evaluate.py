@@ -75,9 +75,6 @@ class Job:
     def __getstate__(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if k != "system"}
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-
 
 @dataclass
 class DrawOutcome:
@@ -165,8 +162,7 @@ def evaluate(job: Job, ps: PlantSet) -> DrawOutcome:
             warnings.simplefilter("ignore")  # a draw's suspect margins are counted, not printed
             system = job.system.sibling(ps.plants, ps.matrices, measurements=ps.measurements)
             raw_loops = _raw_loops(job.spec, ps)
-            res = analyze(job.spec, params=job.params, raw=bool(raw_loops), continuous=False, plants=ps.plants,
-                          matrices=ps.matrices, coupling_tol=COUPLING_TOL, system=system, fsm_only=False)
+            res = analyze(job.spec, system=system, raw=bool(raw_loops), continuous=False, fsm_only=False)
             metrics, failed = metrics_of(res, job.spec, raw_loops)
             asd = {a: pb.total.astype(np.float32) for a, pb in res.pointing.items()}
             for key, f in job.envelope_hz.items():  # "<loop>" and "<loop>@raw" (raw-data grid)

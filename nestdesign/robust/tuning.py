@@ -179,7 +179,7 @@ def _update_backoff(spec: Spec, backoff: dict[str, dict[str, Any]], nom: DrawOut
                     unbiased: list[DrawOutcome], extra: list[DrawOutcome], aim: float) -> bool:
     """Grow the back-off of every goal whose nominal value is closer to its limit than the
     shortfall to guard against (module docstring, step 3); True when something changed."""
-    risks: list[tuple[str, str, str, float, float]] = []  # (loop, key, side, gap, limit)
+    risks: list[tuple[str, str, str, float]] = []  # (loop, key, side, gap)
     for _ in range(2):  # pass 1 counts the goals at risk (k), pass 2 sizes them with q(k)
         k = max(len(risks), 1)
         q = 1.0 - (1.0 - aim) / k
@@ -196,7 +196,7 @@ def _update_backoff(spec: Spec, backoff: dict[str, dict[str, Any]], nom: DrawOut
                                                 _departures(nom, extra, lname, metric, 1.0, False), q)
                     gap = float(limit) + need - v0
                     if gap > 0:
-                        risks.append((lname, key, "min", gap, float(limit)))
+                        risks.append((lname, key, "min", gap))
                     continue
                 lo, hi = limit.bounds()
                 for side, sign, bound in (("hi", 1.0, hi), ("lo", -1.0, lo)):
@@ -206,8 +206,8 @@ def _update_backoff(spec: Spec, backoff: dict[str, dict[str, Any]], nom: DrawOut
                                                 _departures(nom, extra, lname, metric, sign, True), q)
                     gap = sign * math.log(v0 / bound) + need
                     if gap > 0:
-                        risks.append((lname, key, side, gap, bound))
-    for lname, key, side, gap, _limit in risks:
+                        risks.append((lname, key, side, gap))
+    for lname, key, side, gap in risks:
         b = backoff.setdefault(lname, {})
         if side == "min":
             b[key] = b.get(key, 0.0) + BACKOFF_FACTOR * gap + 1e-6
@@ -294,9 +294,8 @@ def robust_tune(spec: Spec, *, engine: str = "dask", workers: int | None = None,
             tune_s += time.perf_counter() - t
             return r
 
-        def draws(params: Mapping[str, float], seed: int, indices: list[int], env: Mapping | None = None
-                  ) -> list[DrawOutcome]:
-            return _evaluate_all(Job(spec, unc, seed, dict(params), dict(env or {})), indices, eng, workers, address)
+        def draws(params: Mapping[str, float], seed: int, indices: list[int]) -> list[DrawOutcome]:
+            return _evaluate_all(Job(spec, unc, seed, dict(params), {}), indices, eng, workers, address)
 
         nominal = run_tune(_tightened(spec, {}), False)
         if nominal.status != "met":
