@@ -98,15 +98,22 @@ class LoopSpec(SpecModel):
         self._check_delay_turns()
         return self
 
-    def _check_delay_turns(self) -> None:
-        """Bounded work: the analysis grid follows every phase turn of the loop's delay."""
-        f_max = self.f_max_hz or (self.fs_hz / 2 if self.fs_hz else DEFAULT_CONTINUOUS_F_MAX_HZ)
-        tau = self.computation_delay_samples / self.fs_hz if self.fs_hz else 0.0
+    def plant_delay_s(self) -> float:
+        """Sum of the plant blocks' mean delays (their sampled-data meaning, plant-block registry):
+        a rational block's delay, half a sample of a hold, a decimator's group delay; a block whose
+        delay needs its data files (a fitted model, an inner closed loop) adds none."""
+        tau = 0.0
         for b in self.plant:
             try:
                 tau += b.block_type.sampled_meaning(b).mean_delay_s
             except (AttributeError, TypeError):  # a block whose delay needs its data files: not counted
                 continue
+        return tau
+
+    def _check_delay_turns(self) -> None:
+        """Bounded work: the analysis grid follows every phase turn of the loop's delay."""
+        f_max = self.f_max_hz or (self.fs_hz / 2 if self.fs_hz else DEFAULT_CONTINUOUS_F_MAX_HZ)
+        tau = (self.computation_delay_samples / self.fs_hz if self.fs_hz else 0.0) + self.plant_delay_s()
         if tau * f_max > MAX_DELAY_TURNS:
             raise spec_error(f"found a total delay of {tau:.6g} s (computation delay and plant delays), "
                              f"{tau * f_max:.3g} phase turns up to {f_max:.6g} Hz; expected at most "

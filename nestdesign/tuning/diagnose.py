@@ -40,9 +40,8 @@ _GRID = 13
 def loop_delay_s(spec: Spec, lname: str) -> float:
     """Pure delay of a loop: computation delay, half a sample of ZOH, and each plant block's mean delay.
 
-    A plant block adds the ``mean_delay_s`` of its sampled-data meaning (plant-block registry):
-    the delay of a rational block, half a sample of a hold, a decimator's group delay; a fitted
-    ``model`` block and inner closed loops add none.
+    The plant part is :meth:`LoopSpec.plant_delay_s <nestdesign.spec.schema.LoopSpec.plant_delay_s>` (each
+    block's mean delay from the plant-block registry).
 
     Parameters
     ----------
@@ -60,9 +59,7 @@ def loop_delay_s(spec: Spec, lname: str) -> float:
     tau = 0.0
     if loop.fs_hz is not None:
         tau += loop.computation_delay_samples / loop.fs_hz + (0.5 / loop.fs_hz if loop.hold == "zoh" else 0.0)
-    for b in loop.plant:
-        tau += b.block_type.sampled_meaning(b).mean_delay_s
-    return tau
+    return tau + loop.plant_delay_s()
 
 
 def _block_phase(btype: str, values: Mapping, w: np.ndarray) -> np.ndarray:
