@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from nestdesign.fit.nls import NlsResult, log_residual, refine
+from nestdesign.fit.nls import NlsResult
 from nestdesign.fit.order import Candidate
 from nestdesign.fit.problem import Problem, tau_bounds
-from nestdesign.fit.search import PRUNE_SCREEN, SEARCH_TOL, candidate
+from nestdesign.fit.search import PRUNE_SCREEN, refit_without
 
 __all__ = ["degenerate", "repair", "DUPLICATE_TOL", "OUTSIDE", "Q_CAP_FRACTION", "MAX_ROUNDS"]
 
@@ -144,27 +144,9 @@ def repair(prob: Problem, chosen: Candidate, cands: list[Candidate], relative_de
         r: NlsResult = chosen.result
         best = None
         for zeros, poles in _trials(r, prob):
-            rd = poles.size + nfp - zeros.size - nfz
-            if rd < 0 or (relative_degree is not None and rd != relative_degree):
-                continue
-            rr = log_residual(prob.s, log_h, zeros, poles, r.k, r.tau)
-            off = rr.real.mean()
-            # removing a right-half-plane real root flips the sign of the gain
-            flip = abs(np.angle(np.mean(np.exp(1j * rr.imag)))) > np.pi / 2
-            rr.imag = rr.imag + np.pi if flip else rr.imag
-            pre = np.sum(((rr.real - off) / prob.sigma) ** 2
-                         + (np.angle(np.exp(1j * rr.imag)) / prob.sigma) ** 2)
-            if pre > PRUNE_SCREEN * max(prob.n_obs, chosen.chi2):  # an essential root
-                continue
-            try:
-                k = -r.k if flip else r.k
-                res = refine(prob.s, prob.h, prob.sigma, zeros, poles, k * np.exp(-off),
-                             tau=r.tau, tau_bounds=bounds, stable=prob.stable,
-                             robust=prob.robust, tol=SEARCH_TOL, q_max=prob.q_max)
-            except (np.linalg.LinAlgError, ValueError):
-                continue
-            c = candidate(prob, res, nfz, nfp)
-            if _as_good(c, chosen, prob) and (best is None or _rank(c) < _rank(best)):
+            c = refit_without(prob, r, zeros, poles, nfz, nfp, relative_degree, bounds, log_h,
+                              screen=PRUNE_SCREEN * max(prob.n_obs, chosen.chi2), sign_free=True)
+            if c is not None and _as_good(c, chosen, prob) and (best is None or _rank(c) < _rank(best)):
                 best = c
         if best is None:
             break

@@ -261,6 +261,40 @@ def _drop_one(roots: NDArray) -> list[NDArray]:
     return [np.asarray(o, dtype=complex) for o in out]
 
 
+def refit_without(prob: Problem, r: NlsResult, zeros: NDArray, poles: NDArray, nfz: int, nfp: int,
+                  relative_degree, bounds, log_h: NDArray, *, screen: float,
+                  sign_free: bool = False) -> Candidate | None:
+    """The model ``r`` refined again on a reduced root set ``zeros``/``poles`` (the gain and delay of
+    ``r`` as the start, its log-magnitude offset taken out), or None when the reduced set breaks the
+    relative degree, fails the screen (weighted residual of the unrefined start above ``screen``: an
+    essential root no refinement recovers) or the refinement fails.
+
+    ``sign_free``: the removed roots may include right-half-plane real roots, whose removal flips the
+    gain's sign; the start takes the sign that fits the phase, and the screen judges the phase
+    residual wrapped to +-pi.
+    """
+    rd = poles.size + nfp - zeros.size - nfz
+    if rd < 0 or (relative_degree is not None and rd != relative_degree):
+        return None
+    rr = log_residual(prob.s, log_h, zeros, poles, r.k, r.tau)
+    off = rr.real.mean()
+    k, ph = r.k, rr.imag
+    if sign_free:
+        flip = abs(np.angle(np.mean(np.exp(1j * rr.imag)))) > np.pi / 2
+        k = -r.k if flip else r.k
+        ph = np.angle(np.exp(1j * (rr.imag + np.pi if flip else rr.imag)))
+    pre = np.sum(((rr.real - off) / prob.sigma) ** 2 + (ph / prob.sigma) ** 2)
+    if pre > screen:
+        return None
+    try:
+        res = refine(prob.s, prob.h, prob.sigma, zeros, poles, k * np.exp(-off), tau=r.tau,
+                     tau_bounds=bounds, stable=prob.stable, robust=prob.robust, tol=SEARCH_TOL,
+                     q_max=prob.q_max)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    return candidate(prob, res, nfz, nfp)
+
+
 def prune(prob: Problem, chosen: Candidate, cands: list[Candidate], relative_degree,
           nfz: int, nfp: int) -> Candidate:
     """Backward elimination: while removing one root (or pair) of the chosen model and
@@ -276,24 +310,9 @@ def prune(prob: Problem, chosen: Candidate, cands: list[Candidate], relative_deg
         trials += [(r.zeros, p) for p in _drop_one(r.poles)]
         best = None
         for zeros, poles in trials:
-            rd = poles.size + nfp - zeros.size - nfz
-            if relative_degree is not None and rd != relative_degree:
-                continue
-            if rd < 0:
-                continue
-            rr = log_residual(prob.s, log_h, zeros, poles, r.k, r.tau)
-            off = rr.real.mean()
-            pre = np.sum(((rr.real - off) / prob.sigma) ** 2 + (rr.imag / prob.sigma) ** 2)
-            if pre > PRUNE_SCREEN * prob.n_obs:  # an essential root: no refinement recovers it
-                continue
-            try:
-                res = refine(prob.s, prob.h, prob.sigma, zeros, poles, r.k * np.exp(-off),
-                             tau=r.tau, tau_bounds=bounds, stable=prob.stable, robust=prob.robust,
-                             tol=SEARCH_TOL, q_max=prob.q_max)
-            except (np.linalg.LinAlgError, ValueError):
-                continue
-            c = candidate(prob, res, nfz, nfp)
-            if c.passes and (best is None or c.chi2 < best.chi2):
+            c = refit_without(prob, r, zeros, poles, nfz, nfp, relative_degree, bounds, log_h,
+                              screen=PRUNE_SCREEN * prob.n_obs)
+            if c is not None and c.passes and (best is None or c.chi2 < best.chi2):
                 best = c
         if best is not None:
             cands.append(best)
