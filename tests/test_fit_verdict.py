@@ -178,3 +178,13 @@ def test_gap_flags_name_a_resonance_between_sparse_points_only():
     assert "90-115 Hz" in flag and "not constrained by the data" in flag
     dense = np.geomspace(10.0, 400.0, 400)  # 1 % spacing resolves Q 30 (3 % wide)
     assert gap_flags([], p, k, 0.0, dense) == []
+
+
+def test_root_flags_name_only_the_second_of_two_equal_roots():
+    """Two identical pole pairs and two identical real poles: one duplicate each (by position, not
+    by value: matching by value flagged both copies)."""
+    from nestdesign.fit.result import root_flags
+
+    p = np.array([-10 + 100j, -10 - 100j, -10 + 100j, -10 - 100j, -5.0, -5.0])
+    flags = root_flags(np.array([]), p, (1.0, 100.0), 50.0)
+    assert sorted(flags) == ["duplicate pole at 0.7958 Hz", "duplicate pole at 15.99 Hz (Q 5.02)"]

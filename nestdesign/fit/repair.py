@@ -53,19 +53,24 @@ def degenerate(roots: NDArray, x_band: tuple[float, float], q_max: float | None,
     n_fixed : int
         Trailing fixed roots, which are never degenerate.
     """
-    free = np.asarray(roots, dtype=complex)[: len(roots) - n_fixed]
-    up = _up(free)
+    up = _up(np.asarray(roots, dtype=complex)[: len(roots) - n_fixed])
+    return [(up[i], why) for i, why in degenerate_positions(up, x_band, q_max)]
+
+
+def degenerate_positions(up: NDArray, x_band: tuple[float, float], q_max: float | None) -> list[tuple[int, str]]:
+    """``(index, reason)`` of each degenerate root among upper-half-plane free roots ``up`` (see
+    :func:`degenerate`); by position, so that of two equal roots only the second is a duplicate."""
     lo, hi = x_band
-    out: list[tuple[complex, str]] = []
+    out: list[tuple[int, str]] = []
     for i, r in enumerate(up):
         mag = abs(r)
         if any(abs(r - o) <= DUPLICATE_TOL * max(mag, 1e-300) for o in up[:i]):
-            out.append((r, "duplicate"))
+            out.append((i, "duplicate"))
         if (q_max is not None and r.imag > 0 and r.real < 0 and np.isfinite(q_max)
                 and mag / (2 * -r.real) >= Q_CAP_FRACTION * q_max):
-            out.append((r, "Q cap"))
+            out.append((i, "Q cap"))
         if mag > OUTSIDE * hi or 0 < mag < lo / OUTSIDE:
-            out.append((r, "outside"))
+            out.append((i, "outside"))
     return out
 
 

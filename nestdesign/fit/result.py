@@ -14,7 +14,7 @@ from nestdesign.errors import FitError, FitQualityWarning
 from nestdesign.fit.nls import NlsResult, log_residual
 from nestdesign.fit.order import Candidate
 from nestdesign.fit.problem import Problem
-from nestdesign.fit.repair import degenerate
+from nestdesign.fit.repair import degenerate_positions
 from nestdesign.fit.verdict import judge
 from nestdesign.fit.weights import Weights
 from nestdesign.lti.zpk import root_to_hz_q, zpk_response
@@ -51,13 +51,13 @@ def root_flags(zeros: NDArray, poles: NDArray, band_hz, q_max: float,
     for label, given, nfix, cap in (("zero", zeros, n_fixed[0], None),
                                     ("pole", poles, n_fixed[1], q_max)):
         roots = np.asarray(given, dtype=complex)
-        bad = degenerate(roots, x_band, cap, nfix)
-        for r in roots[: roots.size - nfix]:
-            if r.imag < 0:
-                continue
+        up = roots[: roots.size - nfix]
+        up = up[up.imag >= 0]
+        bad = degenerate_positions(up, x_band, cap)
+        for i, r in enumerate(up):
             f, q = root_to_hz_q(r)
             name = f"{label} at {f:.4g} Hz" + (f" (Q {q:.3g})" if r.imag > 0 else "")
-            out += [text[why].format(name) for b, why in bad if b == r]
+            out += [text[why].format(name) for j, why in bad if j == i]
             if label == "pole" and r.real > 0:
                 out.append(f"right-half-plane {name}")
     return out
