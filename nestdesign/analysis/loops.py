@@ -150,12 +150,19 @@ class NestedSystem:
             self.matrix(name)
         s = NestedSystem(self.spec, self.params, plants=dict(plants or {}), matrices=dict(matrices or {}),
                          coupling_tol=self.coupling_tol if coupling_tol is None else coupling_tol)
-        s._plants = {**self._plants, **s._plants}
-        s._meas = {**self._meas, **{str(self.spec.resolve_path(k)): v for k, v in (measurements or {}).items()}}
-        s._mats = self._mats
-        s._matinv = self._matinv
+        s.adopt_files(self)
+        s._meas.update({str(self.spec.resolve_path(k)): v for k, v in (measurements or {}).items()})
         s.__dict__["controllers"] = self.controllers
         return s
+
+    def adopt_files(self, other: "NestedSystem") -> None:
+        """Start from the files ``other`` (a system of the same spec) has read -- plant models,
+        measurements, the spec's nominal matrices and their inverses: they depend neither on the
+        compensator parameters nor on this system's overrides, which keep precedence."""
+        self._plants = {**other._plants, **self._plants}
+        self._meas = {**other._meas, **self._meas}
+        self._mats = {**other._mats, **self._mats}
+        self._matinv = {**other._matinv, **self._matinv}
 
     # ---------------------------------------------------------------- data loading (cached)
     def _where(self, lname: str, i: int) -> str:
@@ -191,7 +198,6 @@ class NestedSystem:
             if m.value is not None:
                 self._mats[name] = np.array(m.value, dtype=float)
             else:
-
                 self._mats[name] = np.asarray(
                     load_coupling_matrix(str(self.spec.resolve_path(m.path))).matrix, dtype=float
                 )

@@ -72,13 +72,6 @@ class _CachedSystem(NestedSystem):
         super().__post_init__()
         self.analyses: dict[tuple[str, bool], LoopAnalysis] = {}  # analyze_loop results at these params
 
-    def adopt_files(self, other: NestedSystem) -> None:
-        """Reuse the plant models, measurements and matrix files ``other`` (a system of the same
-        spec without overrides) has read: they do not depend on the compensator parameters."""
-        self._plants.update(other._plants)
-        self._meas.update(other._meas)
-        self._mats.update(other._mats)
-
 
 _SYSTEMS: "OrderedDict[tuple, _CachedSystem]" = OrderedDict()
 _MAX_SYSTEMS = 8
