@@ -116,7 +116,8 @@ class LoopControllers:
         """Use ``controller`` as loop ``lname``'s discrete compensator instead of the spec's
         discretisation (e.g. coefficients exported with another method, to verify them).
 
-        Call it before any response of the loop is evaluated (responses are cached).
+        Call it before the loop is analysed: stability verdicts already computed on the system are
+        memoised and would not see the new controller.
 
         Parameters
         ----------

@@ -12,7 +12,9 @@ multivariable Nyquist criterion on ``det(I + L(f))`` over the loop grid::
 
 with the contour indented around the ``sum`` of the axes' integrators (``det L`` falls like their
 product).  Every loop of the stage is then reported stable only when both its own verdict and the
-stage's say so (:func:`apply_stage_verdict`); the raw-data view gets the same count on the stage's
+stage's say so, except that where the loop's own count lacks ``P`` (open-loop unstable blocks in a
+coupled stage) a stage count that is a proof decides alone (:func:`apply_stage_verdict`); the
+raw-data view gets the same count on the stage's
 merged measurement grid.  A test compares this with the eigenvalues of the
 lifted multirate model of the shipped AOCS stage (``tests/multirate_oracle.py``).
 """

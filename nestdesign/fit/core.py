@@ -105,7 +105,7 @@ def fit_plant(
         ``True`` forbids right-half-plane poles (zeros may lie in either half-plane), ``False``
         allows them; ``"auto"`` (default) fits with stable poles and, only when that fit is
         ``failed``, refits allowing right-half-plane poles and returns that model if it is not
-        ``failed`` itself -- saying so in ``stats.verdict_detail`` and a
+        ``failed`` itself and has right-half-plane poles -- saying so in ``stats.verdict_detail`` and a
         :class:`FitQualityWarning` (an open-loop gain of a loop around an unstable plant needs
         them).  ``settings["stable"]`` in the provenance records which was used.
     relative_degree : int, optional

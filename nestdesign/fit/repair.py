@@ -7,9 +7,10 @@ replaces the chosen one when it is as good by the criterion the choice used: it 
 the noise-floor tests if the chosen one did, otherwise its Bayesian information criterion, with
 chi-square rescaled by the chosen model's chi2/dof (the residual scale the data show), is no
 higher.  A complex pole at the Q cap (its Q undetermined by the data) is also restarted well
-damped; that refit of the same size replaces the chosen model when it has fewer degenerate
-roots and a (rescaled) chi-square at most 1 higher.  Roots that no such refit can spare stay, and :func:`nestdesign.fit.result.root_flags`
-names them.
+damped; that refit of the same size replaces a chosen model that passes the noise-floor tests
+when it passes them too, and otherwise when it has fewer degenerate roots and a (rescaled)
+chi-square at most 1 higher.  Roots that no such refit can spare stay, and
+:func:`nestdesign.fit.result.root_flags` names them.
 """
 
 from __future__ import annotations

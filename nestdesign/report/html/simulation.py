@@ -7,6 +7,7 @@ from html import escape
 from typing import Any
 
 from nestdesign.report.html.format import hz, img, table
+from nestdesign.report.simulation import AXIS_METRICS
 
 __all__ = ["simulation_section"]
 
@@ -49,9 +50,8 @@ def simulation_section(summary: Mapping[str, Any] | None, pngs: Mapping[str, byt
     ]
     axes = summary["axes"]
     rows = []
-    for key, (label, unit) in _LABELS.items():
-        if key in ("ttl_crossover_hz", "ttl_nested_max_m_rthz"):
-            continue
+    for key in AXIS_METRICS:
+        label, unit = _LABELS[key]
         rows.append([escape(label), unit, *(_cell(axes[a].get(key)) for a in axes)])
     parts.append(table(["metric", "unit", *axes], rows, num_cols=tuple(range(2, 2 + len(axes)))))
     gains = []
