@@ -174,13 +174,18 @@ class UncertainPlant:
         """The nominal sweep and every alternative one."""
         return len(self.models) + len(self.raw)
 
+    def raw_sweep(self, k: int) -> tuple[FrequencyResponse, dict[str, Any]]:
+        """Sweep ``k`` (``k >= len(models)``: one of the raw ones) and its readable parameters."""
+        resp = self.raw[k - len(self.models)]
+        return resp, {"sweep": k, "raw": resp.source.path if resp.source else None}
+
     def draw(self, rng: np.random.Generator) -> tuple[PlantModel, dict[str, Any], FrequencyResponse | None]:
         """One plant, its readable parameters, and the raw sweep it stands for (or None)."""
         n = self.n_sweeps
         k = int(rng.integers(n)) if n > 1 else 0
         if k >= len(self.models):  # a raw sweep: the loops holding the block see it as measured
-            resp = self.raw[k - len(self.models)]
-            return self.models[0], {"sweep": k, "raw": resp.source.path if resp.source else None}, resp
+            resp, par = self.raw_sweep(k)
+            return self.models[0], par, resp
         u = self.uncertainty
         m = self.samplers[k].draw(rng) if u is not None and u.fit else self.models[k]
         if u is not None and (u.gain or u.delay_s or u.f_hz or u.q):
@@ -282,9 +287,8 @@ class Uncertainty:
                     plants[p.path] = p.models[kk]
                     par[p.path] = plant_parameters(p.models[kk], kk)
                 else:
-                    resp = p.raw[kk - len(p.models)]
+                    resp, par[p.path] = p.raw_sweep(kk)
                     plants[p.path], meas[p.measurement] = p.models[0], resp
-                    par[p.path] = {"sweep": kk, "raw": resp.source.path if resp.source else None}
             out.append(PlantSet(k, plants, {}, par, meas))
         return out
 
@@ -301,16 +305,13 @@ def _fit_like(nominal: PlantModel, path: str, where: str) -> PlantModel:
     settings = dict(nominal.provenance.get("settings") or {})
     band = settings.get("band_hz")
     delay = settings.get("delay", "auto")
-    try:
-        resp = read_response(path)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            m = fit_plant(resp, band_hz=None if band is None else tuple(band),
-                          order=(nominal.zeros.size, nominal.poles.size),
-                          delay=tuple(delay) if isinstance(delay, list) else delay,
-                          stable=bool(settings.get("stable", True)))
-    except FileNotFoundError:
-        raise SpecError(f"{where}.measurements: {path}: file not found") from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        resp = _read_sweep(path, where)
+        m = fit_plant(resp, band_hz=None if band is None else tuple(band),
+                      order=(nominal.zeros.size, nominal.poles.size),
+                      delay=tuple(delay) if isinstance(delay, list) else delay,
+                      stable=bool(settings.get("stable", True)))
     for w in caught:
         if issubclass(w.category, FitQualityWarning):
             warnings.warn(f"{where}.measurements: {path}: {w.message}", FitQualityWarning, stacklevel=3)
