@@ -15,7 +15,7 @@ from nestdesign.fit.nls import NlsResult, log_residual
 from nestdesign.fit.order import Candidate
 from nestdesign.fit.problem import Problem
 from nestdesign.fit.repair import degenerate_positions
-from nestdesign.fit.verdict import judge
+from nestdesign.fit.verdict import judge, true_runs
 from nestdesign.fit.weights import Weights
 from nestdesign.lti.zpk import root_to_hz_q, zpk_response
 from nestdesign.plant import FitCovariance, FitStats, PlantModel
@@ -79,20 +79,13 @@ def gap_flags(zeros: NDArray, poles: NDArray, k: float, delay_s: float,
         L = np.log(np.abs(h)) + 1j * np.unwrap(np.angle(h), axis=1)
     dev = L - (L[:, :1] + (L[:, -1:] - L[:, :1]) * t[None, :])
     bad = np.abs(dev).max(axis=1) > GAP_TOL
-    out, i = [], 0
-    while i < bad.size:
-        if not bad[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < bad.size and bad[j + 1]:
-            j += 1
+    out = []
+    for i, j in true_runs(bad):
         d = dev[i : j + 1]
         out.append(f"between the points at {f[i]:.4g}-{f[j + 1]:.4g} Hz the model departs up to "
                    f"{20 / np.log(10) * np.abs(d.real).max():.1f} dB / "
                    f"{np.degrees(np.abs(d.imag).max()):.0f} deg from a smooth path between its "
                    "values at the points: not constrained by the data there")
-        i = j + 1
     return out
 
 

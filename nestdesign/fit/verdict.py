@@ -65,13 +65,21 @@ def systematic_error(r: NDArray, sigma: NDArray, n: int = SMOOTH) -> NDArray[np.
     w = 1.0 / np.asarray(sigma, float) ** 2
     sw = _window_sum(w, n)
     rbar = (_window_sum(w * r.real, n) + 1j * _window_sum(w * r.imag, n)) / sw
-    return np.expm1(np.maximum(np.abs(rbar) - NOISE_K * _mean_noise(sigma, n), 0.0))
+    # sqrt(2 / sw) is the rms modulus of that mean's noise (_mean_noise)
+    return np.expm1(np.maximum(np.abs(rbar) - NOISE_K * np.sqrt(2.0 / sw), 0.0))
 
 
 def _mean_noise(sigma: NDArray, n: int = SMOOTH) -> NDArray[np.float64]:
     """rms modulus of the inverse-variance weighted mean of complex noise over ``n`` points."""
     n = max(1, min(n, np.size(sigma)))
     return np.sqrt(2.0 / _window_sum(1.0 / np.asarray(sigma, float) ** 2, n))
+
+
+def true_runs(mask: NDArray) -> list[tuple[int, int]]:
+    """``(first, last)`` indices of each run of consecutive True values of ``mask``."""
+    ok = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    edges = np.flatnonzero(np.diff(ok.astype(int)))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def worst_band(f_hz: NDArray, sys_err: NDArray) -> tuple[float, float] | None:
@@ -100,10 +108,7 @@ def _usable_part(f_hz: NDArray, sys_err: NDArray, sigma: NDArray) -> str:
     systematic error stays within :data:`USABLE_LEVEL` where the data resolve that level (the
     noise allowance of the running mean below it), i.e. where this model could still serve."""
     resolved = NOISE_K * _mean_noise(sigma) < np.log1p(USABLE_LEVEL)
-    ok = np.concatenate([[False], (sys_err <= USABLE_LEVEL) & resolved, [False]])
-    edges = np.flatnonzero(np.diff(ok.astype(int)))
-    runs = [(a, b - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)
-            if b - a >= MIN_USABLE_RUN]
+    runs = [(a, b) for a, b in true_runs((sys_err <= USABLE_LEVEL) & resolved) if b - a + 1 >= MIN_USABLE_RUN]
     if not runs:
         return ""
     a, b = max(runs, key=lambda r: np.log(f_hz[r[1]] / f_hz[r[0]]))
