@@ -8,10 +8,12 @@ declares them once; a value out of range is reported as ``key.path: found <v>, e
 from __future__ import annotations
 
 import math
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 from pydantic_core import PydanticCustomError
+
+from nestdesign.errors import SpecError
 
 __all__ = [
     "SpecModel",
@@ -50,6 +52,16 @@ class SpecModel(BaseModel):
     """Base of every spec model: frozen, unknown keys are errors, numbers must be finite."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True, allow_inf_nan=False)
+
+
+def per_axis(value: Any, axis: str, key: str) -> Any:
+    """``value`` for ``axis``: the one value, or the axis' entry of a mapping axis -> value
+    (``key`` names the spec key in the error when the mapping has no such axis)."""
+    if not isinstance(value, dict):
+        return value
+    if axis not in value:  # the spec's cross-checks refuse this at load time
+        raise SpecError(f"{key}: no entry for axis {axis!r} (have {sorted(value)})")
+    return value[axis]
 
 
 def _ordered_band(v: tuple[float, float]) -> tuple[float, float]:

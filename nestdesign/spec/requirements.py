@@ -7,8 +7,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from nestdesign.errors import SpecError
-from nestdesign.spec.base import LOOP_ORDER, Band, Duration, Factor, Hz, Positive, Seconds, Seed, SpecModel, spec_error
+from nestdesign.spec.base import LOOP_ORDER, Band, Duration, Factor, Hz, Positive, Seconds, Seed, SpecModel, per_axis, spec_error
 
 __all__ = ["AsdSpec", "Source", "Mask", "Pointing", "TTL", "Requirements", "Hexapod", "Jitter", "Simulation"]
 
@@ -124,11 +123,7 @@ class Pointing(SpecModel):
 
     def rms_band(self, axis: str) -> tuple[float, float] | None:
         """The rms band of ``axis`` (None: no rms requested)."""
-        b = self.rms_band_hz
-        if isinstance(b, dict):
-            if axis not in b:  # the spec's cross-check refuses this at load time
-                raise SpecError(f"requirements.pointing.rms_band_hz: no entry for axis {axis!r} (have {sorted(b)})")
-            b = b[axis]
+        b = per_axis(self.rms_band_hz, axis, "requirements.pointing.rms_band_hz")
         return None if b is None else (float(b[0]), float(b[1]))
 
 
@@ -237,11 +232,6 @@ class Simulation(SpecModel):
 
     def dws_offset(self, axis: str) -> float:
         """``dws_offset_coupling`` of ``axis`` (the one value, or the axis' entry of the mapping)."""
-        k = self.dws_offset_coupling
-        if isinstance(k, dict):
-            if axis not in k:
-                raise SpecError(f"simulation.dws_offset_coupling: no entry for axis {axis!r} (have {sorted(k)})")
-            return float(k[axis])
-        return float(k)
+        return float(per_axis(self.dws_offset_coupling, axis, "simulation.dws_offset_coupling"))
 
 
