@@ -160,13 +160,11 @@ def measured_attitude(cfgs: Mapping[str, AxisSimConfig], outs: Mapping[str, Axis
     dict
         Axis -> measured attitude (rad) per AOCS-rate sample.
     """
-    if coupling is None or coupling.B is None or not set(coupling.axes) <= set(outs):
-        return {ax: np.asarray(o.phi_m, float) for ax, o in outs.items()}
-    a, b = coupling.axes
-    g = np.vstack([outs[a].phi_m * cfgs[a].m_fsm_from_hex, outs[b].phi_m * cfgs[b].m_fsm_from_hex])
-    att = coupling.B @ g
     res = {ax: np.asarray(o.phi_m, float) for ax, o in outs.items()}
-    res[a], res[b] = att[0], att[1]
+    if coupling is not None and coupling.B is not None and set(coupling.axes) <= set(outs):
+        a, b = coupling.axes
+        g = np.vstack([outs[a].phi_m * cfgs[a].m_fsm_from_hex, outs[b].phi_m * cfgs[b].m_fsm_from_hex])
+        res[a], res[b] = coupling.B @ g
     return res
 
 

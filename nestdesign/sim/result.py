@@ -145,10 +145,6 @@ def with_seed_stats(results: list[SimulationResult]) -> SimulationResult:
     return first
 
 
-def _one_seed(fn: Callable[..., SimulationResult], what: Any, seed: int, kw: dict[str, Any]) -> SimulationResult:
-    return fn(what, seed=seed, **kw)
-
-
 def run_seeds(fn: Callable[..., SimulationResult], what: Any, seeds: list[int], kw: dict[str, Any],
               workers: int | None) -> tuple[list[SimulationResult], int]:
     """Run ``fn(what, seed=s, **kw)`` for every seed, in parallel processes where cores allow.
@@ -182,7 +178,7 @@ def run_seeds(fn: Callable[..., SimulationResult], what: Any, seeds: list[int], 
     # fork where available: no re-import and no ``if __name__ == "__main__"`` guard needed in callers
     ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
     with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as ex:
-        futures = [ex.submit(_one_seed, fn, what, s, kw) for s in seeds]
+        futures = [ex.submit(fn, what, seed=s, **kw) for s in seeds]
         return [f.result() for f in futures], n
 
 
