@@ -192,6 +192,36 @@ def test_refine_extrema_vectorized_agrees_with_scalar_search():
     assert vM == pytest.approx(-vv, abs=1e-12)
 
 
+def test_refine_extrema_shared_equals_separate_searches_with_one_call_per_round():
+    # |1+L|, |T| and |S - 1/2| of a lightly damped loop: the shared search gives each target
+    # exactly what its own vectorized search gives, with a third of the response calls
+    from nestdesign.lti.grid import refine_extrema_shared
+
+    calls = []
+
+    def L(f):
+        f = np.asarray(f, dtype=float)
+        calls.append(f.size)
+        assert np.all(np.diff(f) >= 0)  # handed over in increasing order
+        s = 1j * f / 10.0
+        return 3.0 / (s * (1 + s) * (1 + 0.05 * s + (0.02 * s) ** 2))
+
+    f = np.geomspace(0.1, 5000.0, 300)
+    h = L(f)
+    targets = [(lambda x: np.abs(1 + x), np.abs(1 + h), "min"), (lambda x: np.abs(x / (1 + x)), np.abs(h / (1 + h)), "max"),
+               (lambda x: np.abs(1 / (1 + x) - 0.5), np.abs(1 / (1 + h) - 0.5), "max")]
+    calls.clear()
+    shared = refine_extrema_shared(L, f, targets, xatol=1e-9)
+    n_shared = len(calls)
+    calls.clear()
+    alone = [refine_extrema(lambda x, g=g: g(L(x)), f, v, kind=k, xatol=1e-9, vectorized=True) for g, v, k in targets]
+    assert shared == alone  # bit-identical
+    assert 3 * n_shared == len(calls)
+    # an independent check of the |1+L| minimum: a brute-force fine grid
+    fine = np.geomspace(0.1, 5000.0, 2_000_001)
+    assert shared[0][1] <= float(np.min(np.abs(1 + L(fine)))) + 1e-12
+
+
 def test_densify_finds_sharp_resonance():
     f0, q = 1234.5, 2000.0
     w0 = TWO_PI * f0

@@ -50,3 +50,56 @@ def test_pool_reports_a_worker_failure():
     pool = StartPool(2)
     with pytest.raises(TuningError, match="boom at 3"):
         pool.map(_fail, list(range(6)))
+
+
+class _CountingPool(StartPool):
+    """A pool that records the size of every batch it is given."""
+
+    def __init__(self, jobs: int) -> None:
+        super().__init__(jobs)
+        self.batches: list[int] = []
+
+    def map(self, fn, items):  # noqa: ANN001, ANN201 - the parent's signature
+        items = list(items)
+        self.batches.append(len(items))
+        return super().map(fn, items)
+
+
+def test_independent_axis_groups_share_each_round_and_match_separate_runs():
+    """Two uncoupled axes: their local solves go to the pool in shared batches, and each axis ends
+    exactly where tuning it alone ends (the groups are independent problems)."""
+    from pathlib import Path
+
+    from nestdesign.spec.load import load_spec
+    from nestdesign.tuning import tune
+
+    spec = load_spec(Path(__file__).parent / "data" / "tune_nested.yaml")
+    both_pool = _CountingPool(2)
+    both = tune(spec, starts=2, pool=both_pool)
+    assert both.status == "met"
+    alone_batches = 0
+    for axis in ("h", "v"):
+        pool = _CountingPool(2)
+        alone = tune(spec, starts=2, pool=pool, loops=[f"{axis}.dws", f"{axis}.aocs"])
+        alone_batches += len(pool.batches)
+        mine = {k: v for k, v in alone.params.items() if k.startswith(axis + ".")}
+        assert mine and all(both.params[k] == v for k, v in mine.items())  # bit-identical
+    assert both_pool.batches[0] == 4  # both groups' first rounds in one batch
+    assert len(both_pool.batches) < alone_batches
+
+
+def test_groups_independent_unless_a_stage_is_coupled():
+    from pathlib import Path
+
+    from nestdesign.analysis.loops import NestedSystem
+    from nestdesign.spec.load import load_spec
+    from nestdesign.tuning.core import groups_independent
+
+    root = Path(__file__).parents[1]
+    uncoupled = load_spec(root / "tests" / "data" / "tune_nested.yaml")
+    groups = [["h.dws", "h.aocs"], ["v.dws", "v.aocs"]]
+    assert groups_independent(NestedSystem(uncoupled, {}), groups)
+    # the shipped spec's AOCS stage: matrix2^-1 diag(P_h, P_v) matrix2 is not diagonal (P_h != P_v)
+    shipped = load_spec(root / "specs" / "grace-fo-nested-tune.yaml")
+    assert not groups_independent(NestedSystem(shipped, {}), groups)
+    assert groups_independent(NestedSystem(shipped, {}), [["h.dws"], ["v.dws"]])  # M then M^-1: SISO

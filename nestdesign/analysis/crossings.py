@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nestdesign.errors import AnalysisError
-from nestdesign.lti.grid import ResponseFunc, check_grid, refine_crossings, refine_extrema
+from nestdesign.lti.grid import ResponseFunc, check_grid, refine_crossings, refine_extrema, refine_extrema_shared
 from nestdesign.units import mag_to_db, wrap_deg
 
 __all__ = [
@@ -38,6 +38,9 @@ __all__ = [
 NYQUIST_RTOL = 1e-3
 #: |Im L| / |L| at Nyquist below which L counts as real there
 NYQUIST_REAL_TOL = 0.01
+#: bracket width (in ln f) at which the |1+L|, |T| and |S - 1/2| extrema stop shrinking: the
+#: frequency to 1e-7 relative, the value (quadratic there) to ~1e-14 x the curvature
+PEAK_XATOL = 1e-7
 
 
 def sensitivity(L: ArrayLike) -> NDArray[np.complex128]:
@@ -227,9 +230,11 @@ def loop_peaks(lp: GridLoop) -> tuple[tuple[float, float], tuple[float, float], 
     def s_half(x: NDArray) -> NDArray:
         return np.abs(1.0 / (1.0 + x) - 0.5)
 
-    # all candidates of each function polished together (one model call per round)
-    mm = refine_extrema(lp.vector(one_plus), lp.f, np.abs(1.0 + lp.h), kind="min", vectorized=True)
-    tp = refine_extrema(lp.vector(t_mag), lp.f, np.abs(complementary(lp.h)), kind="max", vectorized=True)
-    _, dmax = refine_extrema(lp.vector(s_half), lp.f, np.abs(sensitivity(lp.h) - 0.5), kind="max",
-                             vectorized=True)
+    targets = [(one_plus, np.abs(1.0 + lp.h), "min"), (t_mag, np.abs(complementary(lp.h)), "max"),
+               (s_half, np.abs(sensitivity(lp.h) - 0.5), "max")]
+    if lp.model is None:  # measured data: the grid extrema
+        mm, tp, (_, dmax) = (refine_extrema(None, lp.f, v, kind=k) for _, v, k in targets)
+        return mm, tp, dmax
+    # every candidate of the three functions polished together: one model call per round
+    mm, tp, (_, dmax) = refine_extrema_shared(lp.vector(lambda x: x), lp.f, targets, xatol=PEAK_XATOL)
     return mm, tp, dmax

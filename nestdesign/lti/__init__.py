@@ -23,7 +23,8 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "plant_c2d": ("DiscretePlant", "discretize_plant", "zoh_state_space", "modal_realization", "HOLDS"),
     "stability": ("DiscreteZpk", "nyquist_encirclements", "nyquist_contour", "winding", "detect_integrators",
                   "closed_loop_poles", "pade_zpk", "pade_order_for", "PADE_MAX_ORDER"),
-    "grid": ("loop_grid", "feature_frequencies", "refine_crossings", "refine_extrema", "densify", "check_grid"),
+    "grid": ("loop_grid", "feature_frequencies", "refine_crossings", "refine_extrema", "refine_extrema_shared", "densify",
+             "check_grid"),
     "interp": ("interp_response",),
     "spectra": ("Spectrum", "lpsd", "welch_asd", "band_limited_rms", "nsf", "gaussian_noise_from_psd"),
 }

@@ -28,6 +28,7 @@ __all__ = [
     "feature_frequencies",
     "refine_crossings",
     "refine_extrema",
+    "refine_extrema_shared",
     "densify",
     "check_grid",
 ]
@@ -388,31 +389,20 @@ def refine_extrema(
     one, a factor ``(REFINE_POINTS - 1) / 2`` per round), until every bracket is narrower than
     ``xatol`` -- about a dozen calls of ``func`` instead of ~30 scalar calls per candidate.
     Otherwise each candidate is polished by bounded scalar minimisation (``minimize_scalar``).
+    :func:`refine_extrema_shared` runs several vectorized searches on one response at once.
 
     Returns
     -------
     (f_hz, value) : tuple of float
     """
-    if kind not in ("min", "max"):
-        raise AnalysisError(f"kind = {kind!r}: expected 'min' or 'max'")
+    if vectorized and func is not None:
+        return refine_extrema_shared(func, f_hz, [(np.real, values, kind)], xatol=xatol,
+                                     max_candidates=max_candidates)[0]
+    sgn = _extremum_sign(kind)
     f = np.asarray(f_hz, dtype=float)
-    sgn = 1.0 if kind == "min" else -1.0
     v = sgn * np.asarray(values, dtype=float)
-    i_best = int(np.argmin(v))
-    best_f, best_v = float(f[i_best]), float(v[i_best])
+    lo, hi, best_f, best_v = _extremum_brackets(f, v, max_candidates)
     if func is None:
-        return best_f, sgn * best_v
-    u = np.log(f)
-    n = f.size
-    interior = np.flatnonzero((v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])) + 1
-    interior = interior[np.argsort(v[interior])][:max_candidates]
-    cand = sorted(set(int(i) for i in interior) | {i_best})
-    lo = np.array([u[max(i - 1, 0)] for i in cand])
-    hi = np.array([u[min(i + 1, n - 1)] for i in cand])
-    if vectorized:
-        fx, vx = _shrink_brackets(lambda x: sgn * np.asarray(func(np.exp(x)), dtype=float), lo, hi, xatol)
-        if vx < best_v:
-            best_f, best_v = float(np.exp(fx)), vx
         return best_f, sgn * best_v
     for a, b in zip(lo, hi, strict=True):
         res = minimize_scalar(
@@ -424,33 +414,126 @@ def refine_extrema(
     return best_f, sgn * best_v
 
 
+def refine_extrema_shared(
+    response: Callable[[NDArray], NDArray],
+    f_hz: ArrayLike,
+    targets: Sequence[tuple[Callable[[NDArray], NDArray], ArrayLike, str]],
+    *,
+    xatol: float = 1e-12,
+    max_candidates: int = 24,
+) -> list[tuple[float, float]]:
+    """Several vectorized :func:`refine_extrema` searches over functions of one response.
+
+    Each target ``(g, values, kind)`` seeks the global ``kind`` (``"min"``/``"max"``) of
+    ``g(response(f))``, with ``values`` its samples on ``f_hz``.  The brackets of every target
+    shrink together, so each round calls ``response`` once on all of their points (e.g. one
+    model evaluation for ``|1 + L|``, ``|T|`` and ``|S - 1/2|`` instead of three).  The result of
+    each target is the one :func:`refine_extrema` gives alone.
+
+    Parameters
+    ----------
+    response : callable
+        ``response(f_hz_array) -> array`` (e.g. a loop's complex open loop), called with
+        increasing frequencies.
+    f_hz : array_like
+        The grid (Hz, increasing) the ``values`` of every target are sampled on.
+    targets : sequence of (callable, array_like, str)
+        ``(g, values, kind)``: ``g(response) -> real array``, its samples on ``f_hz`` and
+        ``"min"`` or ``"max"``.
+    xatol : float
+        Bracket width (in ``ln f``) at which the search stops.
+    max_candidates : int
+        Interior grid extrema polished per target (besides the global grid extremum).
+
+    Returns
+    -------
+    list of (f_hz, value)
+        One per target, in order.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    signs, los, his, best = [], [], [], []
+    for _, values, kind in targets:
+        sgn = _extremum_sign(kind)
+        lo, hi, bf, bv = _extremum_brackets(f, sgn * np.asarray(values, dtype=float), max_candidates)
+        signs.append(sgn)
+        los.append(lo)
+        his.append(hi)
+        best.append((bf, bv))
+    group = np.concatenate([np.full(lo.size, k) for k, lo in enumerate(los)])
+    rows_of = [np.flatnonzero(group == k) for k in range(len(targets))]
+
+    def g2d(x: NDArray) -> NDArray:
+        xr = x.ravel()
+        order = np.argsort(xr, kind="stable")  # callers' models may expect increasing frequencies
+        r = np.asarray(response(np.exp(xr[order])))
+        resp = np.empty_like(r)
+        resp[order] = r
+        resp = resp.reshape(x.shape)
+        val = np.empty(x.shape)
+        for k, (g, _, _) in enumerate(targets):
+            val[rows_of[k]] = signs[k] * np.asarray(g(resp[rows_of[k]]), dtype=float)
+        return val
+
+    found = _shrink_brackets(g2d, np.concatenate(los), np.concatenate(his), group, len(targets), xatol)
+    out = []
+    for k, (fx, vx) in enumerate(found):
+        bf, bv = best[k]
+        if vx < bv:
+            bf, bv = float(np.exp(fx)), vx
+        out.append((bf, signs[k] * bv))
+    return out
+
+
+def _extremum_sign(kind: str) -> float:
+    if kind not in ("min", "max"):
+        raise AnalysisError(f"kind = {kind!r}: expected 'min' or 'max'")
+    return 1.0 if kind == "min" else -1.0
+
+
+def _extremum_brackets(f: NDArray, v: NDArray, max_candidates: int) -> tuple[NDArray, NDArray, float, float]:
+    """Brackets ``(lo, hi)`` in ``ln f`` around the candidate minima of ``v`` on the grid, and the
+    grid minimum ``(f, v)``."""
+    i_best = int(np.argmin(v))
+    u = np.log(f)
+    n = f.size
+    interior = np.flatnonzero((v[1:-1] < v[:-2]) & (v[1:-1] <= v[2:])) + 1
+    interior = interior[np.argsort(v[interior])][:max_candidates]
+    cand = sorted(set(int(i) for i in interior) | {i_best})
+    lo = np.array([u[max(i - 1, 0)] for i in cand])
+    hi = np.array([u[min(i + 1, n - 1)] for i in cand])
+    return lo, hi, float(f[i_best]), float(v[i_best])
+
+
 #: points per bracket and round of the vectorized extremum search (:func:`refine_extrema`)
 REFINE_POINTS = 17
 #: rounds of the vectorized search at most (a factor 8 each: 8^-16 of the bracket)
 REFINE_ROUNDS = 16
 
 
-def _shrink_brackets(g: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray, xatol: float) -> tuple[float, float]:
-    """Minimum of ``g`` over the brackets ``[lo_i, hi_i]`` (all searched together): (x, g(x))."""
+def _shrink_brackets(g2d: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray, group: NDArray, n_groups: int,
+                     xatol: float) -> list[tuple[float, float]]:
+    """Minimum of ``g2d`` (values of a 2-D array of points, one row per bracket) over the brackets
+    ``[lo_i, hi_i]`` of each group (all searched together): ``(x, value)`` per group."""
     t = np.linspace(0.0, 1.0, REFINE_POINTS)
-    best_x, best_v = float(lo[0]), math.inf
+    best = [(float(lo[group == k][0]) if np.any(group == k) else math.nan, math.inf) for k in range(n_groups)]
+    rows = np.arange(lo.size)
     for _ in range(REFINE_ROUNDS):
         x = lo[:, None] + (hi - lo)[:, None] * t[None, :]
-        xr = x.ravel()
-        order = np.argsort(xr, kind="stable")  # callers' models may expect increasing frequencies
-        flat = np.empty(xr.size)
-        flat[order] = g(xr[order])
-        val = flat.reshape(x.shape)
+        val = g2d(x)
         val = np.where(np.isfinite(val), val, np.inf)
         m = np.argmin(val, axis=1)
-        rows = np.arange(x.shape[0])
-        j = int(np.argmin(val[rows, m]))
-        if val[j, m[j]] < best_v:
-            best_x, best_v = float(x[j, m[j]]), float(val[j, m[j]])
+        row_best = val[rows, m]
+        for k in range(n_groups):
+            sel = np.flatnonzero(group == k)
+            if sel.size == 0:
+                continue
+            j = int(sel[np.argmin(row_best[sel])])
+            if row_best[j] < best[k][1]:
+                best[k] = (float(x[j, m[j]]), float(row_best[j]))
         lo, hi = x[rows, np.maximum(m - 1, 0)], x[rows, np.minimum(m + 1, REFINE_POINTS - 1)]
         if np.all(hi - lo <= xatol):
             break
-    return best_x, best_v
+    return best
 
 
 def densify(

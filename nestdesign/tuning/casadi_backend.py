@@ -18,7 +18,8 @@ crossover              ``ln |L(j w_c)|^2 = 0`` with ``w_c`` inside the UGF range
                        frequency / on its band; ``l_bounds[i]`` the same on ``|L|``
 ``gain_stabilised``    ``ln |L|^2 <= -2 N ln10 / 20`` on grid points above the UGF range near the loop's
                        resonances and near the local maxima of ``|L|`` at the compile-time design
-pointing mask          ``ln PSD_total <= ln mask^2`` on the mask band (when ``requirements.pointing.goal``)
+pointing mask          ``ln PSD_total <= ln mask^2`` on the mask band (when ``requirements.pointing.goal``),
+                       for the axes of the loops being tuned
 (implicit)             ``|1 + L| >= 0.1`` everywhere: a stability guard as systune's implicit constraints
 =====================  ===============================================================================
 
@@ -49,7 +50,7 @@ GM_WEDGE_DEG = 30.0
 MM_GUARD = 0.1
 #: constraint screening: rows whose slack at the start exceeds this (log units) are left out unless
 #: they fall on the sparse sample; rows violated at a solution are added back and the solve repeated
-SCREEN_SLACK = 0.7
+SCREEN_SLACK = 0.5
 SCREEN_STRIDE = 12
 SCREEN_ROUNDS = 5
 #: IPOPT iteration cap per local solve (converging starts need 30-90; the rest are cut short)
@@ -89,8 +90,9 @@ class PredictedCrossover:
     abs_L: float
 
 
-def _subset(fs: FreqSet, idx: np.ndarray) -> FreqSet:
-    return FreqSet(fs.f_hz[idx], {k: v[idx] for k, v in fs.ctrl_w.items()}, {k: v[idx] for k, v in fs.fixed.items()})
+def _pointing_key(axis: str) -> str:
+    """Origin key of an axis' pointing-mask rows (their points index the axis' pointing grid)."""
+    return f"{axis}:pointing"
 
 
 def _ln_abs2(x: CX) -> Any:
@@ -104,7 +106,9 @@ class CasadiSolver:
 
     The full constraint set (every grid point) is kept as a numeric function; each local solve
     runs IPOPT on the grid points that matter (see :data:`SCREEN_SLACK`), re-adding points the
-    solution violates, so the exact-Hessian NLP stays small.
+    solution violates, so the exact-Hessian NLP stays small.  The pointing-mask rows are screened
+    the same way: each is one point of its axis' pointing grid, and only the kept points' budgets
+    are evaluated.
 
     Parameters
     ----------
@@ -196,7 +200,7 @@ class CasadiSolver:
         origin: list[tuple[str, int]] = []
 
         def add(loop: str, gid: GoalId, expr: Any, pts: Sequence[int] | None = None, lo: float = 0.0,
-                hi: float = np.inf, relax: bool = True) -> None:
+                hi: float = np.inf, relax: bool = True, grid: str | None = None) -> None:
             label = f"{loop}:{gid}"
             if keep is not None and pts is not None:
                 m = [i for i, q in enumerate(pts) if (label, int(q)) in keep]
@@ -214,7 +218,7 @@ class CasadiSolver:
             lbg.extend([lo] * n)
             ubg.extend([hi] * n)
             labels.extend([label] * n)
-            origin.extend([(loop, int(i)) for i in pts] if pts is not None else [(loop, -1)] * n)
+            origin.extend([(grid or loop, int(i)) for i in pts] if pts is not None else [(loop, -1)] * n)
 
         lbu, ubu = [], []
         for lname in p.loops:
@@ -223,7 +227,7 @@ class CasadiSolver:
             soft = set(goals.soft)
             tight = plan.tighten
             gidx = np.arange(plan.grid.f_hz.size) if sel is None else np.asarray(sel[lname], int)
-            fs = plan.grid if sel is None else _subset(plan.grid, gidx)
+            fs = plan.grid if sel is None else plan.grid.at(gidx)
             f = fs.f_hz
             L = self._L_on(lname, fs)
             lnL2 = _ln_abs2(L)
@@ -302,11 +306,18 @@ class CasadiSolver:
                     sign = 1.0 if b.sense == "max" else -1.0
                     lim = 2.0 * (b.limit_db - sign * tight.get(kind, 0.0)) / 20.0 * LN10
                     add(lname, GoalId(kind, i), sign * (lim - ln_x2), pts)
+        tuned_axes = {k.partition(".")[0] for k in p.loops}
         for axis, d in p.pointing.items():
-            if d.goal:
-                idx = np.flatnonzero(d.mask_sel).tolist()
-                psd = p.pointing_asd2(axis, self._pv_sx, casadi=True, L_on=self._L_on)
-                add(axis, GoalId("pointing_mask"), ca.log(ca.DM(d.mask2[idx])) - ca.log(psd[idx]))
+            if d.goal and axis in tuned_axes:  # another axis' budget does not depend on these loops
+                # pointwise rows on the mask band (origin: the axis' pointing grid), screened like the rest
+                idx = np.flatnonzero(d.mask_sel)
+                if sel is not None:
+                    idx = np.intersect1d(idx, sel.get(_pointing_key(axis), []))
+                if idx.size:
+                    di = d.at(idx)
+                    psd = p.pointing_asd2(axis, self._pv_sx, casadi=True, L_on=self._L_on, data=di)
+                    add(axis, GoalId("pointing_mask"), ca.log(ca.DM(di.mask2)) - ca.log(psd), idx.tolist(),
+                        grid=_pointing_key(axis))
         J = p.objective_value(self._pv_sx, casadi=True, L_on=self._L_on)
         obj = J
         if soft_names:
@@ -339,6 +350,7 @@ class CasadiSolver:
     def _points(self, rows: np.ndarray) -> dict[str, np.ndarray]:
         """Grid points of the given constraint rows, per loop (plus the ends of each grid)."""
         out: dict[str, set[int]] = {k: {0, self.problem.plans[k].grid.f_hz.size - 1} for k in self.problem.loops}
+        out.update({_pointing_key(a): set() for a in self.problem.pointing})
         for r in rows:
             loop, i = self._origin[int(r)]
             if i >= 0 and loop in out:

@@ -7,7 +7,10 @@ Strategy
     followed by a joint polish of the group.  Every stage runs ``starts`` local solves: the current
     design first, then uniform random points of the log-scaled box from ``numpy.random.default_rng``
     seeded by ``(seed, group, stage)``.  Candidates are verified in objective order; the first one
-    whose hard goals the verification confirms wins.
+    whose hard goals the verification confirms wins.  Independent groups run side by side: each
+    round, the local solves of every group go to the worker pool together (:func:`_drive`); a
+    spec with a stage coupled by non-diagonal matrices tunes its groups one after the other
+    (a coupled stage's fixed part depends on the other axes' design).
 Repair
     When no candidate verifies (the tuning grid or a smooth surrogate missed something between
     grid points), the frequencies the verification found critical are added to the tuning grid,
@@ -22,8 +25,9 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Generator, Mapping, Sequence
 
 import numpy as np
 
@@ -41,7 +45,7 @@ from nestdesign.tuning.pool import StartPool
 from nestdesign.tuning.result import GoalResult, SolverStats, StartRecord, TuningResult
 from nestdesign.tuning.verify import ACTIVE_TOL, Verification, verify_design
 
-__all__ = ["tune", "DEFAULT_TIGHTEN", "BACKENDS"]
+__all__ = ["tune", "groups_independent", "DEFAULT_TIGHTEN", "BACKENDS"]
 
 BACKENDS = ("auto", "casadi", "cvxpy")
 
@@ -68,6 +72,21 @@ def _groups(spec: Spec, loops: Sequence[str]) -> list[list[str]]:
     return [sorted(g, key=lambda k: LOOP_ORDER.index(k.partition(".")[2])) for g in out.values()]
 
 
+def groups_independent(system: NestedSystem, groups: Sequence[Sequence[str]]) -> bool:
+    """True when the axis groups are independent tuning problems: the tuner's loop model is
+    diagonal, so they are unless a stage is coupled by non-diagonal matrices (its fixed part then
+    depends on the other axes' design, and the groups are tuned one after the other).
+
+    Parameters
+    ----------
+    system : NestedSystem
+        The spec's system (any parameters: coupling is structural).
+    groups : sequence of sequence of str
+        Loop names per group.
+    """
+    return not any(system._stage_is_coupled(k.partition(".")[2]) for g in groups for k in g)
+
+
 def _critical_freqs(ver: Verification, lname: str) -> list[float]:
     la = ver.loops.get(lname)
     if la is None:
@@ -81,15 +100,52 @@ def _critical_freqs(ver: Verification, lname: str) -> list[float]:
     return sorted({float(v) for x in pts for v in np.geomspace(x / 1.15, x * 1.15, 15)})
 
 
+@dataclass(frozen=True)
+class _Solve:
+    """One local solve a stage asks for: ``solver.solve(z0, start=start)``."""
+
+    solver: CasadiSolver
+    z0: np.ndarray
+    start: int
+
+    def __call__(self) -> Any:
+        return self.solver.solve(self.z0, start=self.start)
+
+
+def _drive(gens: Sequence[Generator[list[_Solve], list[Any], Any]], pool: StartPool) -> list[Any]:
+    """Run stage generators (:meth:`_Stage.steps`) side by side: each round, the local solves every
+    unfinished generator asks for go to the worker pool in one batch (so independent axis groups
+    share the workers instead of waiting for each other), and each generator is sent its own
+    results.  Returns each generator's return value.  Every solve is deterministic and
+    independent, so the results do not depend on the batching."""
+    out: list[Any] = [None] * len(gens)
+    pending: dict[int, list[_Solve]] = {}
+
+    def advance(i: int, sent: list[Any] | None) -> None:
+        try:
+            pending[i] = gens[i].send(sent)
+        except StopIteration as stop:
+            out[i] = stop.value
+
+    for i in range(len(gens)):
+        advance(i, None)
+    while pending:
+        batch = [(i, job) for i, jobs in pending.items() for job in jobs]
+        results = pool.map(lambda item: item[1](), batch)
+        asked = list(pending)
+        pending = {}
+        for i in asked:
+            advance(i, [r for (j, _), r in zip(batch, results, strict=True) if j == i])
+    return out
+
+
 class _Stage:
     """One stage (a set of loops solved together) with multi-start, verification and repair."""
 
     def __init__(self, spec: Spec, loops: list[str], label: str, *, starts: int, rng: np.random.Generator,
                  backend: str, raw: bool, max_repairs: int, ipopt_options: Mapping[str, Any] | None,
-                 history: list[StartRecord], stats: SolverStats, progress: Progress | None,
-                 pool: StartPool) -> None:
+                 history: list[StartRecord], stats: SolverStats, progress: Progress | None) -> None:
         self.spec, self.loops, self.label = spec, loops, label
-        self.pool = pool
         self.starts, self.rng, self.backend, self.raw = starts, rng, backend, raw
         self.max_repairs, self.ipopt_options = max_repairs, ipopt_options
         self.history, self.stats, self.progress = history, stats, progress
@@ -106,8 +162,11 @@ class _Stage:
             out[k] = t
         return out
 
-    def run(self, params: dict[str, float], *, best_effort: bool = False) -> tuple[dict[str, float], Verification, bool]:
-        """Tune; returns (params, verification, verified)."""
+    def steps(self, params: dict[str, float], *, best_effort: bool = False) -> Generator[
+            list[_Solve], list[Any], tuple[dict[str, float], Verification, bool]]:
+        """Tune, as a generator: it yields the local solves of each round (:func:`_drive` runs them,
+        batched with those of other stages) and is sent their results; it returns
+        ``(params, verification, verified)``."""
 
         extra_t: dict[str, dict[str, float]] = {}
         extra_f: dict[str, list[float]] = {}
@@ -129,8 +188,8 @@ class _Stage:
             if z_seed is None:
                 z_seed = [prob.z_of(params)] + self._screened_starts(solver, prob.n)
             results = []
-            starts = list(enumerate(z_seed))
-            for i, r in enumerate(self.pool.map(lambda a, _s=solver: _s.solve(a[1], start=a[0]), starts)):
+            solved = yield [_Solve(solver, z, i) for i, z in enumerate(z_seed)]
+            for i, r in enumerate(solved):
                 self.stats.record(r.solver_status, iterations=r.iterations, wall_s=r.wall_s)
                 results.append(r)
                 if self.progress:
@@ -318,27 +377,39 @@ def tune(
             params, group_ok = tune_groups_cvxpy(spec, groups, params, history=history, stats=stats, raw=raw,
                                                  progress=progress, extra_plants=extra_plants)
         if backend != "cvxpy":
-            for gi, group in enumerate(groups):
+            todo = [(gi, g) for gi, g in enumerate(groups) if not group_ok.get(g[0].partition(".")[0])]
+            loop_of = {t.key: t.loop for t in tun}
+
+            def group_steps(gi: int, group: list[str], start: dict[str, float]) -> Generator[Any, Any, tuple[str, dict[str, float], bool]]:
+                """One axis group: its stages in order (best effort last), on its own copy of the parameters."""
                 gname = group[0].partition(".")[0]
-                if group_ok.get(gname):
-                    continue  # the convex initialisation already verified every goal
+                mine = dict(start)
                 stages = ([[k] for k in group] + [group]) if sequential and len(group) > 1 else [group]
                 ok = False
+                common = {"backend": backend, "raw": raw, "ipopt_options": ipopt_options, "history": history,
+                          "stats": stats, "progress": progress}
                 for si, st in enumerate(stages):
                     label = f"{gname}:{'+'.join(k.partition('.')[2] for k in st)}"
-                    rng = np.random.default_rng([seed, gi, si])
-                    stage = _Stage(spec, st, label, starts=starts, rng=rng, backend=backend, raw=raw,
-                                   max_repairs=max_repairs, ipopt_options=ipopt_options, history=history,
-                                   stats=stats, progress=progress, pool=pool)
-                    new, ver, ok = stage.run(params)
-                    params.update(new)
+                    stage = _Stage(spec, st, label, starts=starts, rng=np.random.default_rng([seed, gi, si]),
+                                   max_repairs=max_repairs, **common)
+                    new, _, ok = yield from stage.steps(mine)
+                    mine.update(new)
                 if not ok:
-                    rng = np.random.default_rng([seed, gi, 99])
-                    stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts), rng=rng,
-                                   backend=backend, raw=raw, max_repairs=0, ipopt_options=ipopt_options,
-                                   history=history, stats=stats, progress=progress, pool=pool)
-                    new, ver, ok = stage.run(params, best_effort=True)
-                    params.update(new)
+                    stage = _Stage(spec, group, f"{gname}:best-effort", starts=max(1, starts),
+                                   rng=np.random.default_rng([seed, gi, 99]), max_repairs=0, **common)
+                    new, _, ok = yield from stage.steps(mine, best_effort=True)
+                    mine.update(new)
+                return gname, {k: v for k, v in mine.items() if loop_of.get(k) in group}, ok
+
+            if not groups_independent(system, [g for _, g in todo]):
+                done = []
+                for gi, g in todo:
+                    done += _drive([group_steps(gi, g, params)], pool)
+                    params.update(done[-1][1])
+            else:
+                done = _drive([group_steps(gi, g, params) for gi, g in todo], pool)
+            for gname, new, ok in done:
+                params.update(new)
                 group_ok[gname] = ok
         ver = verify_design(spec, params, None, raw=raw)
 

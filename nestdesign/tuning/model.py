@@ -50,6 +50,11 @@ class FreqSet:
             return g
         return CX(_dm(g.real), _dm(g.imag)) if casadi else g
 
+    def at(self, idx: Sequence[int]) -> "FreqSet":
+        """The set on the frequencies ``idx`` only."""
+        i = np.asarray(idx, int)
+        return FreqSet(self.f_hz[i], {k: v[i] for k, v in self.ctrl_w.items()}, {k: v[i] for k, v in self.fixed.items()})
+
     def data_matrix(self, chain: Sequence[str]) -> NDArray:
         """Rows ``[ctrl_w, Re fixed, Im fixed]`` per loop of ``chain``, one column per frequency."""
         rows = []
@@ -132,6 +137,13 @@ class PointingData:
     mask2: NDArray
     mask_sel: NDArray
     goal: bool
+
+    def at(self, idx: Sequence[int]) -> "PointingData":
+        """The same budget on the grid points ``idx`` only (every term is pointwise in frequency:
+        the constraint backends evaluate the mask rows they keep, not the whole grid)."""
+        i = np.asarray(idx, int)
+        return PointingData(self.freqs.at(i), [(path, asd[i]) for path, asd in self.sources], self.weights[i], self.ttl_weight2,
+                            self.mask2[i], self.mask_sel[i], self.goal)
 
 
 @dataclass
@@ -228,13 +240,15 @@ class TuningProblem:
         return out
 
     # ------------------------------------------------------------ objective / pointing (generic)
-    def pointing_asd2(self, axis: str, pv: Mapping[str, Any], casadi: bool = False, L_on: Any = None) -> Any:
+    def pointing_asd2(self, axis: str, pv: Mapping[str, Any], casadi: bool = False, L_on: Any = None,
+                      data: PointingData | None = None) -> Any:
         """Total pointing-error PSD (rad^2/Hz) of an axis on its pointing grid.
 
         ``L_on(lname, freqset)`` evaluates a loop (default :meth:`loop_L`); backends pass their own.
+        ``data``: the axis' budget on a subset of its grid (:meth:`PointingData.at`; default all of it).
         """
         L_on = L_on or (lambda k, fs: self.loop_L(k, fs, pv, casadi))
-        d = self.pointing[axis]
+        d = self.pointing[axis] if data is None else data
         fs = d.freqs
         cache: dict[str, Any] = {}
         total: Any = 0.0

@@ -53,7 +53,7 @@ OBJECTIVES = ("max_low_freq_gain", "min_pointing_rms", "min_ttl")
 #: grid density of the tuning grids (the verification uses 200 per decade)
 TUNE_POINTS_PER_DECADE = 40
 #: density from the UGF range to a decade above it (where the phase crossovers are)
-TUNE_DENSE_POINTS_PER_DECADE = 400
+TUNE_DENSE_POINTS_PER_DECADE = 200
 #: points per resonance / crossover-band cluster of the tuning grids
 TUNE_CLUSTER_POINTS = 25
 #: points within +-10 % of each resonance above the UGF of a loop with ``gain_stabilised_min_db``
