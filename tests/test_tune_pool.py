@@ -65,27 +65,29 @@ class _CountingPool(StartPool):
         return super().map(fn, items)
 
 
-def test_independent_axis_groups_share_each_round_and_match_separate_runs():
-    """Two uncoupled axes: their local solves go to the pool in shared batches, and each axis ends
-    exactly where tuning it alone ends (the groups are independent problems)."""
+def test_independent_axis_groups_share_each_round_with_the_same_results(monkeypatch):
+    """Two uncoupled axes: their local solves go to the pool in shared batches, and the design is
+    bit-identical to tuning the groups one after the other (independent problems)."""
     from pathlib import Path
 
+    import nestdesign.tuning.core as core
     from nestdesign.spec.load import load_spec
     from nestdesign.tuning import tune
 
     spec = load_spec(Path(__file__).parent / "data" / "tune_nested.yaml")
-    both_pool = _CountingPool(2)
-    both = tune(spec, starts=2, pool=both_pool)
-    assert both.status == "met"
-    alone_batches = 0
-    for axis in ("h", "v"):
-        pool = _CountingPool(2)
-        alone = tune(spec, starts=2, pool=pool, loops=[f"{axis}.dws", f"{axis}.aocs"])
-        alone_batches += len(pool.batches)
-        mine = {k: v for k, v in alone.params.items() if k.startswith(axis + ".")}
-        assert mine and all(both.params[k] == v for k, v in mine.items())  # bit-identical
-    assert both_pool.batches[0] == 4  # both groups' first rounds in one batch
-    assert len(both_pool.batches) < alone_batches
+    shared_pool = _CountingPool(2)
+    shared = tune(spec, starts=2, pool=shared_pool)
+    monkeypatch.setattr(core, "groups_independent", lambda system, groups: False)
+    one_by_one_pool = _CountingPool(2)
+    one_by_one = tune(spec, starts=2, pool=one_by_one_pool)
+    assert shared.status == one_by_one.status == "met"
+    assert shared.params == one_by_one.params  # bit-identical
+    def per_group(r):  # the records of each group in order (the groups interleave in the shared run)
+        return sorted([(h.stage, h.start, h.objective) for h in r.history], key=lambda x: x[0].partition(":")[0])
+
+    assert per_group(shared) == per_group(one_by_one)
+    assert shared_pool.batches[0] == 4 and one_by_one_pool.batches[0] == 2  # both groups' first rounds at once
+    assert len(shared_pool.batches) < len(one_by_one_pool.batches)
 
 
 def test_groups_independent_unless_a_stage_is_coupled():

@@ -51,7 +51,7 @@ MM_GUARD = 0.1
 #: constraint screening: rows whose slack at the start exceeds this (log units) are left out unless
 #: they fall on the sparse sample; rows violated at a solution are added back and the solve repeated
 SCREEN_SLACK = 0.5
-SCREEN_STRIDE = 12
+SCREEN_STRIDE = 24
 SCREEN_ROUNDS = 5
 #: IPOPT iteration cap per local solve (converging starts need 30-90; the rest are cut short)
 MAX_ITER = 150
@@ -101,6 +101,19 @@ def _ln_abs2(x: CX) -> Any:
     return ca.log(x.abs2())
 
 
+def _gm_wedge(L: CX, a: float) -> Any:
+    """The GM row: ``(Re L + a + k |Im L|) / (|L| + a)`` (``|Im L|`` smoothed at 1e-3 a), >= 0 outside
+    the wedge of half-angle :data:`GM_WEDGE_DEG` around ``(-inf, -a]``."""
+    import casadi as ca  # deferred: import cost
+
+    kap = 1.0 / np.tan(np.radians(GM_WEDGE_DEG))
+    return (L.re + a + kap * ca.sqrt(L.im * L.im + (1e-3 * a) ** 2)) / (ca.sqrt(L.abs2()) + a)
+
+
+#: the per-point quantities every grid row is affine in: ln|L|^2, ln|1+L|^2 and the GM wedge
+Q_LNL2, Q_LN1L2, Q_GM = 0, 1, 2
+
+
 class CasadiSolver:
     """Build the NLP of a :class:`TuningProblem` once; solve it from many starts.
 
@@ -108,7 +121,10 @@ class CasadiSolver:
     runs IPOPT on the grid points that matter (see :data:`SCREEN_SLACK`), re-adding points the
     solution violates, so the exact-Hessian NLP stays small.  The pointing-mask rows are screened
     the same way: each is one point of its axis' pointing grid, and only the kept points' budgets
-    are evaluated.
+    are evaluated.  IPOPT's exact Hessian of the Lagrangian is assembled per frequency point
+    (:meth:`_hess_lag`): every grid row is affine in three per-point quantities of its loop, whose
+    symbolic Hessians are mapped over the kept points and weighted by the multipliers -- the same
+    values as casadi's AD of the whole graph (tested to 1e-9) at about half the cost.
 
     Parameters
     ----------
@@ -134,6 +150,9 @@ class CasadiSolver:
             self._pv_sx[v.key] = v.lower * ca.exp(zs[i] * float(np.log(v.upper / v.lower)))
         self._zs = zs
         self._lfuns: dict[str, Any] = {}
+        self._phess: dict[str, Any] = {}
+        #: IPOPT gets :meth:`_hess_lag` (False: casadi's own AD of the whole Lagrangian; same values)
+        self.point_hessian = True
         self.xloops = [k for k in p.loops if p.plans[k].xfit is not None]
         self._u = ca.MX.sym("u", len(self.xloops))
         self.soft_names = [f"{k}:{g}" for k in p.loops for g in p.plans[k].goals.soft]
@@ -168,14 +187,77 @@ class CasadiSolver:
         import casadi as ca  # deferred: import cost
 
         if lname not in self._lfuns:
-            p = self.problem
-            chain = p.chain(lname)
-            d = ca.SX.sym("d", 3 * len(chain))
-            fs = FreqSet(None, {k: d[3 * i] for i, k in enumerate(chain)},
-                         {k: CX(d[3 * i + 1], d[3 * i + 2]) for i, k in enumerate(chain)})
-            L = p.loop_L(lname, fs, self._pv_sx, casadi=True)
+            d, L = self._point_L(lname)
             self._lfuns[lname] = ca.Function("L_" + lname.replace(".", "_"), [self._zs, d], [L.re, L.im])
         return self._lfuns[lname]
+
+    def _point_L(self, lname: str) -> tuple[Any, CX]:
+        """``(d, L)``: the loop at one frequency as SX of the parameters and the data column ``d``
+        (``[ctrl_w, Re fixed, Im fixed]`` per loop of its chain)."""
+        import casadi as ca  # deferred: import cost
+
+        chain = self.problem.chain(lname)
+        d = ca.SX.sym("d", 3 * len(chain))
+        fs = FreqSet(None, {k: d[3 * i] for i, k in enumerate(chain)},
+                     {k: CX(d[3 * i + 1], d[3 * i + 2]) for i, k in enumerate(chain)})
+        return d, self.problem.loop_L(lname, fs, self._pv_sx, casadi=True)
+
+    def _gm_a(self, lname: str) -> float:
+        """``a = 10^(-GM/20)`` of the loop's GM row (its goal plus the tightening), 1 without one."""
+        plan = self.problem.plans[lname]
+        if plan.goals.gm_min_db is None:
+            return 1.0
+        return float(10 ** (-(plan.goals.gm_min_db + plan.tighten.get("gm_min_db", 0.0)) / 20.0))
+
+    def _point_hessian(self, lname: str) -> Any:
+        """SX function ``(z, d, w) -> vec(d^2/dz^2 sum_k w_k q_k(z, d))`` of the per-point quantities
+        (:data:`Q_LNL2`, :data:`Q_LN1L2`, :data:`Q_GM`) at one frequency: symbolic, so a row block's
+        Hessian costs one mapped evaluation instead of forward-over-reverse sweeps of the grid."""
+        import casadi as ca  # deferred: import cost
+
+        if lname not in self._phess:
+            d, L = self._point_L(lname)
+            w = ca.SX.sym("w", 3)
+            q = w[Q_LNL2] * _ln_abs2(L) + w[Q_LN1L2] * _ln_abs2(1.0 + L)
+            if self.problem.plans[lname].goals.gm_min_db is not None:
+                q = q + w[Q_GM] * _gm_wedge(L, self._gm_a(lname))
+            H, _ = ca.hessian(q, self._zs)
+            self._phess[lname] = ca.Function("H_" + lname.replace(".", "_"), [self._zs, d, w], [ca.vec(H)])
+        return self._phess[lname]
+
+    def _hess_lag(self, part: Mapping[str, Any]) -> Any:
+        """IPOPT's Hessian of the Lagrangian of an assembled subproblem, exact: casadi's own AD of
+        the objective and the generic rows, plus, per loop, the per-point Hessians of the grid rows
+        (every one affine in ``q_k`` at its point, :meth:`_point_hessian`) weighted by their
+        multipliers and summed."""
+        import casadi as ca  # deferred: import cost
+
+        p = self.problem
+        nx, n_rows = int(self._x.shape[0]), len(part["meta"])
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_rows)
+        lag = lam_f * part["f"]
+        for r0, expr in part["generic"]:
+            lag = lag + ca.dot(lam_g[r0: r0 + int(expr.shape[0])], expr)
+        H = ca.hessian(lag, self._x)[0]
+        Hz = ca.MX(p.n, p.n)
+        for lname, fs in part["subsets"].items():
+            n_pts = fs.f_hz.size
+            rr, cc, vv = [], [], []  # weights w[k, point] = sum over the point's rows of coef * lam_g[row]
+            for r, m in enumerate(part["meta"]):
+                if m is not None and m[0] == lname:
+                    for k, coef in m[2]:
+                        rr.append(k * n_pts + m[1])
+                        cc.append(r)
+                        vv.append(coef)
+            if not rr:
+                continue
+            A = ca.DM.triplet(rr, cc, ca.DM(vv), 3 * n_pts, n_rows)  # (k, point) x row; one entry each
+            W = ca.reshape(ca.mtimes(A, lam_g), n_pts, 3).T
+            D = ca.DM(fs.data_matrix(p.chain(lname)))
+            Hz = Hz + ca.reshape(ca.sum2(self._point_hessian(lname).map(n_pts)(self._z, D, W)), p.n, p.n)
+        H = H + ca.diagcat(Hz, ca.MX(nx - p.n, nx - p.n))
+        return ca.Function("nestdesign_hess_lag", [self._x, ca.MX.sym("p", 0), lam_f, lam_g], [ca.triu(H)],
+                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
     def _L_on(self, lname: str, fs: FreqSet) -> CX:
         import casadi as ca  # deferred: import cost
@@ -198,9 +280,16 @@ class CasadiSolver:
         ubg: list[float] = []
         labels: list[str] = []
         origin: list[tuple[str, int]] = []
+        meta: list[tuple[str, int, tuple[tuple[int, float], ...]] | None] = []  # per row (see add)
+        generic: list[tuple[int, Any]] = []  # (first row, expression) of the generic blocks
+        subsets: dict[str, FreqSet] = {}
 
         def add(loop: str, gid: GoalId, expr: Any, pts: Sequence[int] | None = None, lo: float = 0.0,
-                hi: float = np.inf, relax: bool = True, grid: str | None = None) -> None:
+                hi: float = np.inf, relax: bool = True, grid: str | None = None,
+                prim: Sequence[tuple[int, float]] | None = None, loc: Sequence[int] | None = None) -> None:
+            """Rows ``expr`` (at grid points ``pts``).  ``prim``: the rows are ``c + sum(coef q_k)``
+            of the per-point quantities ``q_k`` of ``loop`` at its subset positions ``loc`` (their
+            Hessian is assembled per point, see :meth:`_hess_lag`); else they are generic."""
             label = f"{loop}:{gid}"
             if keep is not None and pts is not None:
                 m = [i for i, q in enumerate(pts) if (label, int(q)) in keep]
@@ -208,6 +297,7 @@ class CasadiSolver:
                     return
                 if len(m) < len(pts):
                     expr, pts = expr[m], [pts[i] for i in m]
+                    loc = None if loc is None else [loc[i] for i in m]
             key = label if label in soft_names else f"{loop}:{gid.name}"
             if relax and key in soft_names:
                 expr = expr + sl[soft_names.index(key)] * (1 if np.isinf(hi) else -1)
@@ -215,6 +305,11 @@ class CasadiSolver:
                 expr = expr + t[0] * (1 if np.isinf(hi) else -1)
             g_list.append(expr)
             n = int(expr.shape[0])
+            if prim is None:
+                generic.append((len(lbg), expr))
+                meta.extend([None] * n)
+            else:
+                meta.extend((loop, int(i), tuple(prim)) for i in loc)
             lbg.extend([lo] * n)
             ubg.extend([hi] * n)
             labels.extend([label] * n)
@@ -228,6 +323,7 @@ class CasadiSolver:
             tight = plan.tighten
             gidx = np.arange(plan.grid.f_hz.size) if sel is None else np.asarray(sel[lname], int)
             fs = plan.grid if sel is None else plan.grid.at(gidx)
+            subsets[lname] = fs
             f = fs.f_hz
             L = self._L_on(lname, fs)
             lnL2 = _ln_abs2(L)
@@ -258,25 +354,23 @@ class CasadiSolver:
                     for mask, sign in ((f < lo_t, 1.0), (f > hi_t, -1.0)):
                         loc, pts = rows(mask)
                         if loc:
-                            add(lname, GoalId("ugf_hz"), sign * lnL2[loc], pts)
+                            add(lname, GoalId("ugf_hz"), sign * lnL2[loc], pts, prim=((Q_LNL2, sign),), loc=loc)
             if goals.gain_stabilised_min_db is not None and plan.peak_idx is not None:
                 lim = 2.0 * (goals.gain_stabilised_min_db + tight.get("gain_stabilised_min_db", 0.0)) / 20.0 * LN10
                 loc, pts = rows(np.isin(gidx, plan.peak_idx))
                 if loc:
-                    add(lname, GoalId("gain_stabilised_min_db"), -lim - lnL2[loc], pts)
+                    add(lname, GoalId("gain_stabilised_min_db"), -lim - lnL2[loc], pts, prim=((Q_LNL2, -1.0),),
+                        loc=loc)
             if goals.pm_min_deg is not None and Lc is not None:
                 pm = np.radians(goals.pm_min_deg + tight.get("pm_min_deg", 0.0))
                 add(lname, GoalId("pm_min_deg"), _ln_abs2(1.0 + Lc) - float(np.log((2 * np.sin(pm / 2)) ** 2)))
                 add(lname, GoalId("pm_min_deg"), -Lc.im)
             if goals.gm_min_db is not None:
-                a = 10 ** (-(goals.gm_min_db + tight.get("gm_min_db", 0.0)) / 20.0)
-                kap = 1.0 / np.tan(np.radians(GM_WEDGE_DEG))
                 start = plan.ugf_band_hz[0] / 2.0 if plan.ugf_band_hz else plan.grid.f_hz[0]
                 loc, pts = rows(f >= start)
                 if loc:
-                    Li = CX(L.re[loc], L.im[loc])
-                    expr = (Li.re + a + kap * ca.sqrt(Li.im * Li.im + (1e-3 * a) ** 2)) / (ca.sqrt(Li.abs2()) + a)
-                    add(lname, GoalId("gm_min_db"), expr, pts)
+                    expr = _gm_wedge(CX(L.re[loc], L.im[loc]), self._gm_a(lname))
+                    add(lname, GoalId("gm_min_db"), expr, pts, prim=((Q_GM, 1.0),), loc=loc)
             mm_floor = []
             if goals.modulus_margin_min is not None:
                 mm_floor.append(("modulus_margin_min",
@@ -286,9 +380,10 @@ class CasadiSolver:
                                  10 ** (-(goals.s_peak_max_db - tight.get("s_peak_max_db", 0)) / 20)))
             all_loc, all_pts = rows(np.ones(f.size, bool))
             for gname, mm in mm_floor:
-                add(lname, GoalId(gname), ln1L2 - float(np.log(mm**2)), all_pts)
+                add(lname, GoalId(gname), ln1L2 - float(np.log(mm**2)), all_pts, prim=((Q_LN1L2, 1.0),), loc=all_loc)
             if not mm_floor or best_effort:
-                add(lname, GoalId("stability_guard"), ln1L2 - float(np.log(MM_GUARD**2)), all_pts, relax=best_effort)
+                add(lname, GoalId("stability_guard"), ln1L2 - float(np.log(MM_GUARD**2)), all_pts, relax=best_effort,
+                    prim=((Q_LN1L2, 1.0),), loc=all_loc)
             for kind, bounds in (("s_bounds", goals.s_bounds), ("l_bounds", goals.l_bounds)):
                 for i, b in enumerate(bounds):
                     fg = plan.grid.f_hz
@@ -305,7 +400,8 @@ class CasadiSolver:
                     ln_x2 = {"S": -ln1L2[loc], "T": lnL2[loc] - ln1L2[loc], "L": lnL2[loc]}[fn]
                     sign = 1.0 if b.sense == "max" else -1.0
                     lim = 2.0 * (b.limit_db - sign * tight.get(kind, 0.0)) / 20.0 * LN10
-                    add(lname, GoalId(kind, i), sign * (lim - ln_x2), pts)
+                    prim = {"S": ((Q_LN1L2, sign),), "T": ((Q_LNL2, -sign), (Q_LN1L2, sign)), "L": ((Q_LNL2, -sign),)}[fn]
+                    add(lname, GoalId(kind, i), sign * (lim - ln_x2), pts, prim=prim, loc=loc)
         tuned_axes = {k.partition(".")[0] for k in p.loops}
         for axis, d in p.pointing.items():
             if d.goal and axis in tuned_axes:  # another axis' budget does not depend on these loops
@@ -326,7 +422,8 @@ class CasadiSolver:
             obj = obj * 1e-2 + BEST_EFFORT_WEIGHT * t[0]
         g = ca.vertcat(*g_list) if g_list else ca.MX(0, 1)
         return {"g": g, "f": obj, "J": J, "lbg": np.array(lbg, float), "ubg": np.array(ubg, float),
-                "labels": labels, "origin": origin, "lbu": np.array(lbu, float), "ubu": np.array(ubu, float)}
+                "labels": labels, "origin": origin, "lbu": np.array(lbu, float), "ubu": np.array(ubu, float),
+                "meta": meta, "generic": generic, "subsets": subsets}
 
     def _solver(self, rows: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray]:
         """IPOPT on the constraint rows ``rows`` (cached per row set) and their bounds."""
@@ -339,7 +436,8 @@ class CasadiSolver:
             keep = {(self.g_labels[r], self._origin[r][1]) for r in key}
             part = self._assemble(sel, keep)
             nlp = {"x": self._x, "f": part["f"], "g": part["g"]}
-            self._solvers[key] = (ca.nlpsol("nestdesign_tune", "ipopt", nlp, self._opts), part["lbg"], part["ubg"])
+            opts = {**self._opts, "hess_lag": self._hess_lag(part)} if self.point_hessian else self._opts
+            self._solvers[key] = (ca.nlpsol("nestdesign_tune", "ipopt", nlp, opts), part["lbg"], part["ubg"])
             self.build_s += time.perf_counter() - t0
         return self._solvers[key]
 
