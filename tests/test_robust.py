@@ -496,3 +496,12 @@ def test_process_pool_workers_get_one_blas_thread(monkeypatch):
     with engine._single_thread_env():
         assert all(os.environ[k] == "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"))
     assert os.environ["OPENBLAS_NUM_THREADS"] == "8" and "MKL_NUM_THREADS" not in os.environ
+
+
+def test_cli_montecarlo_takes_quiet_like_tune_and_run():
+    from nestdesign.cli import build_parser
+
+    for cmd in (["montecarlo", "s.yaml", "-n", "3"], ["tune", "s.yaml"], ["run", "s.yaml"]):
+        args = build_parser(cmd[0]).parse_args([*cmd, "--quiet", "-o", "out"])
+        assert (args.no_progress if cmd[0] == "montecarlo" else args.quiet) is True
+    assert build_parser("montecarlo").parse_args(["montecarlo", "s.yaml", "-n", "3", "-o", "o"]).no_progress is False

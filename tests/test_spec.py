@@ -31,6 +31,20 @@ def test_single_loop_loads_and_hashes():
     assert load_spec(SINGLE).resolved_sha256 == spec.resolved_sha256
 
 
+def test_spec_hash_does_not_depend_on_where_the_checkout_lies(tmp_path):
+    import shutil
+
+    root = Path(__file__).resolve().parents[1]
+    for name in ("specs", "plants"):
+        shutil.copytree(root / name, tmp_path / "elsewhere" / name)
+    here = load_spec(root / "specs" / "grace-fo-nested.yaml")
+    there = load_spec(tmp_path / "elsewhere" / "specs" / "grace-fo-nested.yaml")
+    assert str(root) in str(here.to_yaml_dict())  # the resolved spec holds absolute paths ...
+    assert here.resolved_sha256 == there.resolved_sha256  # ... its hash does not
+    other = load_spec(tmp_path / "elsewhere" / "specs" / "grace-fo-nested.yaml", overrides=["axes.h.dws.fs_hz=10000"])
+    assert other.resolved_sha256 != here.resolved_sha256
+
+
 @pytest.mark.parametrize(
     "mutate, expected",
     [

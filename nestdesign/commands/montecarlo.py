@@ -37,7 +37,8 @@ def add_arguments(p) -> None:
     p.add_argument("--batch-size", type=int, default=None, help="draws per task (default: ~8 tasks per worker)")
     p.add_argument("--memory-limit", default="auto", help="per-worker memory limit of the LocalCluster")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
+                   help="no progress bar (--quiet as in tune and run)")
     p.add_argument("-o", "--out", required=True, metavar="OUT", help="output folder")
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -127,8 +128,23 @@ def load_spec_dict(data: Mapping[str, Any], *, where: str = "spec", source_path:
         spec = Spec.model_validate(data)
     except ValidationError as exc:
         raise SpecError(format_validation_error(exc, where, Spec)) from None
-    digest = hashlib.sha256(json.dumps(spec.to_yaml_dict(), sort_keys=True).encode()).hexdigest()
+    base = os.path.dirname(source_path) if source_path else None
+    digest = hashlib.sha256(json.dumps(_portable(spec.to_yaml_dict(), base), sort_keys=True).encode()).hexdigest()
     return spec.model_copy(update={"source_path": source_path, "resolved_sha256": digest})
+
+
+def _portable(node: Any, base: str | None) -> Any:
+    """``node`` with every absolute path relative to ``base`` (the spec's folder): the resolved
+    spec's hash then names the same spec wherever the checkout lies."""
+    if base is None:
+        return node
+    if isinstance(node, dict):
+        return {k: _portable(v, base) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_portable(v, base) for v in node]
+    if isinstance(node, str) and os.path.isabs(node):
+        return os.path.relpath(node, base)
+    return node
 
 
 def load_spec(path: str | Path, *, overrides: Sequence[str] = ()) -> Spec:
