@@ -154,15 +154,20 @@ def test_claimed_success_on_unstable_loop_is_caught(monkeypatch):
 
 
 def test_nested_axis_joint_and_sequential_agree():
+    # two verified local optima (|L| 7.844 and 7.937): one local solve per stage reaches either,
+    # depending on its path; with the default four starts both strategies find the better one
+    # (checked under the screening/grid variants SCREEN_SLACK 0.3-0.7, SCREEN_STRIDE 12/24,
+    # GM band 200/400 per decade)
     spec = load_spec(NESTED, overrides=["axes.v=null"])
-    joint = tune(spec, starts=1)
-    seq = tune(spec, starts=1, sequential=True)
+    joint = tune(spec, starts=4)
+    seq = tune(spec, starts=4, sequential=True)
     for r in (joint, seq):
         assert r.status == "met"
         assert 0.055 <= r.goal("h.aocs", "ugf_hz").value <= 0.070
         assert r.goal("h.aocs", "pm_min_deg").value >= 45.0
         assert r.goal("h.dws", "gm_min_db").value >= 6.0
-    assert seq.objective["value"] == pytest.approx(joint.objective["value"], rel=1e-2)
+    assert seq.objective["value"] == pytest.approx(joint.objective["value"], rel=1e-5)
+    assert joint.objective["value"] == pytest.approx(7.9366, rel=1e-4)
     assert any(h.stage.endswith("dws+aocs") for h in seq.history)
 
 
