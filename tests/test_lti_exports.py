@@ -28,3 +28,14 @@ def test_spec_side_imports_do_not_load_scipy_signal():
             "print('scipy.signal' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "True"]
+
+
+def test_analysis_and_tuner_imports_do_not_load_scipy_optimize():
+    # scipy.optimize (~0.2 s) is only needed by the scalar refinement paths, the lsq discretisation
+    # and the fitters; the scalar path still finds it when used
+    code = ("import sys, nestdesign.spec.load, nestdesign.analysis, nestdesign.tuning, nestdesign.commands.tune; "
+            "print('scipy.optimize' in sys.modules); import numpy as np; from nestdesign.lti import refine_extrema; "
+            "f = np.geomspace(1, 10, 20); print(round(refine_extrema(lambda x: (x - 3.3) ** 2, f, (f - 3.3) ** 2)[0], 6)); "
+            "print('scipy.optimize' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "3.3", "True"]

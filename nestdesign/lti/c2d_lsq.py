@@ -29,7 +29,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import NDArray
 
 from nestdesign.errors import ExportError
@@ -142,6 +141,8 @@ def lsq_refine(
         ``crossover_hz`` (one point): they keep the response the loop was verified with where
         the margins are decided.
     """
+    import scipy.optimize  # deferred: import cost (~0.2 s; only the lsq design needs it)
+
     if not 0 < f_max_fraction < 1:
         raise ExportError(f"lsq: f_max_fraction={f_max_fraction!r}: expected 0 < f_max_fraction < 1")
     if crossover_weight < 0 or not crossover_width > 1:

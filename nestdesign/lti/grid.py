@@ -14,11 +14,11 @@ All frequencies are in Hz; the refinement variable is ``u = ln f``.
 from __future__ import annotations
 
 import math
+from types import ModuleType
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq, minimize_scalar
 
 from nestdesign.errors import AnalysisError
 from nestdesign.lti.zpk import Zpk
@@ -34,6 +34,14 @@ __all__ = [
 ]
 
 ResponseFunc = Callable[[NDArray[np.float64]], NDArray[np.complex128]]
+
+
+def _scipy_optimize() -> ModuleType:
+    """``scipy.optimize``, imported on first use: only the scalar refinement paths need it, and it
+    costs ~0.2 s to import (the analysis uses the vectorized paths)."""
+    import scipy.optimize  # deferred: import cost
+
+    return scipy.optimize
 
 #: half-width of a feature cluster, in half-power bandwidths f0 / (2 Q)
 CLUSTER_HALF_WIDTHS = 10.0
@@ -272,7 +280,7 @@ def refine_crossings(
         if func is not None:
             ga, gb = g(u[i]), g(u[i + 1])
             if ga * gb < 0:  # else a value ~0 at a bracket end: keep the interpolated root
-                uc = brentq(g, u[i], u[i + 1], xtol=xtol, rtol=4 * np.finfo(float).eps)
+                uc = _scipy_optimize().brentq(g, u[i], u[i + 1], xtol=xtol, rtol=4 * np.finfo(float).eps)
         out.append(float(np.exp(uc)))
     out = sorted(out)
     if accept is not None:
@@ -405,7 +413,7 @@ def refine_extrema(
     if func is None:
         return best_f, sgn * best_v
     for a, b in zip(lo, hi, strict=True):
-        res = minimize_scalar(
+        res = _scipy_optimize().minimize_scalar(
             lambda x: sgn * func(float(np.exp(x))), bounds=(a, b), method="bounded",
             options={"xatol": xatol, "maxiter": 200},
         )
