@@ -1,5 +1,5 @@
 # Robust tuning example: grace-fo-nested-tune.yaml tuned so that every hard goal holds on 16 plant
-# draws from the fits' covariances (and the matrices' fitted sigma), verified by the Monte-Carlo
+# draws from the fits' covariances (and the matrices' fitted element covariance), verified by the Monte-Carlo
 # yield on 200 fresh draws.  `nestdesign tune specs/grace-fo-nested-robust.yaml -o OUT` writes the
 # robust design and OUT/robust.json with the nominal design's yield beside it.
 # Measured 2026-12-22 (load ~5 on 2 cores, 2 dask workers; see BENCHMARKS.md): nominal yield

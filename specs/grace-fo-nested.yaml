@@ -14,7 +14,7 @@
 # ZOH half sample + half a sample of computation (computation_delay_samples) added by the loop's
 # sampled-data view.
 # Uncertainty (nestdesign montecarlo, robust tuning): every fitted plant is drawn from its fit's
-# parameter covariance, every matrix from its fitted element sigma (`uncertainty: fit`).
+# parameter covariance, every matrix from its fitted element covariance (`uncertainty: fit`).
 schema: nestdesign-spec
 schema_version: 1
 name: grace-fo-nested
@@ -23,7 +23,7 @@ description: GRACE-FO-like DWS-FSM loops nested in SAA-AOCS loops, both axes (pa
 matrices:
   m_dws:      # FSM frame -> QPR (DWS) frame, rad DWS per rad FSM, fitted from the 2x2 sweep (5-30 Hz)
     path: ../plants/matrix1_dws.yaml
-    uncertainty: fit   # Monte-Carlo: elements ~ N(fit, sigma); the decoupling (inverse) stays nominal
+    uncertainty: fit   # Monte-Carlo: elements ~ N(fit, covariance); the decoupling (inverse) stays nominal
   matrix2:    # hexapod (bench attitude) -> FSM deflection, fitted from the 2x2 sweep (1-300 mHz)
     path: ../plants/matrix2_fsm_from_hex.yaml
     uncertainty: fit

@@ -468,8 +468,28 @@ def test_matrix_draws_follow_the_fitted_element_covariance(tmp_path):
     got = C / np.outer(np.sqrt(np.diag(C)), np.sqrt(np.diag(C)))
     assert np.max(np.abs(got - corr)) < 0.04  # sd of a correlation estimate from 6000 draws <= 0.013
     # without the key (older files) the elements stay independent with the fitted sigma
-    um0 = {m.name: m for m in build_uncertainty(load_spec(ROOT / "specs" / "grace-fo-nested.yaml")).matrices}["m_dws"]
+    del d["covariance"]
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
+    um0 = {m.name: m for m in build_uncertainty(load_spec_dict(spec_d, where="s.yaml")).matrices}["m_dws"]
     assert um0.covariance is None
+    M0 = np.array([um0.draw(rng).ravel() for _ in range(6000)])
+    C0 = np.corrcoef(M0.T)
+    assert np.max(np.abs(C0 - np.eye(4))) < 0.05
+
+
+def test_shipped_matrices_carry_their_fitted_element_covariance():
+    # plants/matrix*.yaml as `python plants/fit_examples.py` writes them: the 4x4 covariance of the
+    # estimated elements, its diagonal the fitted sigma^2, positive definite
+    import yaml
+
+    for name in ("matrix1_dws", "matrix2_fsm_from_hex"):
+        d = yaml.safe_load((PLANTS / f"{name}.yaml").read_text())
+        cov, s = np.array(d["covariance"], dtype=float), np.array(d["sigma"], dtype=float).ravel()
+        np.testing.assert_allclose(np.sqrt(np.diag(cov)), s, rtol=1e-9)
+        np.testing.assert_allclose(cov, cov.T, rtol=0, atol=1e-15 * np.max(np.abs(cov)))
+        assert np.all(np.linalg.eigvalsh(cov) > 0)
+    um = {m.name: m for m in build_uncertainty(load_spec(ROOT / "specs" / "grace-fo-nested.yaml")).matrices}
+    assert um["m_dws"].covariance is not None and um["matrix2"].covariance is not None
 
 
 @pytest.mark.slow

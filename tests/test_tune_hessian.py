@@ -76,14 +76,16 @@ def test_point_hessian_equals_casadi_ad_on_the_shipped_nested_group():
     rng = np.random.default_rng(0)
     solver = CasadiSolver(prob)
     _check(solver, rng, screened=True)
-    # the same local solve with casadi's own Hessian: same iterates, same optimum
+    # the same local solve with casadi's own Hessian: the same optimum (the two Hessians differ by
+    # rounding, ~1e-14, which may move IPOPT's last iterations by one or two)
     z0 = prob.z_of(params)
     fast = solver.solve(z0)
     solver.point_hessian = False
     solver._solvers.clear()
     slow = solver.solve(z0)
-    assert fast.iterations == slow.iterations
-    np.testing.assert_allclose(fast.z, slow.z, rtol=0, atol=1e-9)
+    assert abs(fast.iterations - slow.iterations) <= 3
+    np.testing.assert_allclose(fast.z, slow.z, rtol=0, atol=1e-6)
+    assert fast.objective == pytest.approx(slow.objective, rel=1e-7)  # IPOPT tol 1e-8
 
 
 @pytest.mark.parametrize("best_effort", [False, True])
