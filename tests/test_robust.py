@@ -166,9 +166,12 @@ def _same(a, b):
 
 @pytest.fixture(scope="module")
 def cluster():
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None, silence_logs=50) as c:
+    pytest.importorskip("distributed")
+    from nestdesign.robust.engine import owned_local_cluster
+
+    # the engine's own cluster: its close is bounded even after test_a_killed_worker_loses_no_draw
+    # (a nanny whose worker was killed could make a plain LocalCluster.close wait forever)
+    with owned_local_cluster(2) as c:
         yield c
 
 
@@ -525,3 +528,33 @@ def test_cli_montecarlo_takes_quiet_like_tune_and_run():
         args = build_parser(cmd[0]).parse_args([*cmd, "--quiet", "-o", "out"])
         assert (args.no_progress if cmd[0] == "montecarlo" else args.quiet) is True
     assert build_parser("montecarlo").parse_args(["montecarlo", "s.yaml", "-n", "3", "-o", "o"]).no_progress is False
+
+
+def test_owned_cluster_close_is_bounded_and_kills_what_is_left(monkeypatch):
+    # a close that does not finish (as after a killed worker, when a nanny may wait forever) must not
+    # hang the run: the processes the cluster started are killed and the context exits
+    pytest.importorskip("distributed")
+    import psutil
+    from distributed import Client
+
+    from nestdesign.robust import engine
+
+    before = {p.pid for p in psutil.Process().children(recursive=True)}  # e.g. the module's cluster
+    with engine.owned_local_cluster(1) as c:
+        with Client(c) as client:
+            pids = list(client.run(os.getpid).values())
+        started = [p.pid for p in psutil.Process().children(recursive=True)
+                   if p.pid not in before and "resource_tracker" not in " ".join(p.cmdline())]
+
+        def hung_close(timeout=None):
+            raise TimeoutError(f"closing took longer than {timeout} s")
+
+        monkeypatch.setattr(c, "close", hung_close)
+    assert pids and set(pids) <= set(started)
+    for pid in started:
+        try:
+            assert psutil.Process(pid).wait(timeout=10) is not None or not psutil.pid_exists(pid)
+        except psutil.NoSuchProcess:
+            pass
+    monkeypatch.undo()
+    type(c).close(c, timeout=10)  # the in-process scheduler, its workers gone

@@ -388,3 +388,52 @@ def test_ttl_crossover_is_where_two_power_laws_meet():
     assert ttl_crossover_hz(fo, ne, f_min_hz=1e-3) == pytest.approx(1e-3 * 100 ** (1 / 2.5), rel=1e-12)
     assert ttl_crossover_hz(fo, ne, f_min_hz=0.01) is None  # nested stays above: no further crossing
     assert ttl_crossover_hz(fo, Spectrum(f, fo.asd / 10), f_min_hz=1e-3) is None
+
+
+# today's fit of the shipped v-axis DWS sweep (`python plants/fit_examples.py`): a real RHP zero
+# at 35 kHz (beyond Nyquist), a 2.5 kHz pole and 244 us of delay, closed by the spec's integrator
+FIT_V_ASS = Zpk(np.array([-120.1042284743885 + 8166.395359381258j, -120.1042284743885 - 8166.395359381258j,
+                          222599.86739883956 + 0j]),
+                np.array([-1302.0462187214403 + 0j, -2703.5041642363362 + 6864.681940161775j,
+                          -2703.5041642363362 - 6864.681940161775j, -234.95178536052234 + 8185.764082519702j,
+                          -234.95178536052234 - 8185.764082519702j, -15759.775463626831 + 0j]),
+                -5044673954.732861, delay_s=0.00024430462586588395)
+FIT_V_SOS = np.array([[0.017371039841218565, 0.017371039841218565, 0.0, 1.0, -1.0, 0.0]])
+
+
+def test_closed_dws_loop_of_a_refitted_plant_with_the_offset_coupling():
+    # the S numerator 1 - c L has a root next to the integrator at z = 1 (|L| = 1/c there); from
+    # eigenvalues alone it was good to 3e-7 and the loop's self-check refused it.  Polished, S and T
+    # equal the open loop's factored form to 1e-9 (reference computed here independently)
+    fs, c = 19531.25, 1e-4
+    loop = build_closed_dws_loop(FIT_V_ASS, FIT_V_SOS, fs, 0, c)
+    f = np.geomspace(1e-3, 0.45 * fs, 300)
+    L = loop.open_loop(f)
+    np.testing.assert_allclose(sos_response(loop.Sa, f, fs), (1 - c * L) / (1 + L), rtol=1e-9)
+    np.testing.assert_allclose(sos_response(loop.Tn, f, fs), -L / (1 + L), rtol=1e-9)
+    assert np.all(np.abs(loop.poles_z) < 1)
+
+
+def test_polish_feedback_roots_against_50_digit_roots():
+    import mpmath
+
+    from nestdesign.lti.stability import DiscreteZpk, closed_loop_poles, polish_feedback_roots
+
+    # an integrator at z = 1, a slow real pole and a resonance; -c k: the roots of 1 - c L
+    zeros = np.array([0.9, 0.5 + 0.6j, 0.5 - 0.6j])
+    poles = np.array([1.0, 0.999, 0.95 + 0.2j, 0.95 - 0.2j, 0.0])
+    for k in (2e-3, -2e-3):  # the closed loop, and the zeros of 1 - L
+        approx = closed_loop_poles(DiscreteZpk(zeros, poles, k, 1.0))[0]
+        got = polish_feedback_roots(approx, zeros, poles, k)
+        mpmath.mp.dps = 50
+        d = [mpmath.mpf(1)]
+        for r in poles:  # prod(x - p) + k prod(x - z), coefficients in 50 digits
+            d = [a - mpmath.mpc(r) * b for a, b in zip(d + [0], [0] + d)]
+        n = [mpmath.mpf(k)]
+        for r in zeros:
+            n = [a - mpmath.mpc(r) * b for a, b in zip(n + [0], [0] + n)]
+        n = [0] * (len(d) - len(n)) + n
+        ref = np.array([complex(x) for x in mpmath.polyroots([a + b for a, b in zip(d, n)], maxsteps=200, extraprec=200)])
+        for r in got:
+            assert np.min(np.abs(ref - r)) <= 1e-13 * max(1.0, abs(r))
+        assert polish_feedback_roots(ref, zeros, poles, k) == pytest.approx(ref, abs=1e-15)  # exact roots stay

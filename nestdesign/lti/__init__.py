@@ -22,7 +22,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "hold": ("hold_response", "hold_and_delay", "decimator_response"),
     "plant_c2d": ("DiscretePlant", "discretize_plant", "zoh_state_space", "modal_realization", "HOLDS"),
     "stability": ("DiscreteZpk", "nyquist_encirclements", "nyquist_contour", "winding", "detect_integrators",
-                  "closed_loop_poles", "pade_zpk", "pade_order_for", "PADE_MAX_ORDER"),
+                  "closed_loop_poles", "polish_feedback_roots", "pade_zpk", "pade_order_for", "PADE_MAX_ORDER"),
     "grid": ("loop_grid", "feature_frequencies", "refine_crossings", "refine_extrema", "refine_extrema_shared", "densify",
              "check_grid"),
     "interp": ("interp_response",),

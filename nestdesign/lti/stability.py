@@ -42,6 +42,7 @@ __all__ = [
     "winding",
     "detect_integrators",
     "closed_loop_poles",
+    "polish_feedback_roots",
     "pade_zpk",
     "pade_order_for",
     "PADE_MAX_ORDER",
@@ -229,6 +230,55 @@ def _feedback_eigs(zeros: ArrayLike, poles: ArrayLike, k: float) -> NDArray[np.c
     with contextlib.suppress(ValueError):  # a pair split beyond 1e-6: report raw eigenvalues
         ev = pair_conjugates(ev, tol=1e-8)
     return ev
+
+
+def polish_feedback_roots(roots: ArrayLike, zeros: ArrayLike, poles: ArrayLike, k: float,
+                          iters: int = 4) -> NDArray[np.complex128]:
+    """Newton-polish roots of ``prod(x - poles) + k prod(x - zeros)`` (the closed-loop poles of
+    ``k prod(x - zeros) / prod(x - poles)`` under unity negative feedback).
+
+    The characteristic function and its derivative are evaluated in factored form, so a root that
+    eigenvalues locate to ~1e-7 only (e.g. next to an integrator at ``z = 1``, where ``|L|`` is
+    large) is refined to rounding level.  A step is kept only when it makes ``|c(x)|`` smaller, so
+    multiple and clustered roots are never made worse.
+
+    Parameters
+    ----------
+    roots : array_like of complex
+        Approximate roots (e.g. from :func:`closed_loop_poles`).
+    zeros, poles : array_like of complex
+        The open loop's zeros and poles (delay samples as poles at 0).
+    k : float
+        The open loop's gain.
+    iters : int
+        Newton steps at most.
+
+    Returns
+    -------
+    ndarray of complex
+        The polished roots, in the order given.
+    """
+    r = np.array(roots, dtype=complex)
+    z = np.asarray(zeros, dtype=complex)
+    p = np.asarray(poles, dtype=complex)
+
+    def char(x: NDArray) -> tuple[NDArray, NDArray]:
+        d = np.prod(x[:, None] - p[None, :], axis=1)
+        n = k * np.prod(x[:, None] - z[None, :], axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dc = d * np.sum(1.0 / (x[:, None] - p[None, :]), axis=1) + n * np.sum(1.0 / (x[:, None] - z[None, :]), axis=1)
+        return d + n, dc
+
+    c, dc = char(r)
+    for _ in range(int(iters)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            trial = r - c / dc
+        ct, dct = char(trial)
+        better = np.isfinite(trial) & np.isfinite(ct) & (np.abs(ct) < np.abs(c))
+        if not np.any(better):
+            break
+        r[better], c[better], dc[better] = trial[better], ct[better], dct[better]
+    return r
 
 
 def closed_loop_poles(

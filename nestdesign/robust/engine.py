@@ -17,6 +17,7 @@ far below 10 % while the progress bar still moves.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import multiprocessing
@@ -97,6 +98,36 @@ def _local_cluster(workers: int, memory_limit: str):
                                         silence_logs=logging.CRITICAL)  # a worker's heartbeat at shutdown is no error
 
 
+#: seconds a LocalCluster gets to shut down before what is left of its processes is killed
+CLOSE_TIMEOUT_S = 20.0
+
+
+@contextmanager
+def owned_local_cluster(workers: int, memory_limit: str = "auto"):
+    """A LocalCluster (:func:`_local_cluster`) started and closed here.
+
+    Closing waits at most :data:`CLOSE_TIMEOUT_S`: a nanny whose worker process was killed (the
+    retry case of a lost worker) can wait on it forever, and a finished run must not hang.  After a
+    failed or timed-out close, the processes the cluster started are killed.
+    """
+    import psutil  # deferred: comes with dask[distributed]
+
+    me = psutil.Process()
+    before = {p.pid for p in me.children(recursive=True)}
+    cluster = _local_cluster(workers, memory_limit)
+    try:
+        yield cluster
+    finally:
+        try:
+            cluster.close(timeout=CLOSE_TIMEOUT_S)
+        except Exception:  # noqa: BLE001 - whatever a hung or broken shutdown raises: clean up below
+            for proc in me.children(recursive=True):
+                if proc.pid not in before:
+                    with contextlib.suppress(psutil.Error):
+                        if "resource_tracker" not in " ".join(proc.cmdline()):  # multiprocessing's own, shared
+                            proc.kill()
+
+
 @contextmanager
 def local_scheduler(engine: str, workers: int | None, scheduler: str | None, memory_limit: str = "auto"):
     """Yield ``(engine, scheduler address)`` for several runs sharing one cluster: with the dask
@@ -104,17 +135,16 @@ def local_scheduler(engine: str, workers: int | None, scheduler: str | None, mem
     if engine != "dask" or scheduler is not None:
         yield engine, scheduler
         return
-    with _local_cluster(int(workers or os.cpu_count() or 1), memory_limit) as cluster:
+    with owned_local_cluster(int(workers or os.cpu_count() or 1), memory_limit) as cluster:
         yield engine, cluster.scheduler_address
 
 
 def _run_dask(job: Job, parts: list[list[int]], workers: int, scheduler: str | None, memory_limit: str,
               bar: Any, task: Any, results: dict[int, DrawOutcome]) -> int:
     distributed = _distributed()
-    cluster = None
-    try:
+    with contextlib.ExitStack() as stack:
         if scheduler is None:
-            cluster = _local_cluster(workers, memory_limit)
+            cluster = stack.enter_context(owned_local_cluster(workers, memory_limit))
             client = distributed.Client(cluster)
         else:
             client = distributed.Client(scheduler, timeout="20s")
@@ -127,9 +157,6 @@ def _run_dask(job: Job, parts: list[list[int]], workers: int, scheduler: str | N
             for fut in distributed.as_completed(futs):
                 bar.advance(task, _collect(results, fut.result()))
             return n_workers
-    finally:
-        if cluster is not None:
-            cluster.close()
 
 
 #: one BLAS thread per worker process, as dask's nanny sets by default: a draw's matrices are tiny

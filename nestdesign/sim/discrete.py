@@ -17,7 +17,7 @@ from scipy import signal
 from nestdesign.errors import SimulationError
 from nestdesign.lti.plant_c2d import discretize_plant
 from nestdesign.lti.sos import sos_response
-from nestdesign.lti.stability import DiscreteZpk, closed_loop_poles
+from nestdesign.lti.stability import DiscreteZpk, closed_loop_poles, polish_feedback_roots
 from nestdesign.lti.zpk import Zpk
 
 __all__ = ["ClosedDwsLoop", "build_closed_dws_loop", "cic_kernel", "cic_decimate", "sos_at_real"]
@@ -103,7 +103,8 @@ def build_closed_dws_loop(
     The plant is discretised by :func:`nestdesign.lti.plant_c2d.discretize_plant` (exact ZOH
     equivalent, well-conditioned modal realisation).  Closed-loop poles are the eigenvalues of the
     closed-loop state matrix (:func:`nestdesign.lti.stability.closed_loop_poles`, no polynomial is
-    expanded); zeros are known exactly (S: open-loop poles; T: open-loop zeros; SP: plant zeros
+    expanded), Newton-polished on the factored characteristic function
+    (:func:`nestdesign.lti.stability.polish_feedback_roots`); zeros are known exactly (S: open-loop poles; T: open-loop zeros; SP: plant zeros
     and controller poles).
     """
     plant = discretize_plant(ass_closed_loop, fs_hz)
@@ -113,9 +114,12 @@ def build_closed_dws_loop(
     zl = np.concatenate([zp, zc])
     pl = np.concatenate([pp, pc])
     kl = kp * kc
-    roots = _conj_clean(closed_loop_poles(DiscreteZpk(zl, pl, kl, fs_hz))[0])
+    # eigenvalues, polished on the factored characteristic function (a root next to the integrator
+    # at z = 1 is otherwise good to ~1e-7 only)
+    roots = _conj_clean(polish_feedback_roots(closed_loop_poles(DiscreteZpk(zl, pl, kl, fs_hz))[0], zl, pl, kl))
     if offset_coupling:
-        za = _conj_clean(closed_loop_poles(DiscreteZpk(zl, pl, -offset_coupling * kl, fs_hz))[0])
+        ka = -offset_coupling * kl
+        za = _conj_clean(polish_feedback_roots(closed_loop_poles(DiscreteZpk(zl, pl, ka, fs_hz))[0], zl, pl, ka))
         sos_s = _to_sos(za, roots, 1.0)
     else:
         sos_s = _to_sos(pl, roots, 1.0)
