@@ -81,7 +81,11 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the process exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(_command_word(argv))
+    word = _command_word(argv)
+    if word is None and "--version" in argv and "-h" not in argv and "--help" not in argv:
+        sys.stdout.write(f"nestdesign {__version__}\n")  # without importing every command (~1 s)
+        return 0
+    parser = build_parser(word)
     args = parser.parse_args(argv)
     logging.basicConfig(
         level=logging.WARNING - 10 * min(args.verbose, 2), format="%(levelname)s: %(message)s"
