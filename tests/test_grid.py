@@ -21,6 +21,17 @@ from nestdesign.lti.zpk import Zpk
 TWO_PI = 2 * math.pi
 
 
+class _Counted:
+    """``fn`` on an array of frequencies, counting the calls (the batched searches promise few)."""
+
+    def __init__(self, fn):
+        self.fn, self.calls = fn, 0
+
+    def __call__(self, x):
+        self.calls += 1
+        return self.fn(np.asarray(x, dtype=float))
+
+
 def test_loop_grid_log_spacing_and_exact_ends():
     f = loop_grid(0.013, 770.0, points_per_decade=50)
     assert f[0] == 0.013 and f[-1] == 770.0
@@ -124,11 +135,9 @@ def test_refine_crossings_vectorized_is_brent_bit_for_bit():
     # the batched Brent iteration returns exactly the roots scipy's brentq finds one by one,
     # with one call of the function per iteration for all brackets
     f = np.geomspace(1.0, 1e4, 57)
-    calls = []
 
+    @_Counted
     def h(x):
-        x = np.asarray(x, dtype=float)
-        calls.append(x.size)
         u = np.log(x)
         return np.sin(7.0 * u + 0.3 * u**2) * np.exp(-0.1 * u) + 1e-3 * np.cos(40.0 * u)
 
@@ -138,10 +147,10 @@ def test_refine_crossings_vectorized_is_brent_bit_for_bit():
     v_bad[j] = -v[j]  # the grid says "two crossings", the model's ends do not: both interpolated
     for vals in (v, v_bad):
         scalar = refine_crossings(lambda x: float(h(np.array([x]))[0]), f, vals, xtol=1e-13)
-        calls.clear()
+        h.calls = 0
         batched = refine_crossings(h, f, vals, xtol=1e-13, vectorized=True)
         assert len(scalar) >= 20 and np.array_equal(batched, scalar)
-        assert len(calls) <= 12  # the ends plus ~10 iterations, whatever the number of brackets
+        assert h.calls <= 12  # the ends plus ~10 iterations, whatever the number of brackets
     # the accept filter and the no-model path are the scalar ones
     above = refine_crossings(h, f, v, vectorized=True, accept=lambda x: x > 100.0)
     assert above.size and np.all(above > 100.0)
@@ -170,18 +179,16 @@ def test_refine_extrema_vectorized_agrees_with_scalar_search():
     # two local minima (the deeper one between grid points) and a sharp resonance peak:
     # the batched bracket search finds the same extrema as bounded scalar minimisation
     f = np.geomspace(1.0, 1000.0, 60)
-    calls = []
 
+    @_Counted
     def q(x):
-        x = np.asarray(x, dtype=float)
-        calls.append(x.size)
         u = np.log(x)
         return (u - math.log(3.3)) ** 2 * (u - math.log(170.0)) ** 2 + 0.5 - 0.2 * np.exp(-((u - 5.1) / 0.03) ** 2)
 
     v = q(f)
-    calls.clear()
+    q.calls = 0
     fv, vv = refine_extrema(q, f, v, vectorized=True)
-    n_vec = len(calls)
+    n_vec = q.calls
     fs, vs = refine_extrema(lambda x: float(q(np.array([x]))[0]), f, v)
     assert n_vec <= 16  # a few batched calls (all candidates in each)
     assert vv == pytest.approx(vs, abs=1e-12) and fv == pytest.approx(fs, rel=1e-6)
@@ -197,11 +204,8 @@ def test_refine_extrema_shared_equals_separate_searches_with_one_call_per_round(
     # exactly what its own vectorized search gives, with a third of the response calls
     from nestdesign.lti.grid import refine_extrema_shared
 
-    calls = []
-
+    @_Counted
     def L(f):
-        f = np.asarray(f, dtype=float)
-        calls.append(f.size)
         assert np.all(np.diff(f) >= 0)  # handed over in increasing order
         s = 1j * f / 10.0
         return 3.0 / (s * (1 + s) * (1 + 0.05 * s + (0.02 * s) ** 2))
@@ -210,13 +214,13 @@ def test_refine_extrema_shared_equals_separate_searches_with_one_call_per_round(
     h = L(f)
     targets = [(lambda x: np.abs(1 + x), np.abs(1 + h), "min"), (lambda x: np.abs(x / (1 + x)), np.abs(h / (1 + h)), "max"),
                (lambda x: np.abs(1 / (1 + x) - 0.5), np.abs(1 / (1 + h) - 0.5), "max")]
-    calls.clear()
+    L.calls = 0
     shared = refine_extrema_shared(L, f, targets, xatol=1e-9)
-    n_shared = len(calls)
-    calls.clear()
+    n_shared = L.calls
+    L.calls = 0
     alone = [refine_extrema(lambda x, g=g: g(L(x)), f, v, kind=k, xatol=1e-9, vectorized=True) for g, v, k in targets]
     assert shared == alone  # bit-identical
-    assert 3 * n_shared == len(calls)
+    assert 3 * n_shared == L.calls
     # an independent check of the |1+L| minimum: a brute-force fine grid
     fine = np.geomspace(0.1, 5000.0, 2_000_001)
     assert shared[0][1] <= float(np.min(np.abs(1 + L(fine)))) + 1e-12

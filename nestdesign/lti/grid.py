@@ -467,8 +467,8 @@ def refine_extrema_shared(
         los.append(lo)
         his.append(hi)
         best.append((bf, bv))
-    group = np.concatenate([np.full(lo.size, k) for k, lo in enumerate(los)])
-    rows_of = [np.flatnonzero(group == k) for k in range(len(targets))]
+    ends = np.cumsum([0] + [lo.size for lo in los])
+    rows_of = [np.arange(a, b) for a, b in zip(ends[:-1], ends[1:], strict=True)]  # each target's brackets
 
     def g2d(x: NDArray) -> NDArray:
         xr = x.ravel()
@@ -482,7 +482,7 @@ def refine_extrema_shared(
             val[rows_of[k]] = signs[k] * np.asarray(g(resp[rows_of[k]]), dtype=float)
         return val
 
-    found = _shrink_brackets(g2d, np.concatenate(los), np.concatenate(his), group, len(targets), xatol)
+    found = _shrink_brackets(g2d, np.concatenate(los), np.concatenate(his), rows_of, xatol)
     out = []
     for k, (fx, vx) in enumerate(found):
         bf, bv = best[k]
@@ -518,12 +518,13 @@ REFINE_POINTS = 17
 REFINE_ROUNDS = 16
 
 
-def _shrink_brackets(g2d: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray, group: NDArray, n_groups: int,
+def _shrink_brackets(g2d: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray, groups: Sequence[NDArray],
                      xatol: float) -> list[tuple[float, float]]:
     """Minimum of ``g2d`` (values of a 2-D array of points, one row per bracket) over the brackets
-    ``[lo_i, hi_i]`` of each group (all searched together): ``(x, value)`` per group."""
+    ``[lo_i, hi_i]`` of each group (row indices ``groups[k]``, all searched together):
+    ``(x, value)`` per group."""
     t = np.linspace(0.0, 1.0, REFINE_POINTS)
-    best = [(float(lo[group == k][0]) if np.any(group == k) else math.nan, math.inf) for k in range(n_groups)]
+    best = [(float(lo[sel[0]]), math.inf) for sel in groups]
     rows = np.arange(lo.size)
     for _ in range(REFINE_ROUNDS):
         x = lo[:, None] + (hi - lo)[:, None] * t[None, :]
@@ -531,10 +532,7 @@ def _shrink_brackets(g2d: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray
         val = np.where(np.isfinite(val), val, np.inf)
         m = np.argmin(val, axis=1)
         row_best = val[rows, m]
-        for k in range(n_groups):
-            sel = np.flatnonzero(group == k)
-            if sel.size == 0:
-                continue
+        for k, sel in enumerate(groups):
             j = int(sel[np.argmin(row_best[sel])])
             if row_best[j] < best[k][1]:
                 best[k] = (float(x[j, m[j]]), float(row_best[j]))

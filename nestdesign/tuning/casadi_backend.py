@@ -239,19 +239,22 @@ class CasadiSolver:
         for r0, expr in part["generic"]:
             lag = lag + ca.dot(lam_g[r0: r0 + int(expr.shape[0])], expr)
         H = ca.hessian(lag, self._x)[0]
+        # per loop, the weights w[k, point] = sum over the point's rows of coef * lam_g[row], as a
+        # sparse (k, point) x row matrix (one entry per row and quantity)
+        trip: dict[str, tuple[list[int], list[int], list[float]]] = {}
+        for r, m in enumerate(part["meta"]):
+            if m is not None:
+                rr, cc, vv = trip.setdefault(m[0], ([], [], []))
+                n_pts = part["subsets"][m[0]].f_hz.size
+                for k, coef in m[2]:
+                    rr.append(k * n_pts + m[1])
+                    cc.append(r)
+                    vv.append(coef)
         Hz = ca.MX(p.n, p.n)
-        for lname, fs in part["subsets"].items():
+        for lname, (rr, cc, vv) in trip.items():
+            fs = part["subsets"][lname]
             n_pts = fs.f_hz.size
-            rr, cc, vv = [], [], []  # weights w[k, point] = sum over the point's rows of coef * lam_g[row]
-            for r, m in enumerate(part["meta"]):
-                if m is not None and m[0] == lname:
-                    for k, coef in m[2]:
-                        rr.append(k * n_pts + m[1])
-                        cc.append(r)
-                        vv.append(coef)
-            if not rr:
-                continue
-            A = ca.DM.triplet(rr, cc, ca.DM(vv), 3 * n_pts, n_rows)  # (k, point) x row; one entry each
+            A = ca.DM.triplet(rr, cc, ca.DM(vv), 3 * n_pts, n_rows)
             W = ca.reshape(ca.mtimes(A, lam_g), n_pts, 3).T
             D = ca.DM(fs.data_matrix(p.chain(lname)))
             Hz = Hz + ca.reshape(ca.sum2(self._point_hessian(lname).map(n_pts)(self._z, D, W)), p.n, p.n)
