@@ -220,14 +220,19 @@ def test_missing_dask_is_a_clear_error(small, monkeypatch):
 
     real = builtins.__import__
 
-    def fake(name, *a, **k):
-        if name == "distributed" or name.startswith("distributed."):
-            raise ImportError("no distributed")
+    def fake(name, *a, **k):  # a venv without the [dask] extra: no distributed, no psutil
+        if name.partition(".")[0] in ("distributed", "psutil"):
+            raise ImportError(f"no {name}")
         return real(name, *a, **k)
 
     monkeypatch.setattr(builtins, "__import__", fake)
     with pytest.raises(NestDesignError, match=r"pip install 'nestdesign\[dask\]'.*--engine processes"):
         run_draws(_job(small), range(2), engine="dask", workers=1, progress=False)
+    from nestdesign.robust.engine import local_scheduler  # the robust tune's shared cluster
+
+    with pytest.raises(NestDesignError, match=r"pip install 'nestdesign\[dask\]'"):
+        with local_scheduler("dask", 1, None):
+            pass
 
 
 # ------------------------------------------------------------------------ montecarlo, CLI

@@ -110,6 +110,7 @@ def owned_local_cluster(workers: int, memory_limit: str = "auto"):
     retry case of a lost worker) can wait on it forever, and a finished run must not hang.  After a
     failed or timed-out close, the processes the cluster started are killed.
     """
+    _distributed()  # without dask[distributed]: the clear error, before psutil (which comes with it)
     import psutil  # deferred: comes with dask[distributed]
 
     me = psutil.Process()
